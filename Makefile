@@ -1,0 +1,42 @@
+# cosimshaft — the two entry points a newcomer needs: `make run` and `make test`.
+PY      ?= python3
+VENV    := .venv
+BIN     := $(VENV)/bin
+STAMP   := $(VENV)/.installed
+TSTAMP  := $(VENV)/.installed-test
+FMUDIR  := build/fmus
+OUT     := out
+
+.PHONY: run test build sysdeps bench clean
+
+$(BIN)/python:
+	$(PY) -m venv $(VENV)
+	$(BIN)/python -m pip install -q --upgrade pip
+
+$(STAMP): pyproject.toml | $(BIN)/python
+	$(BIN)/python -m pip install -q -e .
+	touch $@
+
+$(TSTAMP): pyproject.toml | $(BIN)/python
+	$(BIN)/python -m pip install -q -e '.[test]'
+	touch $@ $(STAMP)
+
+# Debian runtime libraries the test hosts need (ecospy links libtbb12).
+sysdeps:
+	@bash .ci/sysdeps.sh
+
+build: $(STAMP)
+	$(BIN)/cosimshaft build --out $(FMUDIR)
+
+run: build
+	$(BIN)/cosimshaft run --fmus $(FMUDIR) --out $(OUT)
+
+test: sysdeps $(TSTAMP)
+	$(BIN)/cosimshaft build --out $(FMUDIR)
+	$(BIN)/python -m pytest -q
+
+bench: build
+	$(BIN)/python bench/bench_master.py
+
+clean:
+	rm -rf build $(OUT)

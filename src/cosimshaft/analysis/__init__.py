@@ -1,0 +1,1 @@
+"""Post-processing: spectra, non-uniformity, lag rate, plots."""

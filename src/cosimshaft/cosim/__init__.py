@@ -1,0 +1,1 @@
+"""System description, master algorithms, SSP export/import, results."""

@@ -1,0 +1,2 @@
+"""Building FMUs: pythonfmu packaging, CasADi code generation, the generic FMI 2.0
+C wrapper, modelDescription writing."""

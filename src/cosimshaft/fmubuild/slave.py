@@ -1,0 +1,230 @@
+"""One shared pythonfmu base for every Python FMU of cosimshaft.
+
+Why a base class: pythonfmu 0.7.0 writes neither units, display units, min/max, nor
+checks parameters. ``CosimSlave`` adds, once for all FMUs:
+
+* ``parameter`` / ``input`` / ``output`` declarations carrying unit, display unit,
+  description, min and max (written into modelDescription.xml, with the matching
+  ``UnitDefinitions``); outputs are ``initial="exact"``, parameters have an explicit
+  variability (both needed by ``fmpy validate``);
+* parameter checking when initialisation ends (``check_parameters``): a failure raises
+  :class:`ParameterError`, which pythonfmu reports through the FMI logger; the status
+  shim shipped with each Python FMU turns the resulting fmi2Fatal into fmi2Error;
+* a guarded ``do_step``: an exception or a non-finite output is logged with the
+  variable name and the time, and the step returns fmi2Discard/fmi2Error instead of
+  crashing the host or handing NaN to the master;
+* FMU state get/set including internal state (``state_attrs``).
+"""
+from __future__ import annotations
+
+import math
+from typing import Any, Iterable
+from xml.etree.ElementTree import Element, SubElement
+
+import numpy as np
+from pythonfmu import Fmi2Causality, Fmi2Slave, Fmi2Variability, Integer, Real, String, Boolean
+from pythonfmu.default_experiment import DefaultExperiment
+from pythonfmu.enums import Fmi2Initial, Fmi2Status
+
+from .units import UNITS
+
+
+class ParameterError(ValueError):
+    """An FMU parameter or input has a value outside its physical range."""
+
+
+_KINDS = {float: Real, int: Integer, str: String, bool: Boolean}
+
+
+class CosimSlave(Fmi2Slave):
+    """Base class of every cosimshaft pythonfmu slave (see module docstring).
+
+    Subclasses declare variables in ``__init__`` and implement ``check_parameters``,
+    ``setup`` (called once, after the parameters are final) and ``step(t, dt)``.
+    """
+
+    author = "cosimshaft"
+    license = "MIT"
+    version = "0.1.0"
+    #: names of attributes (floats or numpy arrays) that hold internal state
+    state_attrs: tuple[str, ...] = ()
+
+    def __init__(self, **kwargs):
+        super().__init__(**kwargs)
+        self._meta: dict[str, dict[str, Any]] = {}
+        self._fixed: set[int] = set()
+        self._initialized = False
+        self._outputs: list[str] = []
+
+    # ---- declarations -------------------------------------------------------------
+    def _declare(self, name, value, causality, variability, description, unit,
+                 display_unit, min, max, initial=None):
+        if unit is not None and unit not in UNITS:
+            raise KeyError(f"{type(self).__name__}.{name}: unknown unit {unit!r}")
+        if display_unit is not None and display_unit not in UNITS[unit][1]:
+            raise KeyError(f"{type(self).__name__}.{name}: {display_unit!r} is no display unit of {unit!r}")
+        setattr(self, name, value)
+        kind = _KINDS[type(value)]
+        var = kind(name, causality=causality, variability=variability,
+                   description=description, initial=initial)
+        self.register_variable(var, nested=False)
+        self._meta[name] = {"unit": unit, "displayUnit": display_unit, "min": min, "max": max}
+        if variability in (Fmi2Variability.fixed, Fmi2Variability.constant):
+            self._fixed.add(var.value_reference)
+        return var
+
+    def parameter(self, name: str, value, description: str, unit: str | None = None,
+                  display_unit: str | None = None, min=None, max=None, tunable=False):
+        """A parameter; ``fixed`` unless ``tunable`` (then changeable between steps)."""
+        variability = Fmi2Variability.tunable if tunable else Fmi2Variability.fixed
+        return self._declare(name, value, Fmi2Causality.parameter, variability,
+                             description, unit, display_unit, min, max)
+
+    def input(self, name: str, value: float, description: str, unit: str | None = None,
+              display_unit: str | None = None, min=None, max=None):
+        return self._declare(name, float(value), Fmi2Causality.input, Fmi2Variability.continuous,
+                             description, unit, display_unit, min, max)
+
+    def output(self, name: str, value: float, description: str, unit: str | None = None,
+               display_unit: str | None = None, min=None, max=None):
+        self._outputs.append(name)
+        return self._declare(name, float(value), Fmi2Causality.output, Fmi2Variability.continuous,
+                             description, unit, display_unit, min, max, initial=Fmi2Initial.exact)
+
+    # ---- modelDescription ---------------------------------------------------------
+    def to_xml(self, model_options: dict[str, str] = dict()) -> Element:
+        model_options = dict(model_options)
+        model_options.setdefault("canHandleVariableCommunicationStepSize", True)
+        model_options.setdefault("canGetAndSetFMUstate", True)
+        model_options.setdefault("canSerializeFMUstate", True)
+        root = super().to_xml(model_options)
+        used = sorted({m["unit"] for m in self._meta.values() if m["unit"]})
+        if used:
+            ud = Element("UnitDefinitions")
+            for uname in used:
+                base, disp = UNITS[uname]
+                u = SubElement(ud, "Unit", name=uname)
+                SubElement(u, "BaseUnit", {k: str(v) for k, v in base.items()})
+                for dname, factor in disp.items():
+                    SubElement(u, "DisplayUnit", name=dname, factor=f"{factor:.16g}")
+            # FMI 2.0 order: CoSimulation, UnitDefinitions, TypeDefinitions, LogCategories, ...
+            idx = [i for i, c in enumerate(list(root)) if c.tag == "CoSimulation"][0]
+            root.insert(idx + 1, ud)
+        for sv in root.iter("ScalarVariable"):
+            meta = self._meta.get(sv.get("name"))
+            typ = sv.find("Real")
+            if meta is None or typ is None:
+                continue
+            for key in ("unit", "displayUnit", "min", "max"):
+                val = meta[key]
+                if val is not None:
+                    typ.set(key, f"{val:.16g}" if isinstance(val, (int, float)) else str(val))
+        return root
+
+    # ---- FMI life cycle -----------------------------------------------------------
+    def check_parameters(self) -> None:
+        """Raise :class:`ParameterError` naming the parameter when a value is invalid."""
+
+    def setup(self) -> None:
+        """Prepare internal state once the parameters are final."""
+
+    def step(self, t: float, dt: float) -> None:
+        raise NotImplementedError
+
+    def require(self, ok: bool, name: str, message: str) -> None:
+        """Raise a ParameterError naming ``name`` unless ``ok``."""
+        if not ok:
+            raise ParameterError(f"{type(self).__name__}: parameter {name} = "
+                                 f"{getattr(self, name, '?')!r}: {message}")
+
+    def _check_finite_params(self):
+        for var in self.vars.values():
+            if var.causality in (Fmi2Causality.parameter, Fmi2Causality.input) and isinstance(var, Real):
+                v = getattr(self, var.name)
+                if not math.isfinite(v):
+                    raise ParameterError(f"{type(self).__name__}: {var.name} = {v!r} is not finite")
+                meta = self._meta[var.name]
+                if meta["min"] is not None and v < meta["min"]:
+                    raise ParameterError(f"{type(self).__name__}: {var.name} = {v!r} is below its minimum {meta['min']}")
+                if meta["max"] is not None and v > meta["max"]:
+                    raise ParameterError(f"{type(self).__name__}: {var.name} = {v!r} is above its maximum {meta['max']}")
+
+    def exit_initialization_mode(self):
+        try:
+            self._check_finite_params()
+            self.check_parameters()
+            self.setup()
+        except ParameterError as exc:
+            self.log(str(exc), Fmi2Status.error)
+            raise
+        self._initialized = True
+        self._refresh_outputs_checked(0.0)
+
+    def _refresh_outputs_checked(self, t):
+        for name in self._outputs:
+            v = getattr(self, name)
+            if not math.isfinite(v):
+                raise FloatingPointError(
+                    f"{type(self).__name__}: output {name} = {v!r} at t = {t:.6g} s is not finite")
+
+    def do_step(self, current_time: float, step_size: float) -> bool:
+        if not self._initialized:
+            self.log(f"{type(self).__name__}: fmi2DoStep called before initialisation", Fmi2Status.error)
+            return False
+        try:
+            for var in self.vars.values():
+                if var.causality == Fmi2Causality.input and isinstance(var, Real):
+                    v = getattr(self, var.name)
+                    if not math.isfinite(v):
+                        raise FloatingPointError(
+                            f"{type(self).__name__}: input {var.name} = {v!r} at t = {current_time:.6g} s is not finite")
+            self.step(current_time, step_size)
+            self._refresh_outputs_checked(current_time + step_size)
+        except Exception as exc:  # report, never crash the host
+            self.log(f"{type(self).__name__}: step at t = {current_time:.6g} s failed: {exc}", Fmi2Status.error)
+            return False
+        return True
+
+    # Reject changes of fixed parameters once initialised (FMI 2.0 §2.2.7).
+    def _guard_set(self, vrs: Iterable[int]):
+        if self._initialized:
+            bad = [self.vars[vr].name for vr in vrs if vr in self._fixed]
+            if bad:
+                msg = (f"{type(self).__name__}: cannot set fixed parameter(s) {', '.join(bad)} "
+                       "after initialisation")
+                self.log(msg, Fmi2Status.error)
+                raise ParameterError(msg)
+
+    def set_real(self, vrs, values):
+        self._guard_set(vrs)
+        super().set_real(vrs, values)
+
+    def set_integer(self, vrs, values):
+        self._guard_set(vrs)
+        super().set_integer(vrs, values)
+
+    def set_string(self, vrs, values):
+        self._guard_set(vrs)
+        super().set_string(vrs, values)
+
+    def set_boolean(self, vrs, values):
+        self._guard_set(vrs)
+        super().set_boolean(vrs, values)
+
+    # ---- state ----------------------------------------------------------------------
+    def _get_fmu_state(self) -> dict[str, Any]:
+        state = super()._get_fmu_state()
+        for name in self.state_attrs + ("_initialized",):
+            v = getattr(self, name)
+            state[name] = v.tolist() if isinstance(v, np.ndarray) else v
+        return state
+
+    def _set_fmu_state(self, state: dict[str, Any]):
+        for name in self.state_attrs:
+            if name in state and isinstance(getattr(self, name, None), np.ndarray):
+                state[name] = np.asarray(state[name], dtype=float)
+        super()._set_fmu_state(state)
+
+
+def default_experiment(stop_time: float, step_size: float, start_time: float = 0.0) -> DefaultExperiment:
+    return DefaultExperiment(start_time=start_time, stop_time=stop_time, step_size=step_size)
