@@ -104,7 +104,7 @@ class CosimSlave(Fmi2Slave):
             for uname in used:
                 base, disp = UNITS[uname]
                 u = SubElement(ud, "Unit", name=uname)
-                SubElement(u, "BaseUnit", {k: str(v) for k, v in base.items()})
+                SubElement(u, "BaseUnit", {k: f"{v:.16g}" for k, v in base.items()})
                 for dname, factor in disp.items():
                     SubElement(u, "DisplayUnit", name=dname, factor=f"{factor:.16g}")
             # FMI 2.0 order: CoSimulation, UnitDefinitions, TypeDefinitions, LogCategories, ...

@@ -8,12 +8,14 @@ from __future__ import annotations
 import math
 
 # name -> (base-unit exponents, {display unit: factor})
-UNITS: dict[str, tuple[dict[str, int], dict[str, float]]] = {
+UNITS: dict[str, tuple[dict[str, float], dict[str, float]]] = {
     "s": ({"s": 1}, {"ms": 1e3}),
     "Hz": ({"s": -1}, {}),
     "rad": ({"rad": 1}, {"deg": 180.0 / math.pi}),
     "rad/s": ({"rad": 1, "s": -1}, {"rpm": 60.0 / (2.0 * math.pi)}),
     "rad/s2": ({"rad": 1, "s": -2}, {}),
+    # revolutions per minute as a unit of its own, for speed parameters given in rpm
+    "rpm": ({"rad": 1, "s": -1, "factor": 2.0 * math.pi / 60.0}, {}),
     "m": ({"m": 1}, {"mm": 1e3, "um": 1e6}),
     "m/s": ({"m": 1, "s": -1}, {}),
     "m/s2": ({"m": 1, "s": -2}, {}),
@@ -49,7 +51,7 @@ def unit_definitions_xml(used: set[str]):
             raise KeyError(f"unit {name!r} is not defined in cosimshaft.fmubuild.units")
         base, disp = UNITS[name]
         u = etree.SubElement(root, "Unit", name=name)
-        etree.SubElement(u, "BaseUnit", **{k: str(v) for k, v in base.items()})
+        etree.SubElement(u, "BaseUnit", **{k: f"{v:.16g}" for k, v in base.items()})
         for dname, factor in disp.items():
             etree.SubElement(u, "DisplayUnit", name=dname, factor=f"{factor:.16g}")
     return root

@@ -1,0 +1,57 @@
+"""Torsional-vibration metrics of a run: steady window, order spectrum, ζ (eq. 13)."""
+from __future__ import annotations
+
+import numpy as np
+
+
+def steady_window(time: np.ndarray, omega: np.ndarray, n_rev: int = 10,
+                  samples_per_rev: int = 256):
+    """Uniform resampling of the last ``n_rev`` whole revolutions.
+
+    The fundamental f0 is taken from the mean speed of the last half of the record.
+    Returns (t_uniform, f0 [Hz], index mask of the raw samples inside the window).
+    """
+    half = time >= time[0] + 0.5 * (time[-1] - time[0])
+    f0 = float(np.mean(omega[half])) / (2 * np.pi)
+    T0 = 1.0 / f0
+    n_avail = int(np.floor((time[-1] - time[0]) / T0 + 1e-9))
+    n = max(1, min(n_rev, n_avail - 1 if n_avail > 1 else 1))
+    t_end = time[-1]
+    t_start = t_end - n * T0
+    t_u = t_start + np.arange(n * samples_per_rev) * (T0 / samples_per_rev)
+    mask = time >= t_start - 1e-12
+    return t_u, f0, mask
+
+
+def order_spectrum(time: np.ndarray, y: np.ndarray, f0: float, n_rev: int,
+                   samples_per_rev: int = 256, t_u: np.ndarray | None = None):
+    """Single-sided amplitude spectrum in orders of f0 over whole revolutions.
+
+    Returns (orders, amplitudes) with amplitude in the unit of y (peak, not RMS);
+    order 0 is the mean. Whole periods in the window make every order fall on a bin.
+    """
+    if t_u is None:
+        T0 = 1.0 / f0
+        t_u = time[-1] - n_rev * T0 + np.arange(n_rev * samples_per_rev) * (T0 / samples_per_rev)
+    yu = np.interp(t_u, time, y)
+    N = len(yu)
+    Y = np.fft.rfft(yu) / N
+    amp = np.abs(Y)
+    amp[1:] *= 2.0
+    freqs = np.fft.rfftfreq(N, d=(t_u[1] - t_u[0]))
+    return freqs / f0, amp
+
+
+def harmonics(time, y, f0, n_rev, max_order=10, samples_per_rev=256, t_u=None) -> dict[int, float]:
+    """Amplitudes of integer orders 1..max_order."""
+    orders, amp = order_spectrum(time, y, f0, n_rev, samples_per_rev, t_u)
+    out = {}
+    for k in range(1, max_order + 1):
+        i = int(np.argmin(np.abs(orders - k)))
+        out[k] = float(amp[i])
+    return out
+
+
+def nonuniformity(omega: np.ndarray) -> float:
+    """Operating non-uniformity ζ = (ω_max − ω_min) / ω_mean (paper eq. 13)."""
+    return float((np.max(omega) - np.min(omega)) / np.mean(omega))

@@ -1,0 +1,128 @@
+"""Command line: ``cosimshaft build | run | export-ssp``."""
+from __future__ import annotations
+
+import argparse
+import importlib.util
+import json
+import sys
+from pathlib import Path
+
+import cosimshaft
+
+DATA = Path(cosimshaft.__file__).resolve().parent / "data"
+DEFAULT_SCENARIO = DATA / "default.toml"
+FMU_SOURCES = Path(cosimshaft.__file__).resolve().parents[2] / "fmus"
+DEFAULT_FMU_DIR = Path("build") / "fmus"
+
+
+def _load_module(path: Path, name: str):
+    spec = importlib.util.spec_from_file_location(name, path)
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+def build_all(out: Path, sources: Path = FMU_SOURCES, quiet: bool = False) -> list[Path]:
+    """Build every FMU: the pythonfmu scripts ``fmus/*/*_fmu.py`` and the native bearing."""
+    from cosimshaft.fmubuild.pyfmu import build_python_fmu
+
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    built = []
+    for script in sorted(Path(sources).glob("*/*_fmu.py")):
+        built.append(build_python_fmu(script, out))
+        if not quiet:
+            print(f"built {built[-1]}")
+    native = Path(sources) / "oilfilm_bearing" / "model.py"
+    if native.exists():
+        mod = _load_module(native, "cosimshaft_oilfilm_bearing_model")
+        built.append(Path(mod.build_bearing_fmu(out)))
+        if not quiet:
+            print(f"built {built[-1]}")
+    return built
+
+
+def load_system(scenario: str | None):
+    from cosimshaft.cosim.system import System
+
+    path = Path(scenario) if scenario else DEFAULT_SCENARIO
+    if path.suffix == ".ssp":
+        from cosimshaft.cosim.ssp import read_ssp
+        return read_ssp(path)
+    if not path.exists() and (DATA / f"{path.name}.toml").exists():
+        path = DATA / f"{path.name}.toml"   # embedded scenario by name
+    return System.from_toml(path)
+
+
+def cmd_build(a):
+    build_all(Path(a.out))
+    return 0
+
+
+def cmd_run(a):
+    from cosimshaft.analysis.plots import run_plots
+    from cosimshaft.analysis.summary import human, summarize
+    from cosimshaft.cosim.master import Master
+
+    system = load_system(a.scenario)
+    if a.stop_time is not None:
+        system.experiment.stop_time = a.stop_time
+    out = Path(a.out)
+    out.mkdir(parents=True, exist_ok=True)
+    fmu_dir = Path(a.fmus)
+    if getattr(system, "fmu_dir", None):
+        fmu_dir = system.fmu_dir
+    result = Master(system, fmu_dir).run(out / "results.csv")
+    summary = summarize(result, system.name)
+    (out / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
+    if not a.no_plots:
+        run_plots(result, summary, out)
+    print(human(summary))
+    print(f"results in {out}/: results.csv, summary.json" + ("" if a.no_plots else ", *.png"))
+    return 0
+
+
+def cmd_export_ssp(a):
+    from cosimshaft.cosim.ssp import write_ssp
+
+    system = load_system(a.scenario)
+    path = write_ssp(system, Path(a.output), Path(a.fmus))
+    print(f"wrote {path}")
+    return 0
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(prog="cosimshaft", description=cosimshaft.__doc__)
+    sub = ap.add_subparsers(dest="cmd", required=True)
+    b = sub.add_parser("build", help="build every FMU")
+    b.add_argument("--out", default=str(DEFAULT_FMU_DIR), help="output folder (default build/fmus)")
+    b.set_defaults(fn=cmd_build)
+    r = sub.add_parser("run", help="run a scenario (TOML or SSP; default: the embedded default)")
+    r.add_argument("scenario", nargs="?", help="scenario .toml/.ssp or embedded name (default, rigid)")
+    r.add_argument("--out", default="out", help="results folder (default out)")
+    r.add_argument("--fmus", default=str(DEFAULT_FMU_DIR), help="folder of built FMUs")
+    r.add_argument("--stop-time", type=float, default=None, help="override the stop time [s]")
+    r.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
+    r.set_defaults(fn=cmd_run)
+    e = sub.add_parser("export-ssp", help="write the system as SSP 1.0 (.ssp with the FMUs)")
+    e.add_argument("scenario", nargs="?", help="scenario (default: the embedded default)")
+    e.add_argument("output", help="the .ssp file to write")
+    e.add_argument("--fmus", default=str(DEFAULT_FMU_DIR), help="folder of built FMUs")
+    e.set_defaults(fn=cmd_export_ssp)
+    args = ap.parse_args(argv)
+    if args.cmd == "export-ssp" and args.scenario and args.scenario.endswith(".ssp") and args.output is None:
+        pass
+    from cosimshaft.cosim.master import MasterError
+    from cosimshaft.cosim.system import ScenarioError
+    try:
+        return args.fn(args)
+    except (ScenarioError, MasterError) as exc:
+        print(f"cosimshaft: error: {exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("cosimshaft: interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())

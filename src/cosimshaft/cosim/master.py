@@ -1,0 +1,342 @@
+"""Fixed-step master algorithm over fmpy's FMI 2.0 co-simulation API.
+
+Jacobi: every FMU steps from the outputs of the previous communication point.
+Gauss–Seidel: FMUs step in an order derived from the connection graph (sources first,
+cycles broken at the component with most outputs consumed), each one seeing the
+outputs already computed in this step.
+
+Value references are resolved once; each FMU gets one fmi2SetReal and one
+fmi2GetReal per step through preallocated ctypes arrays that are views of numpy
+buffers (no Python lists in the loop).
+"""
+from __future__ import annotations
+
+import ctypes
+import math
+import shutil
+import tempfile
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+from fmpy import extract, read_model_description
+from fmpy.fmi1 import FMICallException
+from fmpy import calloc, free
+from fmpy.fmi2 import (FMU2Slave, fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE,
+                       fmi2CallbackFunctions, fmi2CallbackLoggerTYPE)
+
+from .results import Result
+from .system import ScenarioError, System
+
+
+class MasterError(RuntimeError):
+    """The run stopped; the message names component, variable and time."""
+
+    def __init__(self, message: str, result: Result | None = None):
+        super().__init__(message)
+        self.result = result
+
+
+@dataclass
+class _Instance:
+    name: str
+    path: Path
+    md: object
+    fmu: FMU2Slave
+    log: list = field(default_factory=list)
+    in_vr: np.ndarray = None
+    in_src: np.ndarray = None        # indices into the global output vector
+    in_extrap: np.ndarray = None     # bool per input: linear extrapolation
+    out_slice: slice = None
+    in_buf: np.ndarray = None
+    in_c: object = None
+    in_vr_c: object = None
+    out_vr_c: object = None
+    out_c: object = None
+    n_in: int = 0
+    n_out: int = 0
+    seconds: float = 0.0
+    variables: dict = field(default_factory=dict)
+
+
+def resolve_fmu(ref: str, fmu_dir: Path | None) -> Path:
+    """An FMU path from a model name in ``fmu_dir`` or a path."""
+    p = Path(ref)
+    if p.suffix == ".fmu" and p.exists():
+        return p
+    if fmu_dir is not None:
+        cand = Path(fmu_dir) / (ref if ref.endswith(".fmu") else ref + ".fmu")
+        if cand.exists():
+            return cand
+    raise ScenarioError(f"FMU {ref!r} not found (looked in {fmu_dir}); run 'cosimshaft build' first")
+
+
+class Master:
+    """Runs a :class:`System` with fixed communication steps."""
+
+    def __init__(self, system: System, fmu_dir: str | Path | None = None, progress: bool | None = None):
+        system.validate()
+        self.system = system
+        self.fmu_dir = Path(fmu_dir) if fmu_dir else None
+        self.progress = progress
+        self.instances: dict[str, _Instance] = {}
+        self._tmp = []
+
+    # ---- set-up -----------------------------------------------------------------------
+    def _logger_for(self, inst_log: list):
+        def logger(env, instance_name, status, category, message):
+            text = message.decode("utf-8", "replace") if isinstance(message, bytes) else str(message)
+            inst_log.append((status, text))
+        return logger
+
+    def _instantiate(self):
+        extracted: dict[Path, tuple[str, object]] = {}
+        for comp in self.system.components.values():
+            path = resolve_fmu(comp.fmu, self.fmu_dir).resolve()
+            if path not in extracted:
+                tmp = tempfile.mkdtemp(prefix="cosimshaft_")
+                self._tmp.append(tmp)
+                extracted[path] = (extract(str(path), unzipdir=tmp), read_model_description(str(path)))
+            unzip, md = extracted[path]
+            log: list = []
+            fmu = FMU2Slave(guid=md.guid, unzipDirectory=unzip,
+                            modelIdentifier=md.coSimulation.modelIdentifier, instanceName=comp.name)
+            inst = _Instance(comp.name, path, md, fmu, log)
+            inst.variables = {v.name: v for v in md.modelVariables}
+            # own callbacks per instance, keeping its log messages (fmpy's default is global)
+            cbs = fmi2CallbackFunctions()
+            cbs.logger = fmi2CallbackLoggerTYPE(self._logger_for(log))
+            cbs.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
+            cbs.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
+            inst._cb = cbs
+            self.instances[comp.name] = inst
+            try:
+                fmu.instantiate(callbacks=cbs, loggingOn=True)
+            except Exception:
+                raise MasterError(f"{comp.name}: fmi2Instantiate of {path.name} failed: "
+                                  f"{self._fmu_message(inst)}") from None
+
+    def _fmu_message(self, inst: _Instance) -> str:
+        msgs = [m for s, m in inst.log if s >= 2] or [m for _, m in inst.log]
+        return msgs[-1].strip() if msgs else "no log message"
+
+    def _set_parameters(self, inst: _Instance, params: dict, where: str):
+        for name, value in params.items():
+            var = inst.variables.get(name)
+            if var is None or var.causality not in ("parameter", "input"):
+                allowed = sorted(v.name for v in inst.variables.values() if v.causality == "parameter")
+                raise ScenarioError(f"{where or inst.name}: {inst.name} has no parameter {name!r}; "
+                                    f"parameters: {', '.join(allowed)}")
+            vr = [var.valueReference]
+            try:
+                if var.type == "Real":
+                    inst.fmu.setReal(vr, [float(value)])
+                elif var.type in ("Integer", "Enumeration"):
+                    inst.fmu.setInteger(vr, [int(value)])
+                elif var.type == "Boolean":
+                    inst.fmu.setBoolean(vr, [bool(value)])
+                else:
+                    inst.fmu.setString(vr, [str(value)])
+            except (TypeError, ValueError):
+                raise ScenarioError(f"{where or inst.name}: {inst.name}.{name} = {value!r}; "
+                                    f"expected a {var.type}") from None
+            except FMICallException:
+                raise MasterError(f"{inst.name}: setting {name} = {value!r} failed: {self._fmu_message(inst)}") from None
+
+    def _wire(self):
+        # global output vector: every output Real of every component
+        self.out_names: list[str] = []
+        self.out_units: list[str] = []
+        offset = 0
+        for inst in self.instances.values():
+            outs = [v for v in inst.md.modelVariables if v.causality == "output" and v.type == "Real"]
+            inst.n_out = len(outs)
+            inst.out_slice = slice(offset, offset + len(outs))
+            offset += len(outs)
+            inst.out_vr_c = (ctypes.c_uint * len(outs))(*[v.valueReference for v in outs])
+            for v in outs:
+                self.out_names.append(f"{inst.name}.{v.name}")
+                self.out_units.append(v.unit or (v.declaredType.unit if v.declaredType else "") or "")
+        self.Y = np.zeros(offset)
+        self.Y_prev = np.zeros(offset)
+        index = {n: i for i, n in enumerate(self.out_names)}
+        for inst in self.instances.values():
+            inst.out_c = np.ctypeslib.as_ctypes(self.Y[inst.out_slice]) if inst.n_out else None
+            conns = [c for c in self.system.connections if c.dst.split(".", 1)[0] == inst.name]
+            vrs, srcs, ext = [], [], []
+            for c in conns:
+                sc, sv, dc, dv = c.split()
+                if c.src not in index:
+                    src_inst = self.instances[sc]
+                    outs = sorted(v.name for v in src_inst.md.modelVariables if v.causality == "output")
+                    raise ScenarioError(f"{c.where or 'connection'}: {c.src} is not a Real output of {sc}; "
+                                        f"outputs: {', '.join(outs)}")
+                var = inst.variables.get(dv)
+                if var is None or var.causality != "input" or var.type != "Real":
+                    ins = sorted(v.name for v in inst.md.modelVariables if v.causality == "input")
+                    raise ScenarioError(f"{c.where or 'connection'}: {c.dst} is not a Real input of {dc}; "
+                                        f"inputs: {', '.join(ins)}")
+                vrs.append(var.valueReference)
+                srcs.append(index[c.src])
+                e = self.system.experiment.extrapolation if c.extrapolation is None else c.extrapolation
+                ext.append(e == 1)
+            inst.n_in = len(vrs)
+            inst.in_vr = np.array(vrs, dtype=np.uint32)
+            inst.in_src = np.array(srcs, dtype=np.intp)
+            inst.in_extrap = np.array(ext, dtype=bool)
+            inst.in_buf = np.zeros(len(vrs))
+            inst.in_c = np.ctypeslib.as_ctypes(inst.in_buf) if vrs else None
+            inst.in_vr_c = (ctypes.c_uint * len(vrs))(*vrs)
+        self.order = self._order()
+
+    def _order(self) -> list[str]:
+        """Gauss–Seidel order: topological over the connection graph, cycles broken at the
+        component whose outputs feed the most inputs."""
+        names = list(self.instances)
+        deps = {n: set() for n in names}
+        fan = {n: 0 for n in names}
+        for c in self.system.connections:
+            sc, _, dc, _ = c.split()
+            if sc != dc:
+                deps[dc].add(sc)
+                fan[sc] += 1
+        order, left = [], set(names)
+        while left:
+            ready = [n for n in names if n in left and not (deps[n] & left)]
+            if not ready:   # cycle: step the strongest source first
+                ready = [max((n for n in names if n in left), key=lambda n: (fan[n], -names.index(n)))]
+            for n in ready[:1]:
+                order.append(n)
+                left.discard(n)
+        return order
+
+    # ---- run ----------------------------------------------------------------------------
+    def _gather(self, inst: _Instance):
+        if inst.n_in:
+            y = self.Y[inst.in_src]
+            if inst.in_extrap.any() and self._have_prev:
+                # linear extrapolation, mid-step value of the extrapolant
+                yp = self.Y_prev[inst.in_src]
+                y = np.where(inst.in_extrap, 1.5 * y - 0.5 * yp, y)
+            inst.in_buf[:] = y
+
+    def _push_and_step(self, inst: _Instance, t: float, h: float):
+        t0 = time.perf_counter()
+        fmu = inst.fmu
+        if inst.n_in:
+            fmu.fmi2SetReal(fmu.component, inst.in_vr_c, inst.n_in, inst.in_c)
+        fmu.fmi2DoStep(fmu.component, t, h, 1)
+        if inst.n_out:
+            fmu.fmi2GetReal(fmu.component, inst.out_vr_c, inst.n_out, inst.out_c)
+        inst.seconds += time.perf_counter() - t0
+
+    def run(self, out_csv: str | Path | None = None) -> Result:
+        ex = self.system.experiment
+        h = ex.step_size
+        n_steps = int(round((ex.stop_time - ex.start_time) / h))
+        rec_every = 1 if ex.record_interval is None else max(1, int(round(ex.record_interval / h)))
+        wall0 = time.perf_counter()
+        result = None
+        try:
+            self._instantiate()
+            for inst in self.instances.values():
+                comp = self.system.components[inst.name]
+                inst.fmu.setupExperiment(startTime=ex.start_time, stopTime=ex.stop_time)
+                inst.fmu.enterInitializationMode()
+                self._set_parameters(inst, comp.parameters, comp.where)
+            self._wire()
+            for inst in self.instances.values():
+                try:
+                    inst.fmu.exitInitializationMode()
+                except FMICallException as exc:
+                    raise MasterError(f"{inst.name}: initialisation failed (status {exc.status}): "
+                                      f"{self._fmu_message(inst)}") from None
+                if inst.n_out:
+                    inst.fmu.fmi2GetReal(inst.fmu.component, inst.out_vr_c, inst.n_out, inst.out_c)
+            n_rec = n_steps // rec_every + 1
+            result = Result(self.system.name, self.out_names, self.out_units, n_rec)
+            result.record(ex.start_time, self.Y)
+            self._have_prev = False
+            order = self.order if ex.algorithm == "gauss-seidel" else list(self.instances)
+            insts = [self.instances[n] for n in order]
+            bar = self._progress(n_steps)
+            t = ex.start_time
+            gs = ex.algorithm == "gauss-seidel"
+            Y_start = np.empty_like(self.Y)
+            for k in range(n_steps):
+                Y_start[:] = self.Y
+                if not gs:
+                    for inst in insts:
+                        self._gather(inst)
+                for inst in insts:
+                    if gs:
+                        self._gather(inst)
+                    try:
+                        self._push_and_step(inst, t, h)
+                    except FMICallException:
+                        raise MasterError(f"{inst.name} failed at t = {t:.6g} s: {self._fmu_message(inst)}") from None
+                if not np.isfinite(self.Y).all():
+                    bad = self.out_names[int(np.flatnonzero(~np.isfinite(self.Y))[0])]
+                    raise MasterError(f"{bad} is not finite at t = {t + h:.6g} s")
+                t = ex.start_time + (k + 1) * h
+                self.Y_prev[:] = Y_start
+                self._have_prev = True
+                if (k + 1) % rec_every == 0:
+                    result.record(t, self.Y)
+                if bar is not None and k % 500 == 0:
+                    bar.update(min(500, n_steps - k))
+            if bar is not None:
+                bar.close()
+            result.macro_steps = n_steps
+            self._finish(result, wall0)
+        except (MasterError, KeyboardInterrupt) as exc:
+            if result is not None:
+                self._finish(result, wall0)
+                if out_csv:
+                    result.to_csv(out_csv)
+            if isinstance(exc, MasterError):
+                exc.result = result
+                if out_csv and result is not None:
+                    exc.args = (f"{exc.args[0]} (results up to the failure written to {out_csv})",)
+            raise
+        finally:
+            self._terminate()
+        if out_csv:
+            result.to_csv(out_csv)
+        return result
+
+    def _progress(self, n_steps: int):
+        if self.progress is False:
+            return None
+        try:
+            from tqdm import tqdm
+        except ImportError:
+            return None
+        # shown only when the run lasts longer than a few seconds
+        return tqdm(total=n_steps, unit="step", delay=3.0, desc=self.system.name, leave=False,
+                    disable=None if self.progress is None else not self.progress)
+
+    def _finish(self, result: Result, wall0: float):
+        result.wall_time_s = time.perf_counter() - wall0
+        result.fmu_seconds = {n: i.seconds for n, i in self.instances.items()}
+
+    def _terminate(self):
+        for inst in self.instances.values():
+            try:
+                inst.fmu.terminate()
+            except Exception:
+                pass
+            try:
+                inst.fmu.freeInstance()
+            except Exception:
+                pass
+        self.instances = {}
+        for d in self._tmp:
+            shutil.rmtree(d, ignore_errors=True)
+        self._tmp = []
+
+
+def simulate(system: System, fmu_dir=None, out_csv=None, progress=None) -> Result:
+    """Run ``system`` with the fixed-step master; see :class:`Master`."""
+    return Master(system, fmu_dir, progress).run(out_csv)

@@ -1,0 +1,110 @@
+"""Simulation results: a time series table with units, CSV I/O and quick plots."""
+from __future__ import annotations
+
+import csv
+from pathlib import Path
+
+import numpy as np
+
+
+class Result:
+    """Recorded outputs of a run. ``result["crank.T_motor_end"]`` is a numpy array.
+
+    Attributes: ``time`` [s], ``names``, ``units``, ``macro_steps``, ``wall_time_s``,
+    ``fmu_seconds`` (time spent inside each FMU's set/doStep/get calls).
+    """
+
+    def __init__(self, name: str, names: list[str], units: list[str], capacity: int = 0):
+        self.name = name
+        self.names = list(names)
+        self.units = list(units)
+        self._index = {n: i for i, n in enumerate(self.names)}
+        self._data = np.empty((max(capacity, 1), len(names)))
+        self._time = np.empty(max(capacity, 1))
+        self.n = 0
+        self.macro_steps = 0
+        self.wall_time_s = 0.0
+        self.fmu_seconds: dict[str, float] = {}
+
+    def record(self, t: float, values: np.ndarray) -> None:
+        if self.n == len(self._time):
+            self._data = np.concatenate([self._data, np.empty_like(self._data)])
+            self._time = np.concatenate([self._time, np.empty_like(self._time)])
+        self._time[self.n] = t
+        self._data[self.n] = values
+        self.n += 1
+
+    @property
+    def time(self) -> np.ndarray:
+        return self._time[:self.n]
+
+    @property
+    def data(self) -> np.ndarray:
+        return self._data[:self.n]
+
+    def __getitem__(self, name: str) -> np.ndarray:
+        try:
+            return self._data[:self.n, self._index[name]]
+        except KeyError:
+            raise KeyError(f"no recorded variable {name!r}; recorded: {', '.join(self.names)}") from None
+
+    def __contains__(self, name: str) -> bool:
+        return name in self._index
+
+    def unit(self, name: str) -> str:
+        return self.units[self._index[name]]
+
+    # ---- CSV -----------------------------------------------------------------------------
+    def to_csv(self, path: str | Path) -> Path:
+        """Write ``time [s],comp.var [unit],…``; rows flushed as written."""
+        path = Path(path)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        header = ["time [s]"] + [f"{n} [{u}]" if u else n for n, u in zip(self.names, self.units)]
+        with open(path, "w", newline="") as fh:
+            w = csv.writer(fh)
+            w.writerow(header)
+            block = np.column_stack([self.time, self.data])
+            for row in block:
+                w.writerow([f"{v:.12g}" for v in row])
+        return path
+
+    @classmethod
+    def from_csv(cls, path: str | Path) -> "Result":
+        path = Path(path)
+        with open(path, newline="") as fh:
+            rows = list(csv.reader(fh))
+        if not rows:
+            raise ValueError(f"{path}:1: empty results file")
+        names, units = [], []
+        for col in rows[0][1:]:
+            if col.endswith("]") and " [" in col:
+                n, u = col[:-1].rsplit(" [", 1)
+            else:
+                n, u = col, ""
+            names.append(n)
+            units.append(u)
+        r = cls(path.stem, names, units, len(rows) - 1)
+        for i, row in enumerate(rows[1:], start=2):
+            try:
+                vals = [float(v) for v in row]
+            except ValueError:
+                raise ValueError(f"{path}:{i}: non-numeric value") from None
+            if len(vals) != len(names) + 1:
+                raise ValueError(f"{path}:{i}: {len(vals)} columns, expected {len(names) + 1}")
+            r.record(vals[0], np.array(vals[1:]))
+        return r
+
+    def plot(self, *names: str, ax=None):
+        """Plot the named variables against time (matplotlib axes returned)."""
+        import matplotlib
+        matplotlib.use("Agg", force=False)
+        import matplotlib.pyplot as plt
+
+        if ax is None:
+            _, ax = plt.subplots(figsize=(8, 4))
+        for n in names:
+            ax.plot(self.time, self[n], label=f"{n} [{self.unit(n)}]")
+        ax.set_xlabel("time [s]")
+        ax.grid(True, alpha=0.3)
+        ax.legend()
+        return ax

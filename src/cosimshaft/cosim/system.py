@@ -1,0 +1,261 @@
+"""A co-simulation system: components (FMU instances), connections, parameters and
+the experiment, built from Python or read from a TOML scenario file.
+
+Scenario file format (all keys shown; units SI)::
+
+    [scenario]
+    name = "default"
+    description = "…"
+
+    [experiment]
+    start_time = 0.0        # s
+    stop_time = 1.0         # s
+    step_size = 1e-4        # s, communication step
+    algorithm = "jacobi"    # jacobi | gauss-seidel
+    extrapolation = 0       # 0 (hold) | 1 (linear, mid-step value)
+    record_interval = 1e-4  # s, multiple of step_size
+
+    [components.motor]
+    fmu = "MotorDrive"      # model name in the FMU folder, or a path to a .fmu
+    [components.motor.parameters]
+    mode = "prescribed"
+
+    [[connections]]
+    from = "motor.phi"
+    to = "crank.phi_motor"
+    extrapolation = 0       # optional per-connection override
+"""
+from __future__ import annotations
+
+import re
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+try:
+    import tomllib
+except ModuleNotFoundError:  # Python 3.10
+    import tomli as tomllib
+
+ALGORITHMS = ("jacobi", "gauss-seidel")
+EXTRAPOLATIONS = (0, 1)
+
+
+class ScenarioError(ValueError):
+    """A scenario file or System definition is invalid; the message names file, line and key."""
+
+
+@dataclass
+class Experiment:
+    start_time: float = 0.0
+    stop_time: float = 1.0
+    step_size: float = 1e-4
+    algorithm: str = "jacobi"
+    extrapolation: int = 0
+    record_interval: float | None = None
+
+    def validate(self, where: str = "experiment") -> None:
+        if self.algorithm not in ALGORITHMS:
+            raise ScenarioError(f"{where}: algorithm = {self.algorithm!r}; allowed: {', '.join(ALGORITHMS)}")
+        if self.extrapolation not in EXTRAPOLATIONS:
+            raise ScenarioError(f"{where}: extrapolation = {self.extrapolation!r}; allowed: 0, 1")
+        if not self.step_size > 0:
+            raise ScenarioError(f"{where}: step_size = {self.step_size!r}; must be > 0")
+        if not self.stop_time > self.start_time:
+            raise ScenarioError(f"{where}: stop_time = {self.stop_time!r}; must be > start_time = {self.start_time!r}")
+        if self.record_interval is not None and not self.record_interval > 0:
+            raise ScenarioError(f"{where}: record_interval = {self.record_interval!r}; must be > 0")
+
+
+@dataclass
+class Component:
+    name: str
+    fmu: str
+    parameters: dict[str, Any] = field(default_factory=dict)
+    where: str = ""           # "file:line" of its definition, for messages
+
+
+@dataclass
+class Connection:
+    src: str                  # "component.variable" (an output)
+    dst: str                  # "component.variable" (an input)
+    extrapolation: int | None = None
+    where: str = ""
+
+    def split(self) -> tuple[str, str, str, str]:
+        sc, sv = self.src.split(".", 1)
+        dc, dv = self.dst.split(".", 1)
+        return sc, sv, dc, dv
+
+
+@dataclass
+class System:
+    name: str = "system"
+    description: str = ""
+    components: dict[str, Component] = field(default_factory=dict)
+    connections: list[Connection] = field(default_factory=list)
+    experiment: Experiment = field(default_factory=Experiment)
+    source: str | None = None
+
+    # ---- Python API ---------------------------------------------------------------
+    def add(self, name: str, fmu: str, **parameters) -> Component:
+        if name in self.components:
+            raise ScenarioError(f"component {name!r} defined twice")
+        if not re.fullmatch(r"[A-Za-z_][A-Za-z0-9_]*", name):
+            raise ScenarioError(f"component name {name!r}: use letters, digits and _")
+        c = Component(name, fmu, dict(parameters))
+        self.components[name] = c
+        return c
+
+    def connect(self, src: str, dst: str, extrapolation: int | None = None) -> Connection:
+        c = Connection(src, dst, extrapolation)
+        self._check_connection(c)
+        self.connections.append(c)
+        return c
+
+    def set(self, name: str, value: Any) -> None:
+        """Set a parameter by its dotted name ``component.parameter``."""
+        comp, par = name.split(".", 1)
+        if comp not in self.components:
+            raise ScenarioError(f"unknown component {comp!r}; defined: {', '.join(self.components)}")
+        self.components[comp].parameters[par] = value
+
+    def _check_connection(self, c: Connection) -> None:
+        for end, ref in (("from", c.src), ("to", c.dst)):
+            if "." not in ref:
+                raise ScenarioError(f"{c.where or 'connection'}: {end} = {ref!r}; expected 'component.variable'")
+            comp = ref.split(".", 1)[0]
+            if comp not in self.components:
+                raise ScenarioError(f"{c.where or 'connection'}: {end} = {ref!r}: unknown component {comp!r}; "
+                                    f"defined: {', '.join(self.components)}")
+        if c.extrapolation is not None and c.extrapolation not in EXTRAPOLATIONS:
+            raise ScenarioError(f"{c.where or 'connection'}: extrapolation = {c.extrapolation!r}; allowed: 0, 1")
+        if any(o.dst == c.dst for o in self.connections):
+            raise ScenarioError(f"{c.where or 'connection'}: input {c.dst} is connected twice")
+
+    def validate(self) -> None:
+        self.experiment.validate()
+        for c in self.connections:
+            self._check_connection_ends(c)
+
+    def _check_connection_ends(self, c):
+        for ref in (c.src, c.dst):
+            if ref.split(".", 1)[0] not in self.components:
+                raise ScenarioError(f"{c.where or 'connection'}: unknown component in {ref!r}")
+
+    # ---- TOML -----------------------------------------------------------------------
+    @classmethod
+    def from_toml(cls, path: str | Path) -> "System":
+        path = Path(path)
+        try:
+            text = path.read_text()
+        except OSError as exc:
+            raise ScenarioError(f"{path}: cannot read scenario file: {exc.strerror}") from None
+        try:
+            data = tomllib.loads(text)
+        except tomllib.TOMLDecodeError as exc:
+            raise ScenarioError(f"{path}: {exc}") from None
+        return cls.from_dict(data, source=str(path), text=text)
+
+    @classmethod
+    def from_dict(cls, data: dict, source: str = "<dict>", text: str = "") -> "System":
+        loc = _Locator(source, text)
+        _only(data, {"scenario", "experiment", "components", "connections"}, "", loc)
+        sc = data.get("scenario", {})
+        _only(sc, {"name", "description"}, "scenario", loc)
+        sysm = cls(name=str(sc.get("name", Path(source).stem)), description=str(sc.get("description", "")),
+                   source=source)
+        ex = data.get("experiment", {})
+        allowed = set(Experiment.__dataclass_fields__)
+        _only(ex, allowed, "experiment", loc)
+        types = {"algorithm": str, "extrapolation": int}
+        for k, v in ex.items():
+            want = types.get(k, float)
+            if want is float and isinstance(v, int) and not isinstance(v, bool):
+                v = float(v)
+            if not isinstance(v, want) or isinstance(v, bool):
+                raise ScenarioError(f"{loc.at(k, 'experiment')}: {k} = {v!r}; expected a {want.__name__}")
+            ex = {**ex, k: v}
+        sysm.experiment = Experiment(**ex)
+        try:
+            sysm.experiment.validate("experiment")
+        except ScenarioError as exc:
+            key = str(exc).split(": ", 2)[1].split(" =")[0]
+            raise ScenarioError(f"{loc.at(key, 'experiment')}: {str(exc).split(': ', 1)[1]}") from None
+        comps = data.get("components", {})
+        if not isinstance(comps, dict) or not comps:
+            raise ScenarioError(f"{source}: [components] is missing or empty")
+        for name, cd in comps.items():
+            sec = f"components.{name}"
+            _only(cd, {"fmu", "parameters"}, sec, loc)
+            if "fmu" not in cd:
+                raise ScenarioError(f"{loc.at(None, sec)}: [{sec}] has no 'fmu' key")
+            c = sysm.add(name, str(cd["fmu"]), **cd.get("parameters", {}))
+            c.where = loc.at(None, sec)
+        for i, cd in enumerate(data.get("connections", [])):
+            _only(cd, {"from", "to", "extrapolation"}, "connections", loc, index=i)
+            if "from" not in cd or "to" not in cd:
+                raise ScenarioError(f"{loc.nth_array(i)}: a connection needs 'from' and 'to'")
+            conn = Connection(str(cd["from"]), str(cd["to"]), cd.get("extrapolation"), where=loc.nth_array(i))
+            sysm._check_connection(conn)
+            sysm.connections.append(conn)
+        return sysm
+
+    def to_dict(self) -> dict:
+        ex = {k: v for k, v in self.experiment.__dict__.items() if v is not None}
+        return {
+            "scenario": {"name": self.name, "description": self.description},
+            "experiment": ex,
+            "components": {n: {"fmu": c.fmu, "parameters": dict(c.parameters)} for n, c in self.components.items()},
+            "connections": [{"from": c.src, "to": c.dst, **({"extrapolation": c.extrapolation}
+                                                             if c.extrapolation is not None else {})}
+                            for c in self.connections],
+        }
+
+
+def _only(d: Any, allowed: set, section: str, loc: "_Locator", index: int | None = None):
+    where = loc.nth_array(index) if index is not None else None
+    if not isinstance(d, dict):
+        raise ScenarioError(f"{where or loc.at(None, section)}: [{section}] must be a table")
+    for k in d:
+        if k not in allowed:
+            at = where or loc.at(k, section)
+            raise ScenarioError(f"{at}: unknown key {k!r} in [{section or 'top level'}]; "
+                                f"allowed: {', '.join(sorted(allowed))}")
+
+
+class _Locator:
+    """Finds the line of a key in the TOML text (tomllib keeps no positions)."""
+
+    def __init__(self, source: str, text: str):
+        self.source, self.lines = source, text.splitlines()
+
+    def _section_start(self, section: str) -> int:
+        if not section:
+            return 0
+        pat = re.compile(r"^\s*\[\s*" + re.escape(section) + r"\s*\]")
+        for i, line in enumerate(self.lines):
+            if pat.match(line):
+                return i
+        return 0
+
+    def at(self, key: str | None, section: str) -> str:
+        start = self._section_start(section)
+        if key is None:
+            return f"{self.source}:{start + 1}" if self.lines else self.source
+        pat = re.compile(r"^\s*" + re.escape(key) + r"\s*=")
+        for i in range(start, len(self.lines)):
+            if i > start and self.lines[i].lstrip().startswith("[") and section:
+                break
+            if pat.match(self.lines[i]):
+                return f"{self.source}:{i + 1}"
+        return f"{self.source}:{start + 1}" if self.lines else self.source
+
+    def nth_array(self, index: int) -> str:
+        n = -1
+        for i, line in enumerate(self.lines):
+            if re.match(r"^\s*\[\[\s*connections\s*\]\]", line):
+                n += 1
+                if n == index:
+                    return f"{self.source}:{i + 1}"
+        return f"{self.source}: connection {index + 1}"
