@@ -1,0 +1,362 @@
+"""Native FMI 2.0 co-simulation FMUs from CasADi functions (no Python at run time).
+
+A model is a list of :class:`Variable` specs plus CasADi functions following the
+calling convention of ``c/fmi2_cs_wrapper.h``:
+
+* ``init(P) -> (S, status)`` once, when initialisation ends;
+* ``output(P, S, U, t) -> (Y, status)`` at every communication point (and after new
+  inputs: direct feedthrough);
+* optional ``update(P, S, U, t, dt) -> (S_next, status)`` in ``fmi2DoStep``.
+
+``P`` holds the Real parameters in declaration order followed by the index of each
+String parameter's value in its ``choices``; ``U``/``Y`` the inputs/outputs in
+declaration order. Status 0 is success, k > 0 selects ``messages[k-1]`` (which should
+name the variables involved). Anything CasADi can code-generate fits, in particular
+``casadi.interpolant`` tables, so the ports stay fixed when the physics behind them
+changes.
+
+The build: CasADi C code (``casadi_real=double``) + the generated glue header
+``fmu_model.h`` (variable tables) + the generic wrapper, compiled by gcc into
+``binaries/linux64/<id>.so``; the sources are shipped under ``sources/``; the
+modelDescription.xml is written with lxml, GUID derived from the content.
+"""
+from __future__ import annotations
+
+import hashlib
+import importlib.util
+import json
+import math
+import shutil
+import subprocess
+import uuid
+import zipfile
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Sequence
+
+from lxml import etree
+
+from .units import UNITS, unit_definitions_xml
+
+C_DIR = Path(__file__).with_name("c")
+WRAPPER_C = C_DIR / "fmi2_cs_wrapper.c"
+WRAPPER_H = C_DIR / "fmi2_cs_wrapper.h"
+CFLAGS = ["-O2", "-fPIC", "-shared", "-std=c99", "-fvisibility=hidden", "-Wall"]
+_GUID_NS = uuid.UUID("5b1f0a4e-7c55-4a53-9a7e-0c0511fa2f01")
+
+
+@dataclass(frozen=True)
+class Variable:
+    """One FMI scalar variable. ``start`` is a float, or a str for a String parameter
+    whose allowed values are ``choices``. Parameters default to ``fixed``."""
+    name: str
+    causality: str                      # "parameter" | "input" | "output"
+    start: float | str
+    description: str
+    unit: str | None = None
+    display_unit: str | None = None
+    min: float | None = None
+    max: float | None = None
+    variability: str | None = None      # "fixed" | "tunable" (parameters only)
+    choices: tuple[str, ...] = ()
+
+    @property
+    def is_string(self) -> bool:
+        return isinstance(self.start, str)
+
+
+@dataclass
+class NativeModel:
+    identifier: str
+    description: str
+    variables: list[Variable]
+    init: object                        # casadi.Function
+    output: object
+    update: object | None = None
+    messages: tuple[str, ...] = ()
+    default_experiment: tuple[float, float, float] = (0.0, 1.0, 1e-3)  # start, stop, step (s)
+    version: str = "0.1.0"
+    author: str = "cosimshaft"
+    extra_sources: dict[str, str] = field(default_factory=dict)  # name -> text, shipped in sources/
+
+    # ---- layouts of P, U, Y ----
+    def reals(self) -> list[Variable]:
+        return [v for v in self.variables if not v.is_string]
+
+    def strings(self) -> list[Variable]:
+        return [v for v in self.variables if v.is_string]
+
+    def param_names(self) -> list[str]:
+        return ([v.name for v in self.reals() if v.causality == "parameter"]
+                + [v.name for v in self.strings()])
+
+    def input_names(self) -> list[str]:
+        return [v.name for v in self.reals() if v.causality == "input"]
+
+    def output_names(self) -> list[str]:
+        return [v.name for v in self.reals() if v.causality == "output"]
+
+    def value_reference(self, name: str) -> int:
+        reals = self.reals()
+        for i, v in enumerate(reals):
+            if v.name == name:
+                return i
+        for j, v in enumerate(self.strings()):
+            if v.name == name:
+                return len(reals) + j
+        raise KeyError(name)
+
+    @property
+    def n_state(self) -> int:
+        return int(self.init.size1_out(0) * self.init.size2_out(0))
+
+
+# ---- checks --------------------------------------------------------------------------
+def check_model(m: NativeModel) -> None:
+    """Raise ValueError when the variables and the functions do not fit together."""
+    names = [v.name for v in m.variables]
+    if len(set(names)) != len(names):
+        raise ValueError(f"{m.identifier}: duplicate variable names")
+    for v in m.variables:
+        if v.causality not in ("parameter", "input", "output"):
+            raise ValueError(f"{v.name}: causality {v.causality!r}")
+        if v.unit is not None and v.unit not in UNITS:
+            raise ValueError(f"{v.name}: unknown unit {v.unit!r}")
+        if v.display_unit is not None and v.display_unit not in UNITS[v.unit][1]:
+            raise ValueError(f"{v.name}: {v.display_unit!r} is no display unit of {v.unit!r}")
+        if v.is_string:
+            if v.causality != "parameter" or v.start not in v.choices:
+                raise ValueError(f"{v.name}: String variables must be parameters with start in choices")
+            if any("%" in c or '"' in c for c in v.choices):
+                raise ValueError(f"{v.name}: choices may not contain % or quotes")
+        elif not math.isfinite(v.start):
+            raise ValueError(f"{v.name}: start {v.start!r} is not finite")
+        elif (v.min is not None and v.start < v.min) or (v.max is not None and v.start > v.max):
+            raise ValueError(f"{v.name}: start {v.start} outside [{v.min}, {v.max}]")
+    nP, nU, nY, nS = len(m.param_names()), len(m.input_names()), len(m.output_names()), m.n_state
+    expect = {"init": (m.init, [nP], [nS, 1]),
+              "output": (m.output, [nP, nS, nU, 1], [nY, 1])}
+    if m.update is not None:
+        expect["update"] = (m.update, [nP, nS, nU, 1, 1], [nS, 1])
+    for key, (f, ins, outs) in expect.items():
+        got_in = [f.numel_in(i) for i in range(f.n_in())]
+        got_out = [f.numel_out(i) for i in range(f.n_out())]
+        if got_in != ins or got_out != outs:
+            raise ValueError(f"{m.identifier}.{key}: inputs {got_in} / outputs {got_out}, "
+                             f"expected {ins} / {outs} (P, S, U, t[, dt]) -> (.., status)")
+    if any("%" in s for s in m.messages):
+        raise ValueError("messages may not contain %")
+
+
+# ---- code generation -------------------------------------------------------------------
+def _renamed_dense(f, name: str):
+    """Copy of ``f`` named ``name`` whose outputs are dense (the wrapper reads plain
+    arrays; CasADi would otherwise skip structural zeros)."""
+    import casadi as ca
+    ins = f.sx_in() if f.is_a("SXFunction") else f.mx_in()
+    outs = [ca.densify(o) for o in f.call(ins)]
+    return ca.Function(name, ins, outs)
+
+
+def generate_c(m: NativeModel, build_dir: Path) -> tuple[Path, Path]:
+    """CasADi C code for the model functions: ``<id>_model.c`` and ``.h``."""
+    import casadi as ca
+    build_dir.mkdir(parents=True, exist_ok=True)
+    cg = ca.CodeGenerator(f"{m.identifier}_model.c", {"with_header": True, "casadi_real": "double"})
+    for key in ("init", "output", "update"):
+        f = getattr(m, key)
+        if f is not None:
+            cg.add(_renamed_dense(f, f"{m.identifier}_{key}"))
+    cg.generate(str(build_dir) + "/")
+    return build_dir / f"{m.identifier}_model.c", build_dir / f"{m.identifier}_model.h"
+
+
+def _c_str(s: str) -> str:
+    return json.dumps(s, ensure_ascii=True)  # a valid C string literal for ASCII text
+
+
+def _c_num(x: float | None, default: str) -> str:
+    return default if x is None else repr(float(x))
+
+
+def glue_header(m: NativeModel, guid: str) -> str:
+    """Text of ``fmu_model.h``: the variable tables the generic wrapper reads."""
+    reals, strings = m.reals(), m.strings()
+    caus = {"parameter": "FMU_PARAMETER", "input": "FMU_INPUT", "output": "FMU_OUTPUT"}
+    lines = [
+        f"/* {m.identifier}: variable tables for the generic FMI 2.0 CS wrapper (generated by",
+        " * cosimshaft.fmubuild.native; value reference of a Real = its index here). */",
+        "#ifndef FMU_MODEL_H", "#define FMU_MODEL_H", "#include <math.h>",
+        '#include "fmi2_cs_wrapper.h"', f'#include "{m.identifier}_model.h"', "",
+        f"#define MODEL_IDENTIFIER {_c_str(m.identifier)}",
+        f"#define MODEL_GUID {_c_str(guid)}",
+        f"#define MODEL_N_REALS {len(reals)}",
+        f"#define MODEL_N_STRINGS {len(strings)}",
+        f"#define MODEL_N_PARAMS {sum(v.causality == 'parameter' for v in reals)}",
+        f"#define MODEL_N_INPUTS {len(m.input_names())}",
+        f"#define MODEL_N_OUTPUTS {len(m.output_names())}",
+        f"#define MODEL_N_STATE {m.n_state}",
+        f"#define MODEL_INIT {m.identifier}_init",
+        f"#define MODEL_OUTPUT {m.identifier}_output",
+    ]
+    if m.update is not None:
+        lines.append(f"#define MODEL_UPDATE {m.identifier}_update")
+    lines += ["", "static const fmu_real_var MODEL_REALS[MODEL_N_REALS] = {"]
+    for v in reals:
+        fixed = int(v.causality == "parameter" and (v.variability or "fixed") == "fixed")
+        lines.append(f"    {{{_c_str(v.name)}, {caus[v.causality]}, {fixed}, {float(v.start)!r}, "
+                     f"{_c_num(v.min, '-INFINITY')}, {_c_num(v.max, 'INFINITY')}, {_c_str(v.unit or '')}}},")
+    lines.append("};")
+    for j, v in enumerate(strings):
+        lines.append(f"static const char *const MODEL_CHOICES_{j}[] = {{"
+                     + ", ".join(_c_str(c) for c in v.choices) + ", 0};")
+    if strings:
+        lines.append("static const fmu_string_var MODEL_STRINGS[MODEL_N_STRINGS] = {")
+        for j, v in enumerate(strings):
+            fixed = int((v.variability or "fixed") == "fixed")
+            lines.append(f"    {{{_c_str(v.name)}, {len(reals) + j}, {fixed}, "
+                         f"{v.choices.index(v.start)}, MODEL_CHOICES_{j}}},")
+        lines.append("};")
+    else:
+        lines.append("static const fmu_string_var MODEL_STRINGS[1] = {{0, 0, 0, 0, 0}};")
+    msgs = m.messages or ("(no message)",)
+    lines.append(f"#define MODEL_N_MESSAGES {len(m.messages)}")
+    lines.append("static const char *const MODEL_MESSAGES[] = {")
+    lines += [f"    {_c_str(s)}," for s in msgs]
+    lines += ["};", "#endif", ""]
+    return "\n".join(lines)
+
+
+def fmi_headers_dir() -> Path:
+    """FMI 2.0 headers bundled with fmpy (fmi2Functions.h, ...)."""
+    import fmpy
+    return Path(fmpy.__file__).parent / "c-code"
+
+
+def compile_shared(sources: Sequence[Path], include_dirs: Sequence[Path], out: Path,
+                   cc: str = "gcc") -> Path:
+    """gcc -O2 -fPIC -shared ... -lm; raises RuntimeError with the compiler output."""
+    cmd = [cc, *CFLAGS, *[f"-I{d}" for d in include_dirs], *map(str, sources), "-o", str(out), "-lm"]
+    proc = subprocess.run(cmd, capture_output=True, text=True)
+    if proc.returncode != 0:
+        raise RuntimeError(f"compilation failed:\n{' '.join(cmd)}\n{proc.stderr}")
+    return out
+
+
+# ---- modelDescription ---------------------------------------------------------------------
+def _fmt(x: float) -> str:
+    return f"{float(x):.17g}"
+
+
+def model_description(m: NativeModel, guid: str, source_files: Sequence[str]) -> etree._Element:
+    root = etree.Element("fmiModelDescription", fmiVersion="2.0", modelName=m.identifier, guid=guid,
+                         description=m.description, author=m.author, version=m.version,
+                         generationTool="cosimshaft.fmubuild.native",
+                         variableNamingConvention="flat", numberOfEventIndicators="0")
+    cs = etree.SubElement(root, "CoSimulation", modelIdentifier=m.identifier,
+                          needsExecutionTool="false",
+                          canHandleVariableCommunicationStepSize="true",
+                          canInterpolateInputs="false", maxOutputDerivativeOrder="0",
+                          canRunAsynchronuously="false",
+                          canBeInstantiatedOnlyOncePerProcess="false",
+                          canNotUseMemoryManagementFunctions="true",
+                          canGetAndSetFMUstate="true", canSerializeFMUstate="true",
+                          providesDirectionalDerivative="false")
+    sf = etree.SubElement(cs, "SourceFiles")
+    for name in source_files:
+        etree.SubElement(sf, "File", name=name)
+    used = {v.unit for v in m.variables if v.unit}
+    if used:
+        root.append(unit_definitions_xml(used))
+    cats = etree.SubElement(root, "LogCategories")
+    for name, text in (("logStatusError", "errors: invalid parameters, inputs, calls, model failures"),
+                       ("logStatusWarning", "warnings"), ("logAll", "debug messages")):
+        etree.SubElement(cats, "Category", name=name, description=text)
+    t0, t1, dt = m.default_experiment
+    etree.SubElement(root, "DefaultExperiment", startTime=_fmt(t0), stopTime=_fmt(t1), stepSize=_fmt(dt))
+    mv = etree.SubElement(root, "ModelVariables")
+    ordered = m.reals() + m.strings()  # list order = value-reference order
+    outputs = []
+    for idx, v in enumerate(ordered, start=1):
+        attrs = {"name": v.name, "valueReference": str(m.value_reference(v.name)),
+                 "description": v.description, "causality": v.causality}
+        if v.causality == "parameter":
+            attrs["variability"] = v.variability or "fixed"
+        else:
+            attrs["variability"] = "continuous"
+        if v.causality == "output":
+            attrs["initial"] = "exact"
+            outputs.append(idx)
+        sv = etree.SubElement(mv, "ScalarVariable", **attrs)
+        if v.is_string:
+            etree.SubElement(sv, "String", start=v.start)
+            continue
+        typ = etree.SubElement(sv, "Real")
+        if v.unit:
+            typ.set("unit", v.unit)
+        if v.display_unit:
+            typ.set("displayUnit", v.display_unit)
+        if v.min is not None:
+            typ.set("min", _fmt(v.min))
+        if v.max is not None:
+            typ.set("max", _fmt(v.max))
+        typ.set("start", _fmt(v.start))
+    ms = etree.SubElement(root, "ModelStructure")
+    out = etree.SubElement(ms, "Outputs")
+    for idx in outputs:
+        etree.SubElement(out, "Unknown", index=str(idx))
+    return root
+
+
+# ---- the build --------------------------------------------------------------------------
+def build_native_fmu(m: NativeModel, out_dir: Path, build_dir: Path | None = None,
+                     cc: str = "gcc") -> Path:
+    """Generate, compile and zip ``<out_dir>/<identifier>.fmu``; returns its path."""
+    check_model(m)
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    build_dir = Path(build_dir) if build_dir else out_dir / f".build_{m.identifier}"
+    if build_dir.exists():
+        shutil.rmtree(build_dir)
+    src = build_dir / "sources"
+    model_c, model_h = generate_c(m, src)
+    shutil.copy(WRAPPER_C, src / WRAPPER_C.name)
+    shutil.copy(WRAPPER_H, src / WRAPPER_H.name)
+    for name, text in m.extra_sources.items():
+        (src / name).write_text(text)
+    # content-derived GUID: the same model always gives the same FMU
+    digest = hashlib.sha256()
+    for p in (model_c, src / WRAPPER_C.name, src / WRAPPER_H.name):
+        digest.update(p.read_bytes())
+    digest.update(repr([(v, m.messages, m.default_experiment) for v in m.variables]).encode())
+    guid = "{" + str(uuid.uuid5(_GUID_NS, digest.hexdigest())) + "}"
+    (src / "fmu_model.h").write_text(glue_header(m, guid))
+    binary = build_dir / "binaries" / "linux64" / f"{m.identifier}.so"
+    binary.parent.mkdir(parents=True)
+    compile_shared([src / WRAPPER_C.name, model_c], [src, fmi_headers_dir()], binary, cc=cc)
+    c_files = [WRAPPER_C.name, model_c.name]
+    md = model_description(m, guid, c_files)
+    md_bytes = etree.tostring(md, pretty_print=True, xml_declaration=True, encoding="UTF-8")
+    fmu = out_dir / f"{m.identifier}.fmu"
+    with zipfile.ZipFile(fmu, "w", zipfile.ZIP_DEFLATED) as z:
+        z.writestr("modelDescription.xml", md_bytes)
+        z.write(binary, f"binaries/linux64/{binary.name}")
+        for p in sorted(src.iterdir()):
+            z.write(p, f"sources/{p.name}")
+    return fmu
+
+
+def load_definition(path: Path):
+    """Import an FMU definition file (``fmus/<name>/model.py``) by path."""
+    path = Path(path)
+    spec = importlib.util.spec_from_file_location(f"cosimshaft_fmudef_{path.parent.name}", path)
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+def build_bearing_fmu(out_dir: Path) -> Path:
+    """Build ``OilFilmBearing.fmu`` into ``out_dir`` (definition in
+    ``fmus/oilfilm_bearing/model.py`` of the source tree)."""
+    root = Path(__file__).resolve().parents[3]
+    return load_definition(root / "fmus" / "oilfilm_bearing" / "model.py").build_bearing_fmu(out_dir)

@@ -1,0 +1,267 @@
+"""The native OilFilmBearing FMU driven through fmpy.
+
+References: the numpy short-bearing module (itself checked against quadrature in
+test_bearing_short.py), hand-computed linear responses ΔF = -K Δq - C v, and
+``fmpy validate`` for the FMI side.
+"""
+import ctypes
+import time
+
+import numpy as np
+import pytest
+from fmpy import extract, read_model_description, simulate_fmu
+from fmpy.fmi1 import FMICallException
+from fmpy.fmi2 import FMU2Slave, fmi2CallbackFunctions, fmi2CallbackLoggerTYPE
+from fmpy.validation import validate_fmu
+
+from cosimshaft.fmubuild.native import build_bearing_fmu
+from cosimshaft.physics import bearing_short as bs
+
+DEF = dict(L=0.0482, D=0.089, c=0.10e-3, mu=0.018, W_static=1776.0, omega_nominal=155.6)
+OUTS = ["Fx", "Fy", "Kxx", "Kxy", "Kyx", "Kyy", "Cxx", "Cxy", "Cyx", "Cyy", "eps", "attitude", "h_min"]
+
+
+def _geo(p):
+    return p["L"], p["D"], p["c"], p["mu"]
+
+
+@pytest.fixture(scope="module")
+def fmu(tmp_path_factory):
+    return build_bearing_fmu(tmp_path_factory.mktemp("fmu"))
+
+
+@pytest.fixture(scope="module")
+def unzipped(fmu, tmp_path_factory):
+    md = read_model_description(fmu)
+    return md, extract(fmu, unzipdir=tmp_path_factory.mktemp("unz"))
+
+
+class Slave:
+    """FMU2Slave with a logger that records (status, message)."""
+
+    def __init__(self, unzipped, name="bearing"):
+        md, d = unzipped
+        self.vr = {v.name: v.valueReference for v in md.modelVariables}
+        self.log = []
+        self._cb = fmi2CallbackFunctions()
+        self._cb.logger = fmi2CallbackLoggerTYPE(
+            lambda env, inst, st, cat, msg: self.log.append((st, msg.decode())))
+        self._cb.allocateMemory = ctypes.CFUNCTYPE(ctypes.c_void_p, ctypes.c_size_t, ctypes.c_size_t)(
+            lambda n, s: ctypes.cast(ctypes.create_string_buffer(n * s), ctypes.c_void_p).value)
+        self.s = FMU2Slave(guid=md.guid, unzipDirectory=d, modelIdentifier=md.coSimulation.modelIdentifier,
+                           instanceName=name)
+        self.s.instantiate(callbacks=self._cb)
+        self.s.setupExperiment(startTime=0.0)
+
+    def init(self, mode="linear", **params):
+        self.s.enterInitializationMode()
+        if params:
+            self.s.setReal([self.vr[k] for k in params], list(params.values()))
+        self.s.setString([self.vr["mode"]], [mode])
+        self.s.exitInitializationMode()
+        return self
+
+    def set(self, **vals):
+        self.s.setReal([self.vr[k] for k in vals], list(vals.values()))
+
+    def get(self, *names):
+        return dict(zip(names, self.s.getReal([self.vr[n] for n in names])))
+
+    def close(self):
+        self.s.terminate()
+        self.s.freeInstance()
+
+
+def test_fmpy_validate(fmu):
+    assert validate_fmu(str(fmu)) == []
+
+
+def test_model_description(unzipped):
+    md, _ = unzipped
+    v = {x.name: x for x in md.modelVariables}
+    assert md.coSimulation.canGetAndSetFMUstate and md.coSimulation.canSerializeFMUstate
+    assert md.coSimulation.canHandleVariableCommunicationStepSize
+    for name in OUTS:
+        assert v[name].causality == "output" and v[name].initial == "exact"
+    for name in list(DEF) + ["mode"]:
+        assert v[name].causality == "parameter" and v[name].variability == "fixed"
+    assert v["attitude"].unit == "rad" and v["attitude"].displayUnit == "deg"
+    assert v["h_min"].unit == "m" and v["h_min"].displayUnit == "um"
+    assert {u.name for u in md.unitDefinitions} >= {"m", "N", "N/m", "N.s/m", "rad", "Pa.s"}
+    assert md.defaultExperiment.stepSize is not None
+
+
+@pytest.mark.parametrize("params", [{}, {"W_static": 5000.0, "c": 0.13e-3, "omega_nominal": 150.0}])
+def test_equilibrium_and_coefficients(unzipped, params):
+    p = {**DEF, **params}
+    eq = bs.equilibrium(p["W_static"], *_geo(p), p["omega_nominal"])
+    K, C = bs.dynamic_coefficients(p["W_static"], *_geo(p), p["omega_nominal"])
+    s = Slave(unzipped).init(**params)
+    s.set(x=eq.x, y=eq.y, vx=0.0, vy=0.0)
+    s.s.doStep(0.0, 1e-3)
+    y = s.get(*OUTS)
+    assert y["Fx"] == pytest.approx(0.0, abs=1e-9 * p["W_static"])
+    assert y["Fy"] == pytest.approx(p["W_static"], rel=1e-12)
+    np.testing.assert_allclose([y[k] for k in OUTS[2:6]], K.ravel(), rtol=1e-10)
+    np.testing.assert_allclose([y[k] for k in OUTS[6:10]], C.ravel(), rtol=1e-10)
+    assert y["eps"] == pytest.approx(eq.eps, rel=1e-10)
+    assert y["attitude"] == pytest.approx(eq.attitude, rel=1e-10)
+    assert y["h_min"] == pytest.approx(p["c"] * (1 - eq.eps), rel=1e-9)
+    s.close()
+
+
+def test_linear_response(unzipped):
+    eq = bs.equilibrium(DEF["W_static"], *_geo(DEF), DEF["omega_nominal"])
+    K, C = bs.dynamic_coefficients(DEF["W_static"], *_geo(DEF), DEF["omega_nominal"])
+    s = Slave(unzipped).init()
+    dq, v = np.array([3e-6, -2e-6]), np.array([1e-3, 4e-3])
+    s.set(x=eq.x + dq[0], y=eq.y + dq[1], vx=v[0], vy=v[1])
+    s.s.doStep(0.0, 1e-3)
+    y = s.get("Fx", "Fy")
+    expect = np.array([0.0, DEF["W_static"]]) - K @ dq - C @ v   # hand-composed
+    np.testing.assert_allclose([y["Fx"], y["Fy"]], expect, rtol=1e-10)
+    # direct feedthrough: new inputs are visible before the next step
+    s.set(x=eq.x, y=eq.y, vx=0.0, vy=0.0)
+    assert s.get("Fy")["Fy"] == pytest.approx(DEF["W_static"], rel=1e-12)
+    # far outside the clearance the linear law stays finite; h_min reports the overlap
+    s.set(x=0.0, y=-3e-4)
+    y = s.get("Fy", "eps", "h_min")
+    assert np.isfinite(y["Fy"]) and y["eps"] == pytest.approx(3.0) and y["h_min"] < 0
+    s.close()
+
+
+def test_simulate_fmu_with_inputs(fmu):
+    eq = bs.equilibrium(5000.0, *_geo(DEF), DEF["omega_nominal"])
+    t = np.linspace(0, 0.01, 11)
+    dy = 1e-6 * t / 0.01
+    inp = np.array([(ti, eq.x, eq.y + d, 0.0, 1e-4, 155.6) for ti, d in zip(t, dy)],
+                   dtype=[("time", float), ("x", float), ("y", float), ("vx", float), ("vy", float),
+                          ("omega", float)])
+    res = simulate_fmu(fmu, start_time=0, stop_time=0.01, output_interval=1e-3, input=inp,
+                       start_values={"W_static": 5000.0}, output=["Fy", "Kyy", "Cyy", "eps"])
+    K, C = bs.dynamic_coefficients(5000.0, *_geo(DEF), DEF["omega_nominal"])
+    expect = 5000.0 - K[1, 1] * dy - C[1, 1] * 1e-4
+    # co-simulation: the output at t_k is computed from the inputs set at t_(k-1)
+    np.testing.assert_allclose(res["Fy"][1:], expect[:-1], rtol=1e-10)
+    np.testing.assert_allclose(res["Kyy"], K[1, 1], rtol=1e-10)
+    np.testing.assert_allclose(res["Cyy"], C[1, 1], rtol=1e-10)
+
+
+def test_nonlinear_mode(unzipped):
+    eq = bs.equilibrium(DEF["W_static"], *_geo(DEF), DEF["omega_nominal"])
+    s = Slave(unzipped).init(mode="nonlinear")
+    q = (eq.x + 5e-6, eq.y - 4e-6, 0.01, -0.02)
+    s.set(x=q[0], y=q[1], vx=q[2], vy=q[3], omega=140.0)
+    s.s.doStep(0.0, 1e-3)
+    y = s.get("Fx", "Fy")
+    np.testing.assert_allclose([y["Fx"], y["Fy"]], bs.film_force(*q, 140.0, *_geo(DEF)), rtol=1e-11)
+    # at the equilibrium the local K, C are the closed-form coefficients
+    s.set(x=eq.x, y=eq.y, vx=0.0, vy=0.0, omega=DEF["omega_nominal"])
+    s.s.doStep(1e-3, 1e-3)
+    K, C = bs.dynamic_coefficients(DEF["W_static"], *_geo(DEF), DEF["omega_nominal"])
+    y = s.get(*OUTS)
+    np.testing.assert_allclose([y[k] for k in OUTS[2:6]], K.ravel(), rtol=1e-7)
+    np.testing.assert_allclose([y[k] for k in OUTS[6:10]], C.ravel(), rtol=1e-7)
+    # journal at the wall: error naming the inputs, no NaN published
+    s.set(x=0.0, y=-0.995e-4)
+    with pytest.raises(FMICallException) as exc:
+        s.s.doStep(2e-3, 1e-3)
+    assert exc.value.status == 3
+    assert any(st == 3 and "inputs x, y" in m for st, m in s.log)
+    assert np.all(np.isfinite(list(s.get(*OUTS).values())))
+    s.s.freeInstance()
+
+
+@pytest.mark.parametrize("params, needle", [
+    ({"c": -1.0}, "parameter c = -1"),
+    ({"mu": float("nan")}, "parameter mu = nan is not finite"),
+    ({"L": 0.0}, "parameter L = 0"),
+    ({"omega_nominal": 0.0}, "parameter omega_nominal"),
+    ({"W_static": -5.0}, "parameter W_static"),
+    ({"c": 0.009, "D": 0.01}, "parameters c, D"),
+    ({"W_static": 1e7}, "static equilibrium eccentricity"),
+])
+def test_bad_parameter_is_error(unzipped, params, needle):
+    s = Slave(unzipped)
+    s.s.enterInitializationMode()
+    with pytest.raises(FMICallException) as exc:   # rejected when set (NaN) or at exit
+        s.set(**params)
+        s.s.exitInitializationMode()
+    assert exc.value.status == 3
+    assert any(st == 3 and needle in m for st, m in s.log), s.log
+    s.s.freeInstance()
+
+
+def test_bad_mode_lists_allowed_values(unzipped):
+    s = Slave(unzipped)
+    s.s.enterInitializationMode()
+    with pytest.raises(FMICallException) as exc:
+        s.s.setString([s.vr["mode"]], ["bogus"])
+    assert exc.value.status == 3
+    assert any(st == 3 and '"bogus"' in m and "linear, nonlinear" in m for st, m in s.log), s.log
+    s.s.exitInitializationMode()        # the rejected value was not stored
+    assert s.s.getString([s.vr["mode"]]) == [b"linear"]
+    s.close()
+
+
+def test_wrong_state_calls(unzipped):
+    s = Slave(unzipped)
+    with pytest.raises(FMICallException) as exc:
+        s.s.doStep(0.0, 1e-3)                       # before initialisation
+    assert exc.value.status == 3 and "fmi2DoStep is not allowed" in s.log[-1][1]
+    s.init()
+    with pytest.raises(FMICallException) as exc:
+        s.set(c=2e-4)                               # fixed parameter after initialisation
+    assert exc.value.status == 3 and "fixed parameter c" in s.log[-1][1]
+    with pytest.raises(FMICallException):
+        s.s.setString([s.vr["mode"]], ["nonlinear"])
+    with pytest.raises(FMICallException) as exc:
+        s.set(x=float("inf"))
+    assert "input x = inf is not finite" in s.log[-1][1]
+    with pytest.raises(FMICallException):
+        s.set(Fx=1.0)                               # outputs cannot be set
+    with pytest.raises(FMICallException):
+        s.s.doStep(0.5, 1e-3)                       # not at the FMU's time
+    s.s.doStep(0.0, 1e-3)                           # still usable after rejected calls
+    s.close()
+
+
+def test_fmu_state_round_trip(unzipped):
+    eq = bs.equilibrium(DEF["W_static"], *_geo(DEF), DEF["omega_nominal"])
+    s = Slave(unzipped).init(W_static=3000.0)
+    s.set(x=eq.x, y=eq.y)
+    s.s.doStep(0.0, 1e-3)
+    before = s.get(*OUTS)
+    state = s.s.getFMUstate()
+    blob = s.s.serializeFMUstate(state)
+    s.set(x=eq.x + 1e-5, vy=0.1)
+    s.s.doStep(1e-3, 2e-3)                          # variable step size
+    assert s.get("Fy")["Fy"] != before["Fy"]
+    s.s.setFMUstate(state)
+    assert s.get(*OUTS) == before
+    s.s.doStep(1e-3, 1e-3)                          # time restored too
+    s.set(x=0.0)
+    state2 = s.s.deSerializeFMUstate(blob)
+    s.s.setFMUstate(state2)
+    assert s.get(*OUTS) == before
+    s.s.freeFMUstate(state)
+    s.s.freeFMUstate(state2)
+    # a second instance restored from the bytes continues identically (W_static=3000 kept)
+    t = Slave(unzipped, "copy").init()
+    t.s.setFMUstate(t.s.deSerializeFMUstate(blob))
+    assert t.get(*OUTS) == before
+    s.close()
+    t.close()
+
+
+def test_dostep_time(unzipped, capsys):
+    s = Slave(unzipped).init()
+    n = 20000
+    t0 = time.perf_counter()
+    for i in range(n):
+        s.s.doStep(i * 1e-4, 1e-4)
+    dt = (time.perf_counter() - t0) / n
+    with capsys.disabled():
+        print(f"\nOilFilmBearing doStep through fmpy: {dt * 1e6:.2f} us")
+    assert dt < 1e-3
+    s.close()
