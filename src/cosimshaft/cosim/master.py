@@ -11,8 +11,8 @@ buffers (no Python lists in the loop).
 """
 from __future__ import annotations
 
+import atexit
 import ctypes
-import math
 import shutil
 import tempfile
 import time
@@ -60,6 +60,20 @@ class _Instance:
     variables: dict = field(default_factory=dict)
 
 
+_EXTRACTED: dict[tuple[Path, float], tuple[str, object]] = {}
+
+
+def _extracted(path: Path):
+    """Unzip an FMU once per process (per file version): its library is loaded once and
+    shared by every instance and every run, as FMI intends."""
+    key = (path, path.stat().st_mtime)
+    if key not in _EXTRACTED:
+        tmp = tempfile.mkdtemp(prefix="cosimshaft_")
+        atexit.register(shutil.rmtree, tmp, True)
+        _EXTRACTED[key] = (extract(str(path), unzipdir=tmp), read_model_description(str(path)))
+    return _EXTRACTED[key]
+
+
 def resolve_fmu(ref: str, fmu_dir: Path | None) -> Path:
     """An FMU path from a model name in ``fmu_dir`` or a path."""
     p = Path(ref)
@@ -81,7 +95,6 @@ class Master:
         self.fmu_dir = Path(fmu_dir) if fmu_dir else None
         self.progress = progress
         self.instances: dict[str, _Instance] = {}
-        self._tmp = []
 
     # ---- set-up -----------------------------------------------------------------------
     def _logger_for(self, inst_log: list):
@@ -91,14 +104,9 @@ class Master:
         return logger
 
     def _instantiate(self):
-        extracted: dict[Path, tuple[str, object]] = {}
         for comp in self.system.components.values():
             path = resolve_fmu(comp.fmu, self.fmu_dir).resolve()
-            if path not in extracted:
-                tmp = tempfile.mkdtemp(prefix="cosimshaft_")
-                self._tmp.append(tmp)
-                extracted[path] = (extract(str(path), unzipdir=tmp), read_model_description(str(path)))
-            unzip, md = extracted[path]
+            unzip, md = _extracted(path)
             log: list = []
             fmu = FMU2Slave(guid=md.guid, unzipDirectory=unzip,
                             modelIdentifier=md.coSimulation.modelIdentifier, instanceName=comp.name)
@@ -118,8 +126,11 @@ class Master:
                                   f"{self._fmu_message(inst)}") from None
 
     def _fmu_message(self, inst: _Instance) -> str:
-        msgs = [m for s, m in inst.log if s >= 2] or [m for _, m in inst.log]
-        return msgs[-1].strip() if msgs else "no log message"
+        """The root cause: the first warning-or-worse message the FMU logged
+        (pythonfmu adds a generic 'Fatal py exception' line after our own message)."""
+        msgs = [m for s, m in inst.log if s >= 2 and "Fatal py exception" not in m]
+        msgs = msgs or [m for s, m in inst.log if s >= 1] or [m for _, m in inst.log]
+        return " ".join(msgs[0].split()) if msgs else "no log message"
 
     def _set_parameters(self, inst: _Instance, params: dict, where: str):
         for name, value in params.items():
@@ -249,9 +260,12 @@ class Master:
             for inst in self.instances.values():
                 try:
                     inst.fmu.exitInitializationMode()
+                    status = max([s for s, _ in inst.log] or [0])
                 except FMICallException as exc:
-                    raise MasterError(f"{inst.name}: initialisation failed (status {exc.status}): "
-                                      f"{self._fmu_message(inst)}") from None
+                    status = exc.status
+                if status >= 3:    # an error logged counts even if the call said OK
+                    raise MasterError(f"{inst.name}: initialisation failed (status {status}): "
+                                      f"{self._fmu_message(inst)}")
                 if inst.n_out:
                     inst.fmu.fmi2GetReal(inst.fmu.component, inst.out_vr_c, inst.n_out, inst.out_c)
             n_rec = n_steps // rec_every + 1
@@ -328,13 +342,12 @@ class Master:
             except Exception:
                 pass
             try:
-                inst.fmu.freeInstance()
+                # free the instance but keep the library loaded: unloading and reloading
+                # pythonfmu's library in one process corrupts the heap at exit (measured)
+                inst.fmu.fmi2FreeInstance(inst.fmu.component)
             except Exception:
                 pass
         self.instances = {}
-        for d in self._tmp:
-            shutil.rmtree(d, ignore_errors=True)
-        self._tmp = []
 
 
 def simulate(system: System, fmu_dir=None, out_csv=None, progress=None) -> Result:

@@ -197,7 +197,13 @@ class System:
             if "from" not in cd or "to" not in cd:
                 raise ScenarioError(f"{loc.nth_array(i)}: a connection needs 'from' and 'to'")
             conn = Connection(str(cd["from"]), str(cd["to"]), cd.get("extrapolation"), where=loc.nth_array(i))
-            sysm._check_connection(conn)
+            try:
+                sysm._check_connection(conn)
+            except ScenarioError as exc:
+                # point at the offending key's own line
+                msg = str(exc).split(": ", 1)[1]
+                key = msg.split(" =")[0] if " =" in msg.split(":")[0] else None
+                raise ScenarioError(f"{loc.nth_array(i, key)}: {msg}") from None
             sysm.connections.append(conn)
         return sysm
 
@@ -219,7 +225,7 @@ def _only(d: Any, allowed: set, section: str, loc: "_Locator", index: int | None
         raise ScenarioError(f"{where or loc.at(None, section)}: [{section}] must be a table")
     for k in d:
         if k not in allowed:
-            at = where or loc.at(k, section)
+            at = loc.nth_array(index, k) if index is not None else loc.at(k, section)
             raise ScenarioError(f"{at}: unknown key {k!r} in [{section or 'top level'}]; "
                                 f"allowed: {', '.join(sorted(allowed))}")
 
@@ -251,11 +257,19 @@ class _Locator:
                 return f"{self.source}:{i + 1}"
         return f"{self.source}:{start + 1}" if self.lines else self.source
 
-    def nth_array(self, index: int) -> str:
+    def nth_array(self, index: int, key: str | None = None) -> str:
+        """Line of the index-th [[connections]] entry, or of ``key`` inside it."""
         n = -1
         for i, line in enumerate(self.lines):
             if re.match(r"^\s*\[\[\s*connections\s*\]\]", line):
                 n += 1
                 if n == index:
+                    if key:
+                        pat = re.compile(r"^\s*" + re.escape(key) + r"\s*=")
+                        for j in range(i + 1, len(self.lines)):
+                            if self.lines[j].lstrip().startswith("["):
+                                break
+                            if pat.match(self.lines[j]):
+                                return f"{self.source}:{j + 1}"
                     return f"{self.source}:{i + 1}"
         return f"{self.source}: connection {index + 1}"

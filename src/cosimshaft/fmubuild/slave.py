@@ -7,9 +7,11 @@ checks parameters. ``CosimSlave`` adds, once for all FMUs:
   description, min and max (written into modelDescription.xml, with the matching
   ``UnitDefinitions``); outputs are ``initial="exact"``, parameters have an explicit
   variability (both needed by ``fmpy validate``);
-* parameter checking when initialisation ends (``check_parameters``): a failure raises
-  :class:`ParameterError`, which pythonfmu reports through the FMI logger; the status
-  shim shipped with each Python FMU turns the resulting fmi2Fatal into fmi2Error;
+* parameter checking when initialisation ends (``check_parameters``): a failure is
+  logged with status fmi2Error naming the parameter, and the instance refuses to step.
+  No Python exception is let through to pythonfmu (it reports those as fmi2Fatal and,
+  measured, can corrupt the interpreter's reference counts); the status shim shipped
+  with each Python FMU returns fmi2Error for any call during which an error was logged;
 * a guarded ``do_step``: an exception or a non-finite output is logged with the
   variable name and the time, and the step returns fmi2Discard/fmi2Error instead of
   crashing the host or handing NaN to the master;
@@ -54,6 +56,7 @@ class CosimSlave(Fmi2Slave):
         self._meta: dict[str, dict[str, Any]] = {}
         self._fixed: set[int] = set()
         self._initialized = False
+        self._failed = ""
         self._outputs: list[str] = []
 
     # ---- declarations -------------------------------------------------------------
@@ -154,11 +157,12 @@ class CosimSlave(Fmi2Slave):
             self._check_finite_params()
             self.check_parameters()
             self.setup()
-        except ParameterError as exc:
+            self._refresh_outputs_checked(0.0)
+        except Exception as exc:   # never raise into pythonfmu (see module docstring)
+            self._failed = str(exc)
             self.log(str(exc), Fmi2Status.error)
-            raise
+            return
         self._initialized = True
-        self._refresh_outputs_checked(0.0)
 
     def _refresh_outputs_checked(self, t):
         for name in self._outputs:
@@ -169,7 +173,8 @@ class CosimSlave(Fmi2Slave):
 
     def do_step(self, current_time: float, step_size: float) -> bool:
         if not self._initialized:
-            self.log(f"{type(self).__name__}: fmi2DoStep called before initialisation", Fmi2Status.error)
+            why = f" failed: {self._failed}" if self._failed else " has not been completed"
+            self.log(f"{type(self).__name__}: fmi2DoStep refused, initialisation{why}", Fmi2Status.error)
             return False
         try:
             for var in self.vars.values():
@@ -185,31 +190,32 @@ class CosimSlave(Fmi2Slave):
             return False
         return True
 
-    # Reject changes of fixed parameters once initialised (FMI 2.0 §2.2.7).
-    def _guard_set(self, vrs: Iterable[int]):
+    # Reject changes of fixed parameters once initialised (FMI 2.0 §2.2.7): logged as
+    # an error (→ fmi2Error through the status shim), the values are not applied.
+    def _allowed(self, vrs: Iterable[int]) -> bool:
         if self._initialized:
             bad = [self.vars[vr].name for vr in vrs if vr in self._fixed]
             if bad:
-                msg = (f"{type(self).__name__}: cannot set fixed parameter(s) {', '.join(bad)} "
-                       "after initialisation")
-                self.log(msg, Fmi2Status.error)
-                raise ParameterError(msg)
+                self.log(f"{type(self).__name__}: cannot set fixed parameter(s) {', '.join(bad)} "
+                         "after initialisation", Fmi2Status.error)
+                return False
+        return True
 
     def set_real(self, vrs, values):
-        self._guard_set(vrs)
-        super().set_real(vrs, values)
+        if self._allowed(vrs):
+            super().set_real(vrs, values)
 
     def set_integer(self, vrs, values):
-        self._guard_set(vrs)
-        super().set_integer(vrs, values)
+        if self._allowed(vrs):
+            super().set_integer(vrs, values)
 
     def set_string(self, vrs, values):
-        self._guard_set(vrs)
-        super().set_string(vrs, values)
+        if self._allowed(vrs):
+            super().set_string(vrs, values)
 
     def set_boolean(self, vrs, values):
-        self._guard_set(vrs)
-        super().set_boolean(vrs, values)
+        if self._allowed(vrs):
+            super().set_boolean(vrs, values)
 
     # ---- state ----------------------------------------------------------------------
     def _get_fmu_state(self) -> dict[str, Any]:
