@@ -1,0 +1,87 @@
+"""Every built FMU passes `fmpy validate`; MotorDrive and CrankTrain driven through fmpy
+reproduce their physics modules called directly (the adapters add no physics)."""
+import math
+
+import numpy as np
+import pytest
+from fmpy import read_model_description, simulate_fmu
+from fmpy.validation import validate_fmu
+
+from cosimshaft.physics import crank_train as ct
+from cosimshaft.physics.motor import MotorDrive, MotorParams
+
+MODELS = ["MotorDrive", "GasForce", "CrankTrain", "TorqueReplay", "OilFilmBearing"]
+
+
+@pytest.mark.parametrize("model", MODELS)
+def test_fmu_validates_with_units_and_descriptions(fmu_dir, model):
+    path = fmu_dir / f"{model}.fmu"
+    assert path.exists(), f"{model}.fmu was not built"
+    assert validate_fmu(str(path)) == []
+    md = read_model_description(str(path))
+    assert md.defaultExperiment is not None and md.defaultExperiment.stepSize
+    for v in md.modelVariables:
+        assert v.description, f"{model}.{v.name} has no description"
+        if v.causality == "output":
+            assert v.initial == "exact", f"{model}.{v.name}"
+        if v.causality == "parameter":
+            assert v.variability in ("fixed", "tunable"), f"{model}.{v.name}"
+    units = {u.name for u in md.unitDefinitions}
+    assert units, f"{model} declares no units"
+    for v in md.modelVariables:
+        if v.unit:
+            assert v.unit in units
+
+
+def test_motor_fmu_matches_physics_in_induction_mode(fmu_dir):
+    T_load = 1500.0
+    res = simulate_fmu(str(fmu_dir / "MotorDrive.fmu"), stop_time=0.2, step_size=1e-3,
+                       output_interval=1e-3, start_values={"mode": "induction", "J_rotor": 3.0},
+                       input=np.array([(0.0, T_load)], dtype=[("time", float), ("T_load", float)]),
+                       output=["omega", "T_em"])
+    m = MotorDrive(MotorParams(mode="induction", J_rotor=3.0))
+    for k in range(200):
+        m.step(k * 1e-3, 1e-3, T_load)
+    assert res["omega"][-1] == pytest.approx(m.omega, rel=1e-12)
+    assert res["T_em"][-1] == pytest.approx(m.T_em, rel=1e-10)
+    assert res["omega"][-1] > 1486 * math.pi / 30     # lighter than rated load: faster
+
+
+def test_crank_train_fmu_matches_physics(fmu_dir):
+    """Gas forces as inputs, rigid journals, prescribed motor: the same steps through the
+    FMU (fmpy FMU2Slave, inputs set before each doStep) and through the physics module."""
+    from fmpy import extract
+    from fmpy.fmi2 import FMU2Slave
+
+    dt, n = 1e-4, 200
+    w = 1486 * math.pi / 30
+    path = str(fmu_dir / "CrankTrain.fmu")
+    md = read_model_description(path)
+    vr = {v.name: v.valueReference for v in md.modelVariables}
+    fmu = FMU2Slave(guid=md.guid, unzipDirectory=extract(path), modelIdentifier="CrankTrain",
+                    instanceName="ct")
+    fmu.instantiate()
+    fmu.setupExperiment(startTime=0.0)
+    fmu.enterInitializationMode()
+    fmu.setString([vr["journal_support"]], ["rigid"])
+    fmu.exitInitializationMode()
+    model = ct.CrankTrain(ct.CrankTrainParams(journal_support="rigid"))
+    names = ct.u_index()
+    u = np.zeros(ct.NU)
+    ins = [vr[k] for k in ("phi_motor", "omega_motor", "F_gas_1", "F_gas_3")]
+    outs = [vr[k] for k in ("T_motor_end", "T_crank_end", "a_2", "theta_4")]
+    for k in range(n):
+        t = k * dt
+        F = 20e3 * math.sin(2 * w * t)
+        fmu.setReal(ins, [w * t, w, F, -F])
+        fmu.doStep(currentCommunicationPoint=t, communicationStepSize=dt)
+        y_fmu = fmu.getReal(outs)
+        u[0], u[1] = w * t, w
+        u[names.index("F_gas_1")], u[names.index("F_gas_3")] = F, -F
+        model.step(dt, u)
+        y = model.outputs()
+        y_ref = [y[0], y[1], y[ct.OUTPUT_NAMES.index("a_2")], y[ct.OUTPUT_NAMES.index("theta_4")]]
+        np.testing.assert_allclose(y_fmu, y_ref, rtol=1e-12, atol=1e-9)
+    assert abs(y_fmu[0]) > 100.0        # the train is loaded, not trivially zero
+    fmu.terminate()
+    fmu.fmi2FreeInstance(fmu.component)

@@ -1,0 +1,50 @@
+"""End to end: `cosimshaft run` on the embedded default scenario.
+
+Reference: the paper's fundamental f0 = 24.77 Hz (1486 rpm) and the keys promised
+for summary.json.
+"""
+import json
+
+import pytest
+
+from cosimshaft.cli import main
+from cosimshaft.cosim.results import Result
+
+KEYS = {"f0_hz", "omega_mean", "omega_min", "omega_max", "zeta", "peak_T_motor_end",
+        "peak_T_crank_end", "harmonics", "sim_time_s", "wall_time_s", "macro_steps", "scenario"}
+
+
+@pytest.fixture(scope="module")
+def default_run(fmu_dir, tmp_path_factory):
+    out = tmp_path_factory.mktemp("run")
+    assert main(["run", "--fmus", str(fmu_dir), "--out", str(out), "--stop-time", "0.6"]) == 0
+    return out
+
+
+def test_summary_has_the_promised_keys_and_paper_f0(default_run):
+    s = json.loads((default_run / "summary.json").read_text())
+    assert KEYS <= set(s)
+    assert s["scenario"] == "default"
+    assert s["f0_hz"] == pytest.approx(24.77, abs=0.02)
+    assert s["macro_steps"] == 6000
+    assert s["omega_min"] < s["omega_mean"] < s["omega_max"]
+    assert s["zeta"] == pytest.approx((s["omega_max"] - s["omega_min"]) / s["omega_mean"], rel=1e-12)
+    # torque harmonics in N·m for orders 1..10, all finite and the train is loaded
+    assert sorted(map(int, s["harmonics"])) == list(range(1, 11))
+    assert s["peak_T_crank_end"] > 1000.0
+
+
+def test_results_and_plots_written(default_run):
+    r = Result.from_csv(default_run / "results.csv")
+    assert r.time[-1] == pytest.approx(0.6)
+    assert "crank.T_motor_end" in r and "bearing4.Fy" in r and "gas.F_gas_2" in r
+    for png in ("torque_time.png", "torque_angle.png", "torque_spectrum.png", "crank_speed.png"):
+        assert (default_run / png).stat().st_size > 10_000
+
+
+def test_bad_scenario_prints_one_line(tmp_path, capsys, fmu_dir):
+    bad = tmp_path / "bad.toml"
+    bad.write_text('[experiment]\nstep = 1e-4\n[components.m]\nfmu = "MotorDrive"\n')
+    assert main(["run", str(bad), "--fmus", str(fmu_dir), "--out", str(tmp_path / "o")]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.count("\n") == 0 and f"{bad}:2:" in err and "'step'" in err and "step_size" in err
