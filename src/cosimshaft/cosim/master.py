@@ -242,7 +242,56 @@ class Master:
             fmu.fmi2GetReal(fmu.component, inst.out_vr_c, inst.n_out, inst.out_c)
         inst.seconds += time.perf_counter() - t0
 
+    def initialize(self) -> None:
+        """Instantiate, set parameters, wire the connections, leave initialisation mode."""
+        ex = self.system.experiment
+        self._instantiate()
+        for inst in self.instances.values():
+            comp = self.system.components[inst.name]
+            inst.fmu.setupExperiment(startTime=ex.start_time, stopTime=ex.stop_time)
+            inst.fmu.enterInitializationMode()
+            self._set_parameters(inst, comp.parameters, comp.where)
+        self._wire()
+        for inst in self.instances.values():
+            try:
+                inst.fmu.exitInitializationMode()
+                status = max([s for s, _ in inst.log] or [0])
+            except FMICallException as exc:
+                status = exc.status
+            if status >= 3:    # an error logged counts even if the call said OK
+                raise MasterError(f"{inst.name}: initialisation failed (status {status}): "
+                                  f"{self._fmu_message(inst)}")
+            if inst.n_out:
+                inst.fmu.fmi2GetReal(inst.fmu.component, inst.out_vr_c, inst.n_out, inst.out_c)
+        order = self.order if ex.algorithm == "gauss-seidel" else list(self.instances)
+        self._stepping = [self.instances[n] for n in order]
+        self._gs = ex.algorithm == "gauss-seidel"
+        self._have_prev = False
+        self._Y_start = np.empty_like(self.Y)
+
+    def do_step(self, t: float, h: float) -> None:
+        """One communication step from t to t + h (Jacobi or Gauss–Seidel)."""
+        self._Y_start[:] = self.Y
+        insts = self._stepping
+        if not self._gs:
+            for inst in insts:
+                self._gather(inst)
+        for inst in insts:
+            if self._gs:
+                self._gather(inst)
+            try:
+                self._push_and_step(inst, t, h)
+            except FMICallException:
+                raise MasterError(f"{inst.name} failed at t = {t:.6g} s: {self._fmu_message(inst)}") from None
+        if not np.isfinite(self.Y).all():
+            bad = self.out_names[int(np.flatnonzero(~np.isfinite(self.Y))[0])]
+            raise MasterError(f"{bad} is not finite at t = {t + h:.6g} s")
+        self.Y_prev[:] = self._Y_start
+        self._have_prev = True
+
     def run(self, out_csv: str | Path | None = None) -> Result:
+        """Run the experiment; on an error or Ctrl-C the results recorded so far are
+        written to ``out_csv`` before the exception propagates."""
         ex = self.system.experiment
         h = ex.step_size
         n_steps = int(round((ex.stop_time - ex.start_time) / h))
@@ -250,59 +299,19 @@ class Master:
         wall0 = time.perf_counter()
         result = None
         try:
-            self._instantiate()
-            for inst in self.instances.values():
-                comp = self.system.components[inst.name]
-                inst.fmu.setupExperiment(startTime=ex.start_time, stopTime=ex.stop_time)
-                inst.fmu.enterInitializationMode()
-                self._set_parameters(inst, comp.parameters, comp.where)
-            self._wire()
-            for inst in self.instances.values():
-                try:
-                    inst.fmu.exitInitializationMode()
-                    status = max([s for s, _ in inst.log] or [0])
-                except FMICallException as exc:
-                    status = exc.status
-                if status >= 3:    # an error logged counts even if the call said OK
-                    raise MasterError(f"{inst.name}: initialisation failed (status {status}): "
-                                      f"{self._fmu_message(inst)}")
-                if inst.n_out:
-                    inst.fmu.fmi2GetReal(inst.fmu.component, inst.out_vr_c, inst.n_out, inst.out_c)
-            n_rec = n_steps // rec_every + 1
-            result = Result(self.system.name, self.out_names, self.out_units, n_rec)
+            self.initialize()
+            result = Result(self.system.name, self.out_names, self.out_units, n_steps // rec_every + 1)
             result.record(ex.start_time, self.Y)
-            self._have_prev = False
-            order = self.order if ex.algorithm == "gauss-seidel" else list(self.instances)
-            insts = [self.instances[n] for n in order]
             bar = self._progress(n_steps)
-            t = ex.start_time
-            gs = ex.algorithm == "gauss-seidel"
-            Y_start = np.empty_like(self.Y)
             for k in range(n_steps):
-                Y_start[:] = self.Y
-                if not gs:
-                    for inst in insts:
-                        self._gather(inst)
-                for inst in insts:
-                    if gs:
-                        self._gather(inst)
-                    try:
-                        self._push_and_step(inst, t, h)
-                    except FMICallException:
-                        raise MasterError(f"{inst.name} failed at t = {t:.6g} s: {self._fmu_message(inst)}") from None
-                if not np.isfinite(self.Y).all():
-                    bad = self.out_names[int(np.flatnonzero(~np.isfinite(self.Y))[0])]
-                    raise MasterError(f"{bad} is not finite at t = {t + h:.6g} s")
-                t = ex.start_time + (k + 1) * h
-                self.Y_prev[:] = Y_start
-                self._have_prev = True
+                self.do_step(ex.start_time + k * h, h)
+                result.macro_steps = k + 1
                 if (k + 1) % rec_every == 0:
-                    result.record(t, self.Y)
-                if bar is not None and k % 500 == 0:
-                    bar.update(min(500, n_steps - k))
+                    result.record(ex.start_time + (k + 1) * h, self.Y)
+                if bar is not None and (k + 1) % 500 == 0:
+                    bar.update(500)
             if bar is not None:
                 bar.close()
-            result.macro_steps = n_steps
             self._finish(result, wall0)
         except (MasterError, KeyboardInterrupt) as exc:
             if result is not None:
