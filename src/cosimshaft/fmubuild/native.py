@@ -234,9 +234,9 @@ def fmi_headers_dir() -> Path:
 
 
 def compile_shared(sources: Sequence[Path], include_dirs: Sequence[Path], out: Path,
-                   cc: str = "gcc") -> Path:
+                   cc: str = "gcc", libs: Sequence[str] = ("-lm",)) -> Path:
     """gcc -O2 -fPIC -shared ... -lm; raises RuntimeError with the compiler output."""
-    cmd = [cc, *CFLAGS, *[f"-I{d}" for d in include_dirs], *map(str, sources), "-o", str(out), "-lm"]
+    cmd = [cc, *CFLAGS, *[f"-I{d}" for d in include_dirs], *map(str, sources), "-o", str(out), *libs]
     proc = subprocess.run(cmd, capture_output=True, text=True)
     if proc.returncode != 0:
         raise RuntimeError(f"compilation failed:\n{' '.join(cmd)}\n{proc.stderr}")
