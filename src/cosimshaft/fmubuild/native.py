@@ -28,6 +28,7 @@ import json
 import math
 import shutil
 import subprocess
+import tempfile
 import uuid
 import zipfile
 from dataclasses import dataclass, field
@@ -311,13 +312,21 @@ def model_description(m: NativeModel, guid: str, source_files: Sequence[str]) ->
 # ---- the build --------------------------------------------------------------------------
 def build_native_fmu(m: NativeModel, out_dir: Path, build_dir: Path | None = None,
                      cc: str = "gcc") -> Path:
-    """Generate, compile and zip ``<out_dir>/<identifier>.fmu``; returns its path."""
+    """Generate, compile and zip ``<out_dir>/<identifier>.fmu``; returns its path.
+    Intermediate files go to ``build_dir`` (kept) or to a temporary directory."""
     check_model(m)
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
-    build_dir = Path(build_dir) if build_dir else out_dir / f".build_{m.identifier}"
+    if build_dir is None:
+        with tempfile.TemporaryDirectory(prefix=f"cosimshaft_{m.identifier}_") as tmp:
+            return _build(m, out_dir, Path(tmp), cc)
+    build_dir = Path(build_dir)
     if build_dir.exists():
         shutil.rmtree(build_dir)
+    return _build(m, out_dir, build_dir, cc)
+
+
+def _build(m: NativeModel, out_dir: Path, build_dir: Path, cc: str) -> Path:
     src = build_dir / "sources"
     model_c, model_h = generate_c(m, src)
     shutil.copy(WRAPPER_C, src / WRAPPER_C.name)
@@ -334,8 +343,7 @@ def build_native_fmu(m: NativeModel, out_dir: Path, build_dir: Path | None = Non
     binary = build_dir / "binaries" / "linux64" / f"{m.identifier}.so"
     binary.parent.mkdir(parents=True)
     compile_shared([src / WRAPPER_C.name, model_c], [src, fmi_headers_dir()], binary, cc=cc)
-    c_files = [WRAPPER_C.name, model_c.name]
-    md = model_description(m, guid, c_files)
+    md = model_description(m, guid, [WRAPPER_C.name, model_c.name])
     md_bytes = etree.tostring(md, pretty_print=True, xml_declaration=True, encoding="UTF-8")
     fmu = out_dir / f"{m.identifier}.fmu"
     with zipfile.ZipFile(fmu, "w", zipfile.ZIP_DEFLATED) as z:
