@@ -80,3 +80,41 @@ def test_unknown_parameter_and_port_are_named(fmu_dir):
     s.connect("crank.T_motor_en", "motor.rpm_set")
     with pytest.raises(ScenarioError, match="crank.T_motor_en is not a Real output.*T_motor_end"):
         Master(s, fmu_dir, progress=False).run()
+
+
+def test_fmu_error_mid_run_stops_and_keeps_results(fmu_dir, tmp_path):
+    """A record that ends at 5 ms with end = error: the master stops naming FMU and time,
+    and the rows recorded before the failure are on disk and parseable."""
+    rec = tmp_path / "rec.csv"
+    rec.write_text("time,T_meas\n" + "".join(f"{k * 1e-3:.3f},{1000 + k}\n" for k in range(6)))
+    s = motor_crank(stop=0.02)
+    s.add("replay", "TorqueReplay", file=str(rec), end="error")
+    out = tmp_path / "results.csv"
+    with pytest.raises(MasterError) as exc:
+        Master(s, fmu_dir, progress=False).run(out)
+    msg = str(exc.value)
+    assert msg.startswith("replay failed at t = 0.005"), msg
+    assert "results up to the failure written" in msg
+    back = Result.from_csv(out)
+    assert 0.004 <= back.time[-1] <= 0.0051
+    assert back["replay.T_meas"][10] == pytest.approx(1001.0)
+    assert exc.value.result.macro_steps == len(back.time) - 1
+
+
+def test_linear_extrapolation_reduces_the_coupling_error(fmu_dir):
+    """Induction motor + train: against a 4× finer step, extrapolating the torque
+    feedback (order 1) must beat holding it (order 0)."""
+    def run(h, order):
+        s = motor_crank(stop=0.02, mode="induction")
+        s.experiment.step_size = h
+        s.experiment.record_interval = 1e-3
+        s.experiment.extrapolation = order
+        # the crank train extrapolates the motor angle with omega itself
+        for c in s.connections:
+            if c.dst == "crank.phi_motor":
+                c.extrapolation = 0
+        return Master(s, fmu_dir, progress=False).run()
+    ref = run(2.5e-5, 1)["crank.T_motor_end"]
+    e0 = np.max(np.abs(run(2e-4, 0)["crank.T_motor_end"] - ref))
+    e1 = np.max(np.abs(run(2e-4, 1)["crank.T_motor_end"] - ref))
+    assert e1 < 0.7 * e0, (e0, e1)
