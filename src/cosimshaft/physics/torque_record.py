@@ -1,0 +1,313 @@
+"""Measured torque records: reading, interpolation, time offset and end behaviour.
+
+Record file format (CSV, UTF-8)
+-------------------------------
+::
+
+    # torque at the motor-shaft/coupling strain-gauge section, test 2026-05-12
+    time [s], T_meas [N.m], omega_meas [rpm]
+    0.0000, 1520.3, 1486.1
+    0.0005, 1611.8, 1486.0
+    ...
+
+* Lines whose first non-blank character is ``#`` are comments; blank lines are skipped.
+* The first other line is the header: comma-separated column names, each optionally
+  followed by its unit in square brackets. Columns may come in any order; columns
+  other than the ones below are read (they must be numeric) and ignored.
+
+  ============== ========== ============================== ==================
+  column         required   meaning                        units (default 1st)
+  ============== ========== ============================== ==================
+  ``time``       yes        sample time, strictly rising   ``s``, ``ms``
+  ``T_meas``     yes        measured shaft torque          ``N.m``, ``kN.m``
+  ``omega_meas`` no         measured shaft speed           ``rad/s``, ``rpm``
+  ============== ========== ============================== ==================
+
+* Every data row has exactly as many cells as the header, each a finite number.
+* At least two data rows.
+
+A file breaking any rule raises :class:`ValueError` whose message starts with the
+file name and the (1-based) line number, e.g. ``rec.csv, line 7: time 0.25 s is not
+greater than the previous 0.25 s``.
+
+Evaluation
+----------
+A sample taken at record time ``tau`` plays at simulation time ``tau + time_offset``.
+Interpolation between samples is ``linear``, ``cubic`` (scipy ``CubicSpline``,
+not-a-knot ends) or ``hold`` (zero-order hold: the last sample at or before the time).
+Outside the record span ``[t_first, t_last]`` the ``end`` behaviour decides:
+
+* ``hold``   -- the first / last value is held;
+* ``repeat`` -- the record is wrapped periodically with period ``t_last - t_first``
+  (the last sample's time maps onto the first sample: include a closing sample
+  equal to the first one for a seamless loop);
+* ``error``  -- :class:`RecordRangeError` naming the time and the record span.
+
+:func:`read_csv_columns` is the generic reader behind this format; the gas-pressure
+table of :mod:`cosimshaft.physics.gas_force` uses it too.
+"""
+from __future__ import annotations
+
+import math
+import re
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Mapping, Sequence
+
+import numpy as np
+from scipy.interpolate import CubicSpline
+
+INTERPOLATIONS = ("linear", "cubic", "hold")
+END_BEHAVIOURS = ("hold", "repeat", "error")
+
+#: allowed units per column (first = SI default) with the factor converting to SI
+RECORD_UNITS: dict[str, dict[str, float]] = {
+    "time": {"s": 1.0, "ms": 1e-3},
+    "T_meas": {"N.m": 1.0, "kN.m": 1e3},
+    "omega_meas": {"rad/s": 1.0, "rpm": 2.0 * math.pi / 60.0},
+}
+
+_HEADER_CELL = re.compile(r"^([A-Za-z_][A-Za-z0-9_]*)\s*(?:\[\s*([^\]]*?)\s*\])?$")
+
+
+class RecordRangeError(ValueError):
+    """A record was evaluated outside its time span with ``end="error"``."""
+
+
+@dataclass(frozen=True)
+class CsvColumns:
+    """Numeric columns read by :func:`read_csv_columns` (already converted to SI)."""
+
+    path: str
+    header_line: int
+    names: tuple[str, ...]
+    units: dict[str, str]
+    data: dict[str, np.ndarray]
+    lines: np.ndarray  # 1-based file line number of each data row
+
+    def line_error(self, row: int, message: str) -> ValueError:
+        return ValueError(f"{self.path}, line {int(self.lines[row])}: {message}")
+
+
+def read_csv_columns(path, units: Mapping[str, Mapping[str, float]] | None = None,
+                     required: Sequence[str] = (), what: str = "table",
+                     default_units: Mapping[str, Mapping[str, float]] | None = None) -> CsvColumns:
+    """Read a comma-separated numeric table with a named header (format above).
+
+    ``units`` maps a column name to its allowed units (first = default when the header
+    gives none) and their factors to SI; ``default_units`` does the same for columns
+    matched by name pattern (key: a regular expression). Columns known to neither are
+    read unconverted. ``required`` columns must be present. Every problem raises
+    ``ValueError("<path>, line <n>: ...")``.
+    """
+    units = dict(units or {})
+    default_units = dict(default_units or {})
+    name = str(path)
+    try:
+        text = Path(path).read_text(encoding="utf-8-sig")
+    except UnicodeDecodeError as exc:
+        raise ValueError(f"{name}: {what} file is not UTF-8 text ({exc.reason})") from exc
+    except OSError as exc:
+        raise ValueError(f"{name}: cannot read {what} file ({exc.strerror or exc})") from exc
+
+    header_line = 0
+    names: list[str] = []
+    col_units: dict[str, str] = {}
+    factors: list[float] = []
+    rows: list[list[float]] = []
+    lines: list[int] = []
+    last_line = 0
+    for lineno, raw in enumerate(text.splitlines(), start=1):
+        last_line = lineno
+        line = raw.strip()
+        if not line or line.startswith("#"):
+            continue
+        cells = [c.strip() for c in line.split(",")]
+        if not header_line:
+            header_line = lineno
+            for cell in cells:
+                m = _HEADER_CELL.match(cell)
+                if m is None:
+                    raise ValueError(f"{name}, line {lineno}: header cell {cell!r} is not "
+                                     "a column name (optionally followed by [unit])")
+                cname, unit = m.group(1), m.group(2)
+                if cname in col_units:
+                    raise ValueError(f"{name}, line {lineno}: column {cname!r} appears twice")
+                allowed = units.get(cname)
+                if allowed is None:
+                    for pattern, table in default_units.items():
+                        if re.fullmatch(pattern, cname):
+                            allowed = table
+                            break
+                if allowed is None:
+                    col_units[cname] = unit or ""
+                    factors.append(1.0)
+                else:
+                    if not unit:
+                        unit = next(iter(allowed))
+                    if unit not in allowed:
+                        raise ValueError(f"{name}, line {lineno}: unit [{unit}] of column {cname!r} "
+                                         f"is not one of {', '.join(allowed)}")
+                    col_units[cname] = unit
+                    factors.append(float(allowed[unit]))
+                names.append(cname)
+            missing = [r for r in required if r not in col_units]
+            if missing:
+                raise ValueError(f"{name}, line {lineno}: header lacks the required column(s) "
+                                 f"{', '.join(missing)} (found {', '.join(names)})")
+            continue
+        if len(cells) < len(names):
+            raise ValueError(f"{name}, line {lineno}: too few columns ({len(cells)}; "
+                             f"the header has {len(names)})")
+        if len(cells) > len(names):
+            raise ValueError(f"{name}, line {lineno}: too many columns ({len(cells)}; "
+                             f"the header has {len(names)})")
+        values = []
+        for cname, cell, factor in zip(names, cells, factors):
+            try:
+                v = float(cell)
+            except ValueError:
+                raise ValueError(f"{name}, line {lineno}: non-numeric cell {cell!r} in column "
+                                 f"{cname!r}") from None
+            if not math.isfinite(v):
+                raise ValueError(f"{name}, line {lineno}: cell {cell!r} in column {cname!r} "
+                                 "is not finite")
+            values.append(v * factor)
+        rows.append(values)
+        lines.append(lineno)
+    if not header_line:
+        raise ValueError(f"{name}, line {last_line}: no header line (file has no data)")
+    arr = np.array(rows, dtype=float).reshape(len(rows), len(names))
+    return CsvColumns(path=name, header_line=header_line, names=tuple(names), units=col_units,
+                      data={n: arr[:, k].copy() for k, n in enumerate(names)},
+                      lines=np.array(lines, dtype=int))
+
+
+class TorqueRecord:
+    """A measured torque (and optionally speed) record, evaluable at any time.
+
+    ``time`` strictly increasing [s], ``T_meas`` [N·m], ``omega_meas`` [rad/s] or None.
+    See the module docstring for ``interpolation``, ``end`` and ``time_offset``.
+    """
+
+    def __init__(self, time, T_meas, omega_meas=None, *, interpolation: str = "linear",
+                 end: str = "hold", time_offset: float = 0.0, source: str = "<array>"):
+        if interpolation not in INTERPOLATIONS:
+            raise ValueError(f"interpolation {interpolation!r} is not one of "
+                             f"{' | '.join(INTERPOLATIONS)}")
+        if end not in END_BEHAVIOURS:
+            raise ValueError(f"end {end!r} is not one of {' | '.join(END_BEHAVIOURS)}")
+        if not math.isfinite(time_offset):
+            raise ValueError(f"time_offset {time_offset!r} is not finite")
+        t = np.asarray(time, dtype=float)
+        T = np.asarray(T_meas, dtype=float)
+        if t.ndim != 1 or t.size < 2:
+            raise ValueError(f"{source}: a torque record needs at least 2 samples")
+        if T.shape != t.shape:
+            raise ValueError(f"{source}: T_meas has {T.size} samples, time has {t.size}")
+        if not np.all(np.diff(t) > 0):
+            raise ValueError(f"{source}: time is not strictly increasing")
+        self.source = source
+        self.time = t
+        self.T_meas = T
+        self.omega_meas = None if omega_meas is None else np.asarray(omega_meas, dtype=float)
+        if self.omega_meas is not None and self.omega_meas.shape != t.shape:
+            raise ValueError(f"{source}: omega_meas has {self.omega_meas.size} samples, "
+                             f"time has {t.size}")
+        self.interpolation = interpolation
+        self.end = end
+        self.time_offset = float(time_offset)
+        # tolerance for "at a sample" / "at the end" against round-off of t - offset
+        self._tol = 1e-9 * float(np.min(np.diff(t)))
+        self._splines = None
+        if interpolation == "cubic":
+            ys = [T] if self.omega_meas is None else [T, self.omega_meas]
+            self._splines = [CubicSpline(t, y, bc_type="not-a-knot") for y in ys]
+
+    # ---- construction from a file ------------------------------------------------------
+    @classmethod
+    def from_csv(cls, path, *, interpolation: str = "linear", end: str = "hold",
+                 time_offset: float = 0.0) -> "TorqueRecord":
+        """Read a record file (format in the module docstring)."""
+        cols = read_csv_columns(path, RECORD_UNITS, required=("time", "T_meas"),
+                                what="torque record")
+        n = cols.lines.size
+        if n < 2:
+            where = cols.lines[-1] if n else cols.header_line
+            raise ValueError(f"{cols.path}, line {int(where)}: {n} data row(s); a torque record "
+                             "needs at least 2")
+        t = cols.data["time"]
+        bad = np.nonzero(np.diff(t) <= 0)[0]
+        if bad.size:
+            k = int(bad[0]) + 1
+            raise cols.line_error(k, f"time {t[k]:.9g} s is not greater than the previous "
+                                     f"{t[k - 1]:.9g} s")
+        return cls(t, cols.data["T_meas"], cols.data.get("omega_meas"),
+                   interpolation=interpolation, end=end, time_offset=time_offset,
+                   source=cols.path)
+
+    # ---- properties -------------------------------------------------------------------
+    @property
+    def t_first(self) -> float:
+        return float(self.time[0])
+
+    @property
+    def t_last(self) -> float:
+        return float(self.time[-1])
+
+    @property
+    def duration(self) -> float:
+        return self.t_last - self.t_first
+
+    @property
+    def has_omega(self) -> bool:
+        return self.omega_meas is not None
+
+    # ---- evaluation -------------------------------------------------------------------
+    def record_time(self, t):
+        """Record time corresponding to simulation time ``t`` (offset and end applied)."""
+        tau = np.asarray(t, dtype=float) - self.time_offset
+        t0, t1 = self.t_first, self.t_last
+        if self.end == "repeat":
+            return t0 + np.mod(tau - t0, t1 - t0)
+        if self.end == "error":
+            outside = (tau < t0 - self._tol) | (tau > t1 + self._tol)
+            if np.any(outside):
+                tt = np.broadcast_to(np.asarray(t, dtype=float), tau.shape)
+                bad = float(np.atleast_1d(tt)[np.atleast_1d(outside)][0])
+                rt = bad - self.time_offset
+                side = "past the end" if rt > t1 else "before the start"
+                raise RecordRangeError(
+                    f"time {bad:.9g} s (record time {rt:.9g} s) is {side} of the torque record "
+                    f"{self.source}: it spans {t0:.9g} .. {t1:.9g} s "
+                    f"(length {t1 - t0:.9g} s, {self.time.size} samples, time_offset "
+                    f"{self.time_offset:.9g} s)")
+        return np.clip(tau, t0, t1)
+
+    def _eval(self, k: int, y: np.ndarray, tau):
+        if self.interpolation == "linear":
+            return np.interp(tau, self.time, y)
+        if self.interpolation == "cubic":
+            return self._splines[k](tau)
+        idx = np.searchsorted(self.time, tau + self._tol, side="right") - 1
+        return y[np.clip(idx, 0, y.size - 1)]
+
+    def torque(self, t):
+        """Measured torque [N·m] at simulation time(s) ``t``."""
+        return self._as_input_shape(t, self._eval(0, self.T_meas, self.record_time(t)))
+
+    def omega(self, t):
+        """Measured speed [rad/s] at ``t``; zeros when the record has no omega column."""
+        tau = self.record_time(t)
+        if self.omega_meas is None:
+            return self._as_input_shape(t, np.zeros_like(tau))
+        return self._as_input_shape(t, self._eval(1, self.omega_meas, tau))
+
+    def __call__(self, t):
+        """``(T_meas, omega_meas)`` at ``t`` (omega zeros when absent)."""
+        return self.torque(t), self.omega(t)
+
+    @staticmethod
+    def _as_input_shape(t, v):
+        v = np.asarray(v, dtype=float)
+        return float(v) if np.ndim(t) == 0 else v
