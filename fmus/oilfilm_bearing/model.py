@@ -73,11 +73,11 @@ def variables() -> list[Variable]:
         Variable("Fy", O, d["W_static"], "film force on the journal, y" + _FRAME, "N", "kN"),
     ]
     K0, C0 = bs.dynamic_coefficients(d["W_static"], d["L"], d["D"], d["c"], d["mu"], d["omega_nominal"])
-    for k, (i, j) in enumerate(((0, 0), (0, 1), (1, 0), (1, 1))):
+    for i, j in ((0, 0), (0, 1), (1, 0), (1, 1)):
         ij = "xy"[i] + "xy"[j]
         v.append(Variable("K" + ij, O, float(K0[i, j]), f"film stiffness K{ij}, dF{ij[0]} = "
                           f"-K{ij} d{ij[1]}" + _FRAME, "N/m", "N/um"))
-    for k, (i, j) in enumerate(((0, 0), (0, 1), (1, 0), (1, 1))):
+    for i, j in ((0, 0), (0, 1), (1, 0), (1, 1)):
         ij = "xy"[i] + "xy"[j]
         v.append(Variable("C" + ij, O, float(C0[i, j]), f"film damping C{ij}, dF{ij[0]} = "
                           f"-C{ij} dv{ij[1]}" + _FRAME, "N.s/m"))

@@ -328,7 +328,7 @@ def build_native_fmu(m: NativeModel, out_dir: Path, build_dir: Path | None = Non
 
 def _build(m: NativeModel, out_dir: Path, build_dir: Path, cc: str) -> Path:
     src = build_dir / "sources"
-    model_c, model_h = generate_c(m, src)
+    model_c, _ = generate_c(m, src)
     shutil.copy(WRAPPER_C, src / WRAPPER_C.name)
     shutil.copy(WRAPPER_H, src / WRAPPER_H.name)
     for name, text in m.extra_sources.items():
