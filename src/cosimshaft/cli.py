@@ -91,6 +91,16 @@ def cmd_export_ssp(a):
     return 0
 
 
+def _register_commands(sub) -> None:
+    """Add the parsers of every module in :mod:`cosimshaft.commands`."""
+    import importlib
+    import pkgutil
+
+    import cosimshaft.commands as pkg
+    for info in sorted(pkgutil.iter_modules(pkg.__path__), key=lambda i: i.name):
+        importlib.import_module(f"{pkg.__name__}.{info.name}").register(sub)
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="cosimshaft", description=cosimshaft.__doc__)
     sub = ap.add_subparsers(dest="cmd", required=True)
@@ -109,9 +119,8 @@ def main(argv=None) -> int:
     e.add_argument("output", help="the .ssp file to write")
     e.add_argument("--fmus", default=str(DEFAULT_FMU_DIR), help="folder of built FMUs")
     e.set_defaults(fn=cmd_export_ssp)
+    _register_commands(sub)
     args = ap.parse_args(argv)
-    if args.cmd == "export-ssp" and args.scenario and args.scenario.endswith(".ssp") and args.output is None:
-        pass
     from cosimshaft.cosim.master import MasterError
     from cosimshaft.cosim.system import ScenarioError
     try:

@@ -74,7 +74,7 @@ class CrankTrainParams:
     c_crank_input: float = 40.0      # N·m·s/rad
     k_crank: tuple = (1.5e6, 1.5e6, 1.5e6)   # N·m/rad, journal sections between throws
     c_crank: tuple = (30.0, 30.0, 30.0)      # N·m·s/rad
-    c_abs: tuple = _four(0.5)        # N·m·s/rad, throw-to-ground (bearing drag)
+    c_abs: tuple = _four(0.12)       # N·m·s/rad, throw-to-ground drag: 4·c·ω² ≈ 11.6 kW (≈ 5 % mech. loss)
     m_journal: tuple = _four(40.0)   # kg, crankshaft mass carried by each main journal
     c_bearing: tuple = _four(0.10e-3)  # m, radial clearance for the rub indicator
     g: float = 9.81                  # m/s²

@@ -56,6 +56,7 @@ import numpy as np
 from scipy.interpolate import CubicSpline
 
 from .torque_record import read_csv_columns
+from . import slider_crank as sc
 
 TWO_PI = 2.0 * math.pi
 GAS_MODES = ("indicator", "table")
@@ -271,22 +272,18 @@ def torque_from_gas(F, dxdtheta):
 
 
 def slider_crank(theta, stroke: float, conrod: float | None = None):
-    """Reference kinematics ``(x, dx/dtheta)`` of an ideal slider crank.
-
-    ``x = r cos(theta) + sqrt(L^2 - r^2 sin^2 theta) - (L - r)`` with ``r = stroke / 2``
-    (``x = stroke`` at ``theta = 0``); ``conrod=None`` gives the harmonic limit
-    ``x = r (1 + cos theta)``. For standalone cycle evaluation (work, power, tests); the
-    crank-train model owns the dynamic kinematics.
+    """Reference kinematics ``(x, dx/dtheta)`` of an ideal slider crank
+    (:mod:`cosimshaft.physics.slider_crank`, ``x = stroke`` at ``theta = 0``);
+    ``conrod=None`` gives the harmonic limit ``x = r (1 + cos theta)``. For standalone
+    cycle evaluation (work, power, tests); the crank-train model owns the dynamics.
     """
     theta = np.asarray(theta, dtype=float)
     r = 0.5 * stroke
-    s, c = np.sin(theta), np.cos(theta)
     if conrod is None:
-        return r * (1.0 + c), -r * s
+        return r * (1.0 + np.cos(theta)), -r * np.sin(theta)
     if not conrod > r:
         raise ValueError(f"conrod length {conrod!r} m must exceed the crank radius {r!r} m")
-    root = np.sqrt(conrod ** 2 - (r * s) ** 2)
-    return r * c + root - (conrod - r), -r * s - r * r * s * c / root
+    return sc.displacement(theta, r, conrod), sc.dx_dtheta(theta, r, conrod)
 
 
 # ---- work ----------------------------------------------------------------------------
