@@ -1,0 +1,198 @@
+r"""Tables of the finite-bearing (FD/SOR, Reynolds BC) solution, cached under ``build/tables``.
+
+Two tables per L/D value of :attr:`TableSpec.ld`:
+
+* **coefficients** over the eccentricity ratio ``eps_coef`` (0.05 … 0.95): the load
+  number W̄ = W c²/(μωR³L), the attitude angle, and K̂, Ĉ (8 values) in the cosimshaft
+  bearing frame (x horizontal, y up, load in -y, rotation x -> y) in units of the force
+  scale, K = K̂ μωR³L/c³, C = Ĉ μR³L/c³ (finite down to ε -> 0; K̄ = K̂/W̄, C̄ = Ĉ/W̄);
+* **force** over (ε, ψ), ε ∈ ``eps_force`` (0 … 0.97), ψ ∈ [0, 2π] (periodic, ψ = 2π
+  repeats ψ = 0): the film force for the right-hand side 3 sin(θ + ψ), i.e. for any
+  journal motion whose combined rotation + squeeze velocity (a, b) of
+  :mod:`reynolds_sor` has the direction ψ = atan2(b, a). The Reynolds-BC film is
+  positively homogeneous in that velocity, so the force of any state is
+
+      F = 2 μ R³ L √(a² + b²)/c² · (F̂_r(ε, ψ) e_r + F̂_t(ε, ψ) e_t).
+
+  F̂ is stored multiplied by (1 - ε²)² (smooth up to the table edge); steady running is
+  ψ = 0 (F̂ = F̄/ε there).
+
+The cache file is keyed by a hash of the solver sources and the :class:`TableSpec`, so
+any change of either rebuilds it on the next use.
+"""
+from __future__ import annotations
+
+import hashlib
+import json
+import math
+import os
+import tempfile
+import time
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from . import reynolds_perturbation as rp
+from . import reynolds_sor as rs
+
+_HERE = Path(__file__).resolve().parent
+_SOURCES = ("reynolds_sor.py", "reynolds_perturbation.py", "bearing_tables.py")
+
+
+def _eps_force_default():
+    # denser towards ε -> 1, where the force grows fastest
+    u = np.linspace(0.0, 1.0, 29)
+    return tuple(float(v) for v in np.round(0.97 * np.sin(0.5 * np.pi * u), 6))
+
+
+@dataclass(frozen=True)
+class TableSpec:
+    ld: tuple[float, ...] = (0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.85, 1.0, 1.25, 1.5)
+    eps_coef: tuple[float, ...] = tuple(float(v) for v in np.round(np.linspace(0.05, 0.95, 37), 6))
+    eps_force: tuple[float, ...] = field(default_factory=_eps_force_default)
+    n_psi: int = 48                   #: ψ intervals over 2π
+    m: int = 60
+    n: int = 40
+    tol: float = 1e-7
+
+    def settings(self) -> rs.Settings:
+        return rs.Settings(m=self.m, n=self.n, tol=self.tol)
+
+    @property
+    def psi(self) -> np.ndarray:
+        return np.linspace(0.0, 2 * np.pi, self.n_psi + 1)
+
+    def key(self) -> str:
+        h = hashlib.sha256()
+        for name in _SOURCES:
+            h.update((_HERE / name).read_bytes())
+        h.update(json.dumps(asdict(self), sort_keys=True).encode())
+        return h.hexdigest()[:16]
+
+
+@dataclass
+class Tables:
+    spec: TableSpec
+    ld: np.ndarray            #: (nL,)
+    eps_coef: np.ndarray      #: (nE,)
+    Wbar: np.ndarray          #: (nL, nE)
+    attitude: np.ndarray      #: (nL, nE) rad
+    Khat: np.ndarray          #: (nL, nE, 4) cosimshaft frame, xx, xy, yx, yy
+    Chat: np.ndarray          #: (nL, nE, 4)
+    eps_force: np.ndarray     #: (nF,)
+    psi: np.ndarray           #: (nP+1,)
+    Fr: np.ndarray            #: (nL, nF, nP+1) F̂_r (1 - ε²)²
+    Ft: np.ndarray            #: (nL, nF, nP+1) F̂_t (1 - ε²)²
+    build_seconds: float = 0.0
+    path: Path | None = None
+
+    # ---- numpy look-ups (linear interpolation; the FMU has its own CasADi ones) ----
+    def coefficients_at(self, ld: float, eps: float) -> dict:
+        self.check_ld(ld)
+        if not (self.eps_coef[0] <= eps <= self.eps_coef[-1]):
+            raise ValueError(f"eps = {eps} outside the table [{self.eps_coef[0]}, {self.eps_coef[-1]}]")
+        def at(arr):
+            rows = np.array([np.interp(eps, self.eps_coef, arr[i]) for i in range(len(self.ld))])
+            return float(np.interp(ld, self.ld, rows))
+        Wb = math.exp(at(np.log(self.Wbar)))
+        K = np.array([at(self.Khat[..., k]) for k in range(4)]).reshape(2, 2)
+        C = np.array([at(self.Chat[..., k]) for k in range(4)]).reshape(2, 2)
+        return {"Wbar": Wb, "attitude": at(self.attitude), "Kbar": K / Wb, "Cbar": C / Wb}
+
+    def check_ld(self, ld: float) -> None:
+        if not (self.ld[0] <= ld <= self.ld[-1]):
+            raise ValueError(f"L/D = {ld:.4g} outside the tables [{self.ld[0]}, {self.ld[-1]}]")
+
+
+def force_table_row(eps: float, ld: float, psi: np.ndarray, settings: rs.Settings,
+                    grid: rs.Grid | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """F̂_r, F̂_t (not scaled) at one ε for every ψ (warm-started along ψ)."""
+    grid = grid or rs.Grid.make(ld, settings)
+    op = rs.Operator.make(grid, eps)
+    fr, ft = np.empty(len(psi)), np.empty(len(psi))
+    P = None
+    for k, ps in enumerate(psi):
+        P, _ = rs.sor(op, rs.rhs(grid, math.cos(ps), math.sin(ps)), P)
+        fr[k], ft[k] = rs.force(grid, P)
+    return fr, ft
+
+
+def _build_one_ld(args):
+    ld, spec = args
+    st = spec.settings()
+    grid = rs.Grid.make(ld, st)
+    nE = len(spec.eps_coef)
+    W, att = np.empty(nE), np.empty(nE)
+    K, C = np.empty((nE, 4)), np.empty((nE, 4))
+    for i, e in enumerate(spec.eps_coef):
+        film = rs.solve_film(e, ld, settings=st, grid=grid)
+        c = rp.coefficients(e, ld, st, film)
+        W[i], att[i] = c.Wbar, c.attitude
+        K[i], C[i] = (c.Kbar * c.Wbar).ravel(), (c.Cbar * c.Wbar).ravel()
+    psi = spec.psi
+    Fr = np.empty((len(spec.eps_force), len(psi)))
+    Ft = np.empty_like(Fr)
+    for i, e in enumerate(spec.eps_force):
+        fr, ft = force_table_row(e, ld, psi[:-1], st, grid)
+        scale = (1.0 - e * e) ** 2
+        Fr[i, :-1], Ft[i, :-1] = fr * scale, ft * scale
+        Fr[i, -1], Ft[i, -1] = Fr[i, 0], Ft[i, 0]
+    return W, att, K, C, Fr, Ft
+
+
+def build_tables(spec: TableSpec = TableSpec(), workers: int | None = None, progress=None) -> Tables:
+    """Solve every table of ``spec`` (in ``workers`` processes, default: the CPU count)."""
+    t0 = time.perf_counter()
+    jobs = [(ld, spec) for ld in spec.ld]
+    workers = min(len(jobs), workers or os.cpu_count() or 1)
+    if workers > 1:
+        import multiprocessing as mp
+        rs._load_kernel()   # compile once before forking
+        with mp.get_context("fork").Pool(workers) as pool:
+            parts = pool.map(_build_one_ld, jobs)
+    else:
+        parts = []
+        for j in jobs:
+            parts.append(_build_one_ld(j))
+            if progress:
+                progress(j[0])
+    W, att, K, C, Fr, Ft = (np.array([p[k] for p in parts]) for k in range(6))
+    return Tables(spec, np.array(spec.ld), np.array(spec.eps_coef), W, att, K, C,
+                  np.array(spec.eps_force), spec.psi, Fr, Ft, time.perf_counter() - t0)
+
+
+def table_path(spec: TableSpec = TableSpec()) -> Path:
+    return rs.cache_root() / "tables" / f"bearing_{spec.key()}.npz"
+
+
+def save(t: Tables, path: Path) -> Path:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, suffix=".npz")
+    os.close(fd)
+    np.savez_compressed(tmp, spec=json.dumps(asdict(t.spec)), ld=t.ld, eps_coef=t.eps_coef, Wbar=t.Wbar,
+                        attitude=t.attitude, Khat=t.Khat, Chat=t.Chat, eps_force=t.eps_force, psi=t.psi,
+                        Fr=t.Fr, Ft=t.Ft, build_seconds=t.build_seconds)
+    os.replace(tmp, path)
+    return path
+
+
+def load(path: Path) -> Tables:
+    with np.load(path) as z:
+        d = json.loads(str(z["spec"]))
+        spec = TableSpec(**{k: tuple(v) if isinstance(v, list) else v for k, v in d.items()})
+        return Tables(spec, z["ld"], z["eps_coef"], z["Wbar"], z["attitude"], z["Khat"], z["Chat"],
+                      z["eps_force"], z["psi"], z["Fr"], z["Ft"], float(z["build_seconds"]), Path(path))
+
+
+def get_tables(spec: TableSpec = TableSpec(), rebuild: bool = False, progress=None) -> Tables:
+    """The cached tables for ``spec``, built (and saved) when missing or stale."""
+    path = table_path(spec)
+    if path.exists() and not rebuild:
+        try:
+            return load(path)
+        except (OSError, ValueError, KeyError):
+            pass   # unreadable: rebuild
+    t = build_tables(spec, progress=progress)
+    t.path = save(t, path)
+    return t

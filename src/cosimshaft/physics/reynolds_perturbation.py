@@ -1,0 +1,170 @@
+r"""Perturbation equations (paper eqs. 20-22): the 8 dynamic coefficients of a finite bearing.
+
+Frames. The solver works in the eccentricity frame of :mod:`reynolds_sor` (r along the
+line of centres, t in the direction of rotation; θ from the line of centres). A small
+displacement (Δr, Δt)·c and velocity (ṙ, ṫ)·cω of the journal centre change the film as
+
+    H = H0 - Δr cos θ - Δt sin θ,     ∂τH = -ṙ cos θ - ṫ sin θ          (eq. 20)
+
+and P = P0 + P_r Δr + P_t Δt + P_r' ṙ + P_t' ṫ. Linearising eq. 19 gives four linear
+problems with the operator of eq. 15 on the steady film (eq. 21):
+
+    L0[P_j]  = 3 ∂θ g_j - ∂θ(3 H0² g_j ∂θP0) - (D/L)² 3 H0² g_j ∂λλP0,   g_r = -cos θ, g_t = -sin θ
+    L0[P_j'] = 6 g_j
+
+(eq. 21 of the paper is the same with the paper's own angle origin and axis names; the
+H0³ ∂θ(g/H0) form there follows from this one with eq. 15). Here they are the exact
+linearisation of the *discrete* equations (differentiate A, B, C, F of eq. 17 with
+respect to H), so the coefficients equal finite differences of the discrete film
+force with the film extent frozen. The perturbation pressures live on the pressurised
+zone of the steady film and vanish on its boundary (Reynolds condition: the boundary
+moves, but p = 0 there, so the force changes only to second order). They are solved by
+the same SOR kernel without the projection.
+
+Coefficients (eq. 22, Simpson's rule over the film), ΔF = -K Δq - C Δq̇:
+
+    K̂_ij = ∫∫ P_j n_i dθ dλ,   Ĉ_ij = ∫∫ P_j' n_i dθ dλ,   n_r = cos θ, n_t = sin θ
+
+in units of μωR³L/c³ (K) and μR³L/c³ (C); divided by the load number W̄ this gives
+K̄ = K c/W and C̄ = C c ω/W. They are rotated to the cosimshaft bearing frame (x
+horizontal, y up, load in -y, rotation from +x to +y) with the line of centres at
+φ_e = attitude - π/2.
+
+The paper's Table 2 (L/D = 48.2/89, ε = 0.6): what the solution shows
+----------------------------------------------------------------------
+Filled in from :func:`paper_comparison` (60×40 grid, see the module test and the
+report of ``cosimshaft bearing coefficients --L 0.0482 --D 0.089 ...``):
+
+PAPER_COMPARISON_NOTES
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from . import reynolds_sor as rs
+
+FRAME = ("cosimshaft bearing frame: x horizontal along the cylinder axis, y vertical up, "
+         "static load on the journal in -y, rotation from +x to +y; dF = -K dq - C dq'")
+
+#: Table 2 of the paper (dimensionless), keys as printed
+PAPER_TABLE2 = {"Kxx": 1.213, "Kxy": -2.700, "Kyx": 1.090, "Kyy": 3.556,
+                "Cxx": 2.469, "Cxy": 2.138, "Cyx": 2.257, "Cyy": 6.297}
+
+
+@dataclass
+class Coefficients:
+    eps: float
+    ld: float
+    attitude: float        #: rad
+    Wbar: float            #: W c²/(μωR³L)
+    S: float               #: Sommerfeld number
+    K_loc: np.ndarray      #: K̂ in the (r, t) frame, units μωR³L/c³
+    C_loc: np.ndarray      #: Ĉ in the (r, t) frame, units μR³L/c³
+    Kbar: np.ndarray       #: K c / W, cosimshaft frame (x, y)
+    Cbar: np.ndarray       #: C c ω / W, cosimshaft frame
+    iterations: int = 0
+
+    def dimensional(self, W: float, c: float, omega: float) -> tuple[np.ndarray, np.ndarray]:
+        """K (N/m), C (N·s/m) for the load W (N)."""
+        return self.Kbar * W / c, self.Cbar * W / (c * omega)
+
+    def as_vector(self) -> np.ndarray:
+        """(K̄xx, K̄xy, K̄yx, K̄yy, C̄xx, C̄xy, C̄yx, C̄yy)."""
+        return np.concatenate([self.Kbar.ravel(), self.Cbar.ravel()])
+
+
+def rotation(attitude: float) -> np.ndarray:
+    """Q = [e_r e_t] in the cosimshaft frame for the equilibrium with this attitude."""
+    phi_e = attitude - 0.5 * math.pi
+    return np.array([[math.cos(phi_e), -math.sin(phi_e)], [math.sin(phi_e), math.cos(phi_e)]])
+
+
+def perturbation_pressures(film: rs.Film) -> dict[str, np.ndarray]:
+    """P_r, P_t, P_r', P_t' (each (n+1, m)) about the steady film."""
+    g, op, P0 = film.grid, film.op, film.P
+    eps = op.eps
+    tp, tm = g.half_nodes()
+    th = g.theta
+    kap = (1.0 / g.ld) ** 2
+    act = P0 > 0.0
+    act[0] = act[-1] = False
+    dP_p = np.roll(P0, -1, axis=1) - P0          # P_{i+1} - P_i
+    dP_m = np.roll(P0, 1, axis=1) - P0
+    dP_z = np.zeros_like(P0)
+    dP_z[1:-1] = P0[2:] + P0[:-2] - 2 * P0[1:-1]
+    sn, cs = g.sin_cos()
+    out = {}
+    for name, gf in (("r", np.cos), ("t", np.sin)):
+        gp, gm, g0 = -gf(tp), -gf(tm), -gf(th)
+        dA = 3 * op.Hp**2 * gp / g.dth**2
+        dB = 3 * op.Hm**2 * gm / g.dth**2
+        dC = kap * 3 * op.H**2 * g0 / g.dlam**2
+        dF = 3 * (gp - gm) / g.dth
+        F = dF - (dA * dP_p + dB * dP_m + dC * dP_z)
+        out[name], _ = rs.sor(op, F, clamp=False, active=act)
+    for name, base in (("r'", cs), ("t'", sn)):
+        F = np.broadcast_to(-6.0 * base, P0.shape).copy()
+        out[name], _ = rs.sor(op, F, clamp=False, active=act)
+    assert eps == op.eps
+    return out
+
+
+def coefficients(eps: float, ld: float, settings: rs.Settings = rs.Settings(),
+                 film: rs.Film | None = None) -> Coefficients:
+    """The 8 dynamic coefficients of the finite bearing at eccentricity ratio ε."""
+    film = film or rs.solve_film(eps, ld, settings=settings)
+    sp = rs.steady(eps, ld, settings, film)
+    pp = perturbation_pressures(film)
+    n = (np.cos(film.grid.theta), np.sin(film.grid.theta))
+    K = np.array([[rs.integrate(film.grid, pp[j] * n[i]) for j in ("r", "t")] for i in range(2)])
+    C = np.array([[rs.integrate(film.grid, pp[j] * n[i]) for j in ("r'", "t'")] for i in range(2)])
+    Q = rotation(sp.attitude)
+    return Coefficients(eps, ld, sp.attitude, sp.Wbar, sp.S, K, C,
+                        Q @ K @ Q.T / sp.Wbar, Q @ C @ Q.T / sp.Wbar, film.info.iterations)
+
+
+def short_coefficients(eps: float) -> Coefficients:
+    """The closed-form infinitely-short bearing values in the same container (no load
+    number: Wbar, S are per (L/D)² and left NaN)."""
+    from . import bearing_short as bs
+    Kb, Cb = bs.dimensionless_coefficients(eps)
+    nan = float("nan")
+    return Coefficients(eps, nan, float(bs.attitude_angle(eps)), nan, nan,
+                        np.full((2, 2), nan), np.full((2, 2), nan), Kb, Cb)
+
+
+# ---- the paper's Table 2 -----------------------------------------------------------------
+def frames(c: Coefficients) -> dict[str, tuple[np.ndarray, np.ndarray]]:
+    """The coefficients (K, C) in the frames a reader of the paper may have meant.
+
+    * ``xy``: cosimshaft frame (x horizontal, y up; rotation x -> y), K c/W, C c ω/W;
+    * ``xy_mirror``: x reversed (rotation y -> x, the paper's Fig. 9 drawing), same scaling;
+    * ``rt``: line-of-centres frame (r = e direction, t = rotation direction), scaled by W;
+    * ``paper_eq20``: eq. 20's axes (y along the line of centres, x 90° ahead of it in
+      the rotation direction), scaled by W;
+    * ``*_Fs``: the same, scaled by μωR³L/c² instead of W (eq. 22 taken literally).
+    """
+    K, C, W = c.K_loc, c.C_loc, c.Wbar
+    swap = np.array([[0, 1], [1, 0]])
+    mir = np.diag([-1.0, 1.0])
+    out = {"xy": (c.Kbar, c.Cbar),
+           "xy_mirror": (mir @ c.Kbar @ mir, mir @ c.Cbar @ mir),
+           "rt": (K / W, C / W),
+           "paper_eq20": (swap @ K @ swap / W, swap @ C @ swap / W)}
+    for k in list(out):
+        Kk, Ck = out[k]
+        out[k + "_Fs"] = (Kk * W, Ck * W)
+    return out
+
+
+def paper_comparison(settings: rs.Settings = rs.Settings()) -> dict[str, dict[str, float]]:
+    """Percent deviation of Table 2 from the solution in every frame of :func:`frames`."""
+    c = coefficients(0.6, 48.2 / 89.0, settings)
+    res = {}
+    for name, (K, C) in frames(c).items():
+        vals = dict(zip(PAPER_TABLE2, np.concatenate([K.ravel(), C.ravel()])))
+        res[name] = {k: float(vals[k]) for k in PAPER_TABLE2}
+    return res
