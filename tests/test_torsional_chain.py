@@ -67,7 +67,7 @@ def test_stepper_equations_carry_the_chain_modes():
     model = ct.CrankTrain(p)
     x = ca.SX.sym("x", ct.NX)
     u = np.zeros(ct.NU)
-    A = ca.Function("A", [x], [ca.jacobian(model.f(x, u), x)])(model.x).full()
+    A = ca.Function("A", [x], [ca.jacobian(model.f(x, u, model.pvec), x)])(model.x).full()
     n = 2 + ct.N_THROWS
     idx = list(range(n)) + [ct.idx_speed(k) for k in range(n)]
     ev = np.linalg.eigvals(A[np.ix_(idx, idx)])

@@ -1,8 +1,13 @@
-"""CrankTrain FMU: thin adapter over cosimshaft.physics.crank_train."""
-import numpy as np
+"""CrankTrain FMU: thin adapter over cosimshaft.physics.crank_train, stepping with the
+compiled stepper shipped in resources/cranktrain_stepper/."""
+from pathlib import Path
 
-from cosimshaft.fmubuild.slave import CosimSlave, default_experiment
+import numpy as np
+from pythonfmu.enums import Fmi2Status
+
+from cosimshaft.fmubuild.slave import CosimSlave, StepRejected, default_experiment
 from cosimshaft.physics import crank_train as ct
+from cosimshaft.physics.pin_contact import MODELS
 
 # (name, unit, display unit, description, min) of the scalar parameters
 _SCALARS = [
@@ -20,6 +25,22 @@ _SCALARS = [
     ("omega0", "rad/s", "rpm", "Initial speed of every inertia", None),
     ("T_initial", "N.m", "kN.m", "Torque pre-twisting the chain at t = 0", None),
     ("max_substep", "s", "ms", "Largest RK4 substep (accuracy bound)", 0.0),
+    ("R_pin", "m", "mm", "Crosshead pin radius", 0.0),
+    ("L_pin", "m", "mm", "Small-end bushing contact length", 0.0),
+    ("E_pin", "Pa", "MPa", "Young's modulus of the pin", 0.0),
+    ("nu_pin", None, None, "Poisson ratio of the pin", 0.0),
+    ("E_bush", "Pa", "MPa", "Young's modulus of the bushing", 0.0),
+    ("nu_bush", None, None, "Poisson ratio of the bushing", 0.0),
+    ("C_max", "N.s/m", None, "Hybrid contact: full step damping C_max (paper eq. 12)", 0.0),
+    ("h_max", "m", "um", "Hybrid contact: penetration of full damping h_max (paper eq. 12)", 0.0),
+    ("mu_s", None, None, "Pin friction: static coefficient (paper eq. 5)", 0.0),
+    ("mu_d", None, None, "Pin friction: dynamic coefficient (paper eq. 5)", 0.0),
+    ("v_s", "m/s", None, "Pin friction: stiction velocity limit v_s (paper eq. 5)", 0.0),
+    ("v_d", "m/s", None, "Pin friction: full dynamic friction from v_d (paper eq. 5)", 0.0),
+    ("blowup_factor", None, None, "Penetration / clearance beyond which a step is discarded", 0.0),
+    ("K_rub", "N/m", None, "Main-journal rub contact stiffness", 0.0),
+    ("C_rub", "N.s/m", None, "Main-journal rub contact damping", 0.0),
+    ("mu_rub", None, None, "Main-journal rub friction coefficient", 0.0),
 ]
 # (name, unit, display, description, min, count)
 _ARRAYS = [
@@ -32,7 +53,10 @@ _ARRAYS = [
     ("c_crank", "N.m.s/rad", None, "Crankshaft damping between throws {i} and {i}+1", 0.0, 3),
     ("c_abs", "N.m.s/rad", None, "Absolute (bearing drag) damping of throw {i}", 0.0, 4),
     ("m_journal", "kg", None, "Crankshaft mass carried by main journal {i}", 0.0, 4),
-    ("c_bearing", "m", "mm", "Radial clearance of main bearing {i} (rub indicator)", 0.0, 4),
+    ("c_bearing", "m", "mm", "Radial clearance of main bearing {i} (rub contact beyond it)", 0.0, 4),
+    ("clearance", "m", "mm", "Radial crosshead-pin clearance of throw {i} (0: ideal joint)", 0.0, 4),
+    ("restitution", None, None, "Coefficient of restitution of pin contact {i}, in (0, 1]", 0.0, 4),
+    ("m_small_end", "kg", None, "Conrod small-end share of m_rec_{i} (moves with the bushing)", 0.0, 4),
 ]
 _BEARING_UNITS = {"F": ("N", "kN", "Film force on journal {j}, {a} (bearing frame)"),
                   "K": ("N/m", None, "Film stiffness {a} of bearing {j}, dF = -K dx"),
@@ -42,8 +66,13 @@ _OUT_META = {
     "x": ("m", "mm", "Piston displacement {i} from crank-end dead centre, + toward head"),
     "v": ("m/s", None, "Piston velocity {i}"),
     "a": ("m/s2", None, "Piston acceleration {i}"),
-    "F_contact": ("N", "kN", "Crosshead-pin contact force {i} (ideal joint: conrod force)"),
+    "x_err": ("m", "mm", "Piston displacement {i} minus the ideal-joint value at the same crank motion"),
+    "v_err": ("m/s", None, "Piston velocity {i} minus the ideal-joint value"),
+    "a_err": ("m/s2", None, "Piston acceleration {i} minus the ideal-joint value"),
+    "F_contact": ("N", "kN", "Crosshead-pin contact normal force {i} (ideal joint: conrod force)"),
     "pen": ("m", "um", "Crosshead-pin penetration {i} (0 for an ideal joint)"),
+    "F_friction": ("N", None, "Crosshead-pin friction force {i} on the pin, along the tangent"),
+    "contact": (None, None, "Crosshead-pin contact flag {i} (1 in contact; 1 for an ideal joint)"),
     "xj": ("m", "um", "Main journal {i} centre x (horizontal, cylinder axis), bearing frame"),
     "yj": ("m", "um", "Main journal {i} centre y (vertical up), bearing frame"),
     "vxj": ("m/s", None, "Main journal {i} velocity x, bearing frame"),
@@ -57,7 +86,7 @@ class CrankTrain(CosimSlave):
     description = ("Crank train: 4 exact slider-crank throws on a lumped torsional chain "
                    "(motor shaft, elastic coupling, crankshaft) with main-journal lateral DOFs")
     default_experiment = default_experiment(stop_time=0.5, step_size=1e-4)
-    state_attrs = ("_x", "_u")
+    state_attrs = ("_x", "_u", "_y")
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
@@ -70,6 +99,10 @@ class CrankTrain(CosimSlave):
                                desc.format(i=i + 1), unit, disp, min=lo)
         self.parameter("journal_support", d.journal_support,
                        "Main journals: film (lateral DOFs on the bearing inputs) | rigid (held centred)")
+        for i in range(ct.N_THROWS):
+            self.parameter(f"contact_model_{i + 1}", d.contact_model[i],
+                           f"Pin contact law of throw {i + 1}: {' | '.join(MODELS)} "
+                           "(Lankarani-Nikravesh, improved elastic foundation, paper's hybrid)")
         self.input("phi_motor", 0.0, "Motor rotor angle", "rad", "deg")
         self.input("omega_motor", d.omega0, "Motor rotor speed", "rad/s", "rpm")
         for i in range(ct.N_THROWS):
@@ -78,12 +111,16 @@ class CrankTrain(CosimSlave):
             for port in ct.BEARING_PORTS:
                 unit, disp, desc = _BEARING_UNITS[port[0]]
                 self.input(f"{port}_{j + 1}", 0.0, desc.format(j=j + 1, a=port[1:] or port), unit, disp)
-        self.output("T_motor_end", 0.0, "Coupling torque at the motor end (motor shaft section)", "N.m", "kN.m")
-        self.output("T_crank_end", 0.0, "Coupling torque at the crankshaft end", "N.m", "kN.m")
-        for name in ct.OUTPUT_NAMES[2:]:
+        # outputs read straight from the stepper's output vector (no per-name attributes)
+        self._y = np.zeros(len(ct.OUTPUT_NAMES))
+        get = lambda k: (lambda: float(self._y[k]))
+        self.output("T_motor_end", 0.0, "Coupling torque at the motor end (motor shaft section)",
+                    "N.m", "kN.m", getter=get(0))
+        self.output("T_crank_end", 0.0, "Coupling torque at the crankshaft end", "N.m", "kN.m", getter=get(1))
+        for k, name in enumerate(ct.OUTPUT_NAMES[2:-2], start=2):   # energy, max_pen_ratio stay internal
             q, i = name.rsplit("_", 1)
             unit, disp, desc = _OUT_META[q]
-            self.output(name, 0.0, desc.format(i=i), unit, disp)
+            self.output(name, 0.0, desc.format(i=i), unit, disp, getter=get(k))
         self._u_names = ct.u_index()[:ct.NU - 4 * ct.N_JOURNALS]
         self._x = np.zeros(ct.NX)
         self._u = np.zeros(ct.NU)
@@ -92,6 +129,7 @@ class CrankTrain(CosimSlave):
     def _params(self) -> ct.CrankTrainParams:
         kw = {name: getattr(self, name) for name, *_ in _SCALARS}
         kw["journal_support"] = self.journal_support
+        kw["contact_model"] = tuple(getattr(self, f"contact_model_{i + 1}") for i in range(ct.N_THROWS))
         for name, *_rest, n in _ARRAYS:
             kw[name] = tuple(getattr(self, f"{name}_{i + 1}") for i in range(n))
         return ct.CrankTrainParams(**kw)
@@ -100,8 +138,18 @@ class CrankTrain(CosimSlave):
         for name, problem in self._params().check():
             self.require(False, name, problem)
 
+    def _library(self):
+        """The compiled stepper shipped in the FMU; None → CasADi's virtual machine."""
+        from cosimshaft.fmubuild.cranktrain_c import LIB_NAME, CompiledStepper
+        path = Path(self.resources or ".") / "cranktrain_stepper" / LIB_NAME
+        if path.exists():
+            return CompiledStepper(path)
+        self.log(f"CrankTrain: compiled stepper {path} missing, using CasADi's virtual machine "
+                 "(slow)", Fmi2Status.warning)
+        return None
+
     def setup(self):
-        self._model = ct.CrankTrain(self._params())
+        self._model = ct.CrankTrain(self._params(), library=self._library())
         self._x = self._model.x.copy()
         self._u = self._gather()
         self._model.set_reference(self._u)
@@ -113,16 +161,28 @@ class CrankTrain(CosimSlave):
         u[:len(self._u_names)] = [getattr(self, n) for n in self._u_names]
         return u
 
-    def _publish(self):
-        for name, value in zip(ct.OUTPUT_NAMES, self._model.outputs()):
-            setattr(self, name, float(value))
+    def outputs_finite(self) -> bool:
+        return bool(np.isfinite(self._y).all())
+
+    def _publish(self, y=None):
+        self._y = self._model.outputs() if y is None else y
 
     def step(self, t, dt):
         m = self._model
-        m.x = self._x
-        m.step(dt, self._gather())
+        m.x, m.u = self._x, self._u
+        try:
+            m.step(dt, self._gather())
+        except FloatingPointError as exc:
+            m.x, m.u = self._x, self._u
+            raise StepRejected(str(exc)) from None
+        y = m.outputs()
+        ratio = y[-1]
+        if ratio > m.p.blowup_factor:      # penetration far beyond the clearance: blow-up
+            m.x, m.u = self._x, self._u
+            raise StepRejected(f"pin penetration reached {ratio:.1f}× the clearance "
+                               f"(limit blowup_factor = {m.p.blowup_factor:g}); retry with a smaller step")
         self._x, self._u = m.x, m.u
-        self._publish()
+        self._publish(y)
 
     def _set_fmu_state(self, state):
         super()._set_fmu_state(state)

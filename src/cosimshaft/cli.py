@@ -5,6 +5,7 @@ import argparse
 import importlib.util
 import json
 import sys
+import tempfile
 from pathlib import Path
 
 import cosimshaft
@@ -30,7 +31,11 @@ def build_all(out: Path, sources: Path = FMU_SOURCES, quiet: bool = False) -> li
     out.mkdir(parents=True, exist_ok=True)
     built = []
     for script in sorted(Path(sources).glob("*/*_fmu.py")):
-        built.append(build_python_fmu(script, out))
+        extra = script.parent / "resources.py"   # build-time resources (e.g. compiled C)
+        with tempfile.TemporaryDirectory(prefix="cosimshaft_res_") as work:
+            files = (_load_module(extra, f"cosimshaft_res_{script.parent.name}").build_resources(Path(work))
+                     if extra.exists() else [])
+            built.append(build_python_fmu(script, out, project_files=files))
         if not quiet:
             print(f"built {built[-1]}")
     native = Path(sources) / "oilfilm_bearing" / "model.py"

@@ -63,8 +63,11 @@ class Experiment:
             raise ScenarioError(f"{where}: step_size = {self.step_size!r}; must be > 0")
         if not self.stop_time > self.start_time:
             raise ScenarioError(f"{where}: stop_time = {self.stop_time!r}; must be > start_time = {self.start_time!r}")
-        if self.record_interval is not None and not self.record_interval > 0:
-            raise ScenarioError(f"{where}: record_interval = {self.record_interval!r}; must be > 0")
+        if self.record_interval is not None:
+            k = self.record_interval / self.step_size
+            if not self.record_interval > 0 or abs(k - round(k)) > 1e-9 * k or round(k) < 1:
+                raise ScenarioError(f"{where}: record_interval = {self.record_interval!r}; must be a "
+                                    f"positive multiple of step_size = {self.step_size!r}")
 
 
 @dataclass

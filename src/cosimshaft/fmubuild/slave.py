@@ -35,6 +35,12 @@ class ParameterError(ValueError):
     """An FMU parameter or input has a value outside its physical range."""
 
 
+class StepRejected(RuntimeError):
+    """The step cannot be completed at this size (e.g. a contact blew up): logged as a
+    warning and answered with fmi2Discard, the state left at the step start, so the
+    master may retry with a smaller step."""
+
+
 _KINDS = {float: Real, int: Integer, str: String, bool: Boolean}
 
 
@@ -57,19 +63,21 @@ class CosimSlave(Fmi2Slave):
         self._fixed: set[int] = set()
         self._initialized = False
         self._failed = ""
-        self._outputs: list[str] = []
+        self._outputs: list = []
+        self._inputs: list[str] | None = None
 
     # ---- declarations -------------------------------------------------------------
     def _declare(self, name, value, causality, variability, description, unit,
-                 display_unit, min, max, initial=None):
+                 display_unit, min, max, initial=None, getter=None):
         if unit is not None and unit not in UNITS:
             raise KeyError(f"{type(self).__name__}.{name}: unknown unit {unit!r}")
         if display_unit is not None and display_unit not in UNITS[unit][1]:
             raise KeyError(f"{type(self).__name__}.{name}: {display_unit!r} is no display unit of {unit!r}")
-        setattr(self, name, value)
+        if getter is None:
+            setattr(self, name, value)
         kind = _KINDS[type(value)]
         var = kind(name, causality=causality, variability=variability,
-                   description=description, initial=initial)
+                   description=description, initial=initial, getter=getter)
         self.register_variable(var, nested=False)
         self._meta[name] = {"unit": unit, "displayUnit": display_unit, "min": min, "max": max}
         if variability in (Fmi2Variability.fixed, Fmi2Variability.constant):
@@ -89,10 +97,13 @@ class CosimSlave(Fmi2Slave):
                              description, unit, display_unit, min, max)
 
     def output(self, name: str, value: float, description: str, unit: str | None = None,
-               display_unit: str | None = None, min=None, max=None):
-        self._outputs.append(name)
-        return self._declare(name, float(value), Fmi2Causality.output, Fmi2Variability.continuous,
-                             description, unit, display_unit, min, max, initial=Fmi2Initial.exact)
+               display_unit: str | None = None, min=None, max=None, getter=None):
+        """An output; ``getter`` (a callable) reads it from the model instead of an attribute."""
+        var = self._declare(name, float(value), Fmi2Causality.output, Fmi2Variability.continuous,
+                            description, unit, display_unit, min, max, initial=Fmi2Initial.exact,
+                            getter=getter)
+        self._outputs.append(var)
+        return var
 
     # ---- modelDescription ---------------------------------------------------------
     def to_xml(self, model_options: dict[str, str] = dict()) -> Element:
@@ -164,12 +175,19 @@ class CosimSlave(Fmi2Slave):
             return
         self._initialized = True
 
+    def outputs_finite(self) -> bool:
+        """Fast check that every output is finite (subclasses holding an output vector
+        override it); on False the slow path names the variable."""
+        return False
+
     def _refresh_outputs_checked(self, t):
-        for name in self._outputs:
-            v = getattr(self, name)
+        if self.outputs_finite():
+            return
+        for var in self._outputs:
+            v = var.getter()
             if not math.isfinite(v):
                 raise FloatingPointError(
-                    f"{type(self).__name__}: output {name} = {v!r} at t = {t:.6g} s is not finite")
+                    f"{type(self).__name__}: output {var.name} = {v!r} at t = {t:.6g} s is not finite")
 
     def do_step(self, current_time: float, step_size: float) -> bool:
         if not self._initialized:
@@ -177,14 +195,20 @@ class CosimSlave(Fmi2Slave):
             self.log(f"{type(self).__name__}: fmi2DoStep refused, initialisation{why}", Fmi2Status.error)
             return False
         try:
-            for var in self.vars.values():
-                if var.causality == Fmi2Causality.input and isinstance(var, Real):
-                    v = getattr(self, var.name)
-                    if not math.isfinite(v):
-                        raise FloatingPointError(
-                            f"{type(self).__name__}: input {var.name} = {v!r} at t = {current_time:.6g} s is not finite")
+            if self._inputs is None:
+                self._inputs = [v.name for v in self.vars.values()
+                                if v.causality == Fmi2Causality.input and isinstance(v, Real)]
+            for name in self._inputs:
+                v = getattr(self, name)
+                if not math.isfinite(v):
+                    raise FloatingPointError(
+                        f"{type(self).__name__}: input {name} = {v!r} at t = {current_time:.6g} s is not finite")
             self.step(current_time, step_size)
             self._refresh_outputs_checked(current_time + step_size)
+        except StepRejected as exc:
+            self.log(f"{type(self).__name__}: step at t = {current_time:.6g} s discarded: {exc}",
+                     Fmi2Status.warning)
+            return False
         except Exception as exc:  # report, never crash the host
             self.log(f"{type(self).__name__}: step at t = {current_time:.6g} s failed: {exc}", Fmi2Status.error)
             return False

@@ -1,35 +1,43 @@
-"""Crank train: four exact slider-crank throws on a lumped torsional chain, with the
-main-journal lateral degrees of freedom loaded by the throws and the oil film. SI units.
+"""Crank train: four slider-crank throws with crosshead-pin clearance on a lumped
+torsional chain, and the main-journal lateral degrees of freedom loaded by the throws,
+the oil film and rub-impact. SI units.
 
 Torsional chain (angles positive in the direction of rotation)::
 
     motor rotor ─k_ms,c_ms─ hub_m ─k_c,c_c (elastic coupling)─ hub_c ─k_s0,c_s0─
         throw 1 ─k_s,c_s─ throw 2 ─k_s,c_s─ throw 3 ─k_s,c_s─ throw 4
 
-The motor rotor angle and speed are inputs (from the MotorDrive FMU); the torque in
-the motor-shaft section is the *coupling motor-end torque* ``T_motor_end`` and the one
-in the hub_c → crankshaft section the *coupling crank-end torque* ``T_crank_end``.
+The motor rotor angle and speed are inputs (MotorDrive FMU); the torque in the
+motor-shaft section is the coupling *motor-end torque* ``T_motor_end`` and the one in
+the hub_c → crankshaft section the *crank-end torque* ``T_crank_end``.
 
-Throw k (Lagrange, reciprocating mass m_rec on the exact slider-crank, conrod split
-into a rotating part m_rot at the pin and a reciprocating part inside m_rec)::
+Throw k, crank angle relative to its cylinder θ = φ_k + γ_k − δ_k (γ crank phase, δ
+cylinder axis angle in the bearing frame), cylinder frame: axis toward the head end.
 
-    (J_k + m_rot·r² + m_rec·x'(θ)²)·φ̈ + m_rec·x'(θ)·x''(θ)·φ̇² = T_in − T_out + F_gas·x'(θ) − c_abs·φ̇
+*Ideal joint* (clearance 0): exact slider-crank, Lagrange on the reduced coordinate::
 
-with θ = φ_k + γ_k − δ_k the crank angle relative to its cylinder (γ crank phase,
-δ cylinder axis angle in the bearing frame). The conrod (two-force member) loads the
-crank pin with R = (F_gas − m_rec·a)/cos β · u (u: unit vector pin → crosshead); the
-rotating masses are taken as balanced by the counterweights.
+    (J_k + m_rot·r² + m_rec·x'(θ)²)·φ̈ + m_rec·x'·x''·φ̇² = T_in − T_out + F_gas·x' − c_abs·φ̇
 
-Main journal j (bearing frame: x horizontal along the cylinder axis, y vertical up)
-carries the pin force of throw j and its share of the crankshaft weight:
-m_j·q̈ = R_j + F_film − m_j·g·ŷ. The film force comes from the bearing FMU with its
-Jacobian (DESIGN §4): F_film ≈ F_k − K·(q − q_k) − C·(q̇ − q̇_k), q_k the state the bearing
-saw at the start of the communication step, so a stiff film stays stable at large steps.
+*Clearance joint* (clearance c > 0): the conrod angle ψ and the crosshead position s
+are free; the conrod is a two-mass equivalent (m_rot at the crank pin, m_se at the
+small-end bushing, l from pin to bushing), the crosshead + piston m_rec − m_se slides
+on the guide. Pin and bushing meet through the contact laws of
+:mod:`cosimshaft.physics.pin_contact` (normal force + friction, friction moment on the
+conrod); Lagrange's equations are formed symbolically (CasADi: M = ∂²T/∂q̇², Coriolis
+terms from the Jacobians) and solved per throw. The conrod's small end carries gravity.
 
-Stepping: classical RK4 built symbolically with CasADi (one native call per
-communication step through ``mapaccum``); the substep count is chosen for stability
-from the fastest eigenvalue estimate of the torsional chain and the film (see
-:meth:`CrankTrain.substeps`).
+Main journal j (bearing frame: x horizontal along the cylinder axis, y up) carries the
+big-end force of throw j and its share of the crankshaft weight:
+m_j·q̈ = R_j + F_film + F_rub − m_j·g·ŷ, the film force with the bearing's Jacobian
+(DESIGN §4): F_film ≈ F_k − K·(q − q_k) − C·(q̇ − q̇_k), q_k the state the bearing saw at
+the start of the step, and a stiff rub contact F_rub = −(K_rub·δ + C_rub·δ̇)·n − μ_rub·|F_n|·t
+when the eccentricity exceeds the bearing clearance by δ > 0.
+
+Stepping: classical RK4 substeps of one CasADi function of (x, u, p, h) — parameters
+are an input vector, so the same function is code-generated to C once at build time
+(:mod:`cosimshaft.fmubuild.cranktrain_c`) and evaluated by CasADi's virtual machine
+otherwise. The impact velocity of each pin contact (ḣ⁻ of Lankarani–Nikravesh) is
+a state updated after each substep. Substep count: see :meth:`CrankTrain.substeps`.
 """
 from __future__ import annotations
 
@@ -39,11 +47,12 @@ from dataclasses import dataclass, field, fields
 import casadi as ca
 import numpy as np
 
+from . import pin_contact as pc
 from . import slider_crank as sc
 
 N_THROWS = 4
 N_JOURNALS = 4
-NX = 2 * (2 + N_THROWS) + 4 * N_JOURNALS + 1     # angles, speeds, journals, local time
+N_CHAIN = 2 + N_THROWS
 BEARING_PORTS = ("Fx", "Fy", "Kxx", "Kxy", "Kyx", "Kyy", "Cxx", "Cxy", "Cyx", "Cyy")
 JOURNAL_SUPPORTS = ("film", "rigid")
 NU = 2 + N_THROWS + len(BEARING_PORTS) * N_JOURNALS + 4 * N_JOURNALS
@@ -76,30 +85,69 @@ class CrankTrainParams:
     c_crank: tuple = (30.0, 30.0, 30.0)      # N·m·s/rad
     c_abs: tuple = _four(0.12)       # N·m·s/rad, throw-to-ground drag: 4·c·ω² ≈ 11.6 kW (≈ 5 % mech. loss)
     m_journal: tuple = _four(40.0)   # kg, crankshaft mass carried by each main journal
-    c_bearing: tuple = _four(0.10e-3)  # m, radial clearance for the rub indicator
+    c_bearing: tuple = _four(0.10e-3)  # m, radial clearance of the main bearings (rub limit)
     g: float = 9.81                  # m/s²
     omega0: float = 1486.0 * math.pi / 30.0   # rad/s, initial speed
     T_initial: float = 0.0           # N·m, torque pre-twisting the chain at t = 0
     max_substep: float = 5e-5        # s, accuracy bound on the RK4 substep
     journal_support: str = "film"    # film: journals on the bearing inputs; rigid: held centred
+    # ---- crosshead-pin clearance joints (paper §2.1) ----
+    clearance: tuple = _four(0.0)    # m, radial pin clearance per throw; 0 ⇒ ideal joint
+    contact_model: tuple = _four("ln")   # ln | efm | hybrid per throw
+    restitution: tuple = _four(0.9)  # coefficient of restitution e_r ∈ (0, 1]
+    m_small_end: tuple = _four(5.0)  # kg, conrod small-end share of m_rec (moves with the bushing)
+    R_pin: float = 0.035             # m, crosshead pin radius (70 mm pin)
+    L_pin: float = 0.080             # m, bushing (contact) length
+    E_pin: float = 2.07e11           # Pa, steel pin
+    nu_pin: float = 0.29
+    E_bush: float = 1.10e11          # Pa, bronze bushing
+    nu_bush: float = 0.34
+    C_max: float = 1.0e5             # N·s/m, hybrid: full step damping (ADAMS IMPACT cmax)
+    h_max: float = 1.0e-5            # m, hybrid: penetration of full damping (ADAMS dmax)
+    mu_s: float = 0.10               # static friction coefficient (lubricated bronze/steel)
+    mu_d: float = 0.08               # dynamic friction coefficient
+    v_s: float = 1.0e-3              # m/s, stiction velocity limit
+    v_d: float = 1.0e-2              # m/s, full dynamic friction from this sliding speed
+    blowup_factor: float = 10.0      # penetration beyond this multiple of the clearance = blow-up
+    # ---- main-journal rub-impact ----
+    K_rub: float = 2.0e9             # N/m, rub contact stiffness
+    C_rub: float = 2.0e4             # N·s/m, rub contact damping
+    mu_rub: float = 0.15             # rub friction coefficient
 
     def check(self) -> list[tuple[str, str]]:
         bad = []
         scalars_pos = ("r", "l", "J_hub_motor", "J_hub_crank", "k_motor_shaft", "k_coupling",
-                       "k_crank_input", "max_substep")
+                       "k_crank_input", "max_substep", "R_pin", "L_pin", "E_pin", "E_bush",
+                       "h_max", "v_s", "blowup_factor", "K_rub")
         for n in scalars_pos:
             if not getattr(self, n) > 0:
                 bad.append((n, "must be > 0"))
         if self.l <= self.r:
             bad.append(("l", "conrod must be longer than the crank radius"))
-        for n in ("c_motor_shaft", "c_coupling", "c_crank_input", "g"):
+        for n in ("c_motor_shaft", "c_coupling", "c_crank_input", "g", "C_max", "mu_s", "mu_d",
+                  "C_rub", "mu_rub"):
             if getattr(self, n) < 0:
                 bad.append((n, "must be >= 0"))
+        if self.v_d <= self.v_s:
+            bad.append(("v_d", "must be > v_s"))
+        if self.mu_d > self.mu_s:
+            bad.append(("mu_d", "dynamic friction must not exceed static friction mu_s"))
+        for n in ("nu_pin", "nu_bush"):
+            if not 0 <= getattr(self, n) < 0.5:
+                bad.append((n, "Poisson ratio must be in [0, 0.5)"))
         for n, lo in (("m_rec", 0.0), ("m_rot", 0.0), ("J_throw", 1e-300), ("k_crank", 1e-300),
-                      ("c_crank", 0.0), ("c_abs", 0.0), ("m_journal", 1e-300), ("c_bearing", 1e-300)):
+                      ("c_crank", 0.0), ("c_abs", 0.0), ("m_journal", 1e-300), ("c_bearing", 1e-300),
+                      ("clearance", 0.0)):
             for i, v in enumerate(getattr(self, n)):
                 if not v >= lo:
                     bad.append((f"{n}_{i + 1}", "must be > 0" if lo > 0 else "must be >= 0"))
+        for i in range(N_THROWS):
+            if not 0.0 < self.restitution[i] <= 1.0:
+                bad.append((f"restitution_{i + 1}", "must be in (0, 1]"))
+            if self.contact_model[i] not in pc.MODELS:
+                bad.append((f"contact_model_{i + 1}", f"allowed: {', '.join(pc.MODELS)}"))
+            if self.clearance[i] > 0 and not 0.0 < self.m_small_end[i] < self.m_rec[i]:
+                bad.append((f"m_small_end_{i + 1}", "must be in (0, m_rec) for a clearance joint"))
         if self.journal_support not in JOURNAL_SUPPORTS:
             bad.append(("journal_support", f"allowed: {', '.join(JOURNAL_SUPPORTS)}"))
         return bad
@@ -108,21 +156,75 @@ class CrankTrainParams:
         return {f.name: getattr(self, f.name) for f in fields(self)}
 
 
-# ---- index helpers -----------------------------------------------------------------
+# ---- parameter vector: what the generated code takes at run time ---------------------------
+_PSCALARS = ["r", "l", "J_hub_motor", "J_hub_crank", "k_motor_shaft", "c_motor_shaft", "k_coupling",
+             "c_coupling", "k_crank_input", "c_crank_input", "g", "R_pin", "L_pin", "C_max", "h_max",
+             "mu_s", "mu_d", "v_s", "v_d", "K_rub", "C_rub", "mu_rub", "E_eff", "film"]
+_PARRAYS = [("m_rec", 4), ("m_rot", 4), ("J_throw", 4), ("crank_phase", 4), ("cyl_angle", 4),
+            ("k_crank", 3), ("c_crank", 3), ("c_abs", 4), ("m_journal", 4), ("c_bearing", 4),
+            ("clearance", 4), ("model", 4), ("restitution", 4), ("m_small_end", 4), ("K_ln", 4)]
+NP = len(_PSCALARS) + sum(n for _, n in _PARRAYS)
+
+
+def param_vector(p: CrankTrainParams) -> np.ndarray:
+    """Pack the parameters into the vector the stepper takes (angles in rad)."""
+    E_eff = pc.effective_modulus(p.E_pin, p.nu_pin, p.E_bush, p.nu_bush)
+    vals = {n: getattr(p, n) for n in _PSCALARS if hasattr(p, n)}
+    vals["E_eff"] = E_eff
+    vals["film"] = 1.0 if p.journal_support == "film" else 0.0
+    out = [float(vals[n]) for n in _PSCALARS]
+    arr = {
+        "m_rec": p.m_rec, "m_rot": p.m_rot, "J_throw": p.J_throw,
+        "crank_phase": [math.radians(v) for v in p.crank_phase_deg],
+        "cyl_angle": [math.radians(v) for v in p.cylinder_angle_deg],
+        "k_crank": p.k_crank, "c_crank": p.c_crank, "c_abs": p.c_abs, "m_journal": p.m_journal,
+        "c_bearing": p.c_bearing, "clearance": p.clearance,
+        "model": [pc.MODEL_CODE[m] for m in p.contact_model], "restitution": p.restitution,
+        "m_small_end": p.m_small_end,
+        "K_ln": [pc.ln_stiffness(p.R_pin, c, E_eff) if c > 0 else 0.0 for c in p.clearance],
+    }
+    for name, n in _PARRAYS:
+        out += [float(v) for v in arr[name]]
+    return np.array(out)
+
+
+def _unpack(P):
+    d, i = {}, 0
+    for n in _PSCALARS:
+        d[n] = P[i]
+        i += 1
+    for name, n in _PARRAYS:
+        d[name] = [P[i + k] for k in range(n)]
+        i += n
+    return d
+
+
+# ---- state layout --------------------------------------------------------------------------
 def idx_angle(k):          # k: 0 hub_m, 1 hub_c, 2.. throws
     return k
 
 
 def idx_speed(k):
-    return 2 + N_THROWS + k
+    return N_CHAIN + k
+
+
+_JB = 2 * N_CHAIN
 
 
 def idx_journal(j):        # (x, y, vx, vy) of journal j
-    base = 2 * (2 + N_THROWS)
-    return base + 2 * j, base + 2 * j + 1, base + 2 * N_JOURNALS + 2 * j, base + 2 * N_JOURNALS + 2 * j + 1
+    return _JB + 2 * j, _JB + 2 * j + 1, _JB + 2 * N_JOURNALS + 2 * j, _JB + 2 * N_JOURNALS + 2 * j + 1
 
 
-IDX_TAU = NX - 1
+_CB = _JB + 4 * N_JOURNALS
+
+
+def idx_clear(i):          # (psi, s, psi_dot, s_dot, hdot_impact) of throw i
+    return _CB + 2 * i, _CB + 2 * i + 1, _CB + 2 * N_THROWS + 2 * i, _CB + 2 * N_THROWS + 2 * i + 1, \
+        _CB + 4 * N_THROWS + i
+
+
+IDX_TAU = _CB + 5 * N_THROWS
+NX = IDX_TAU + 1
 
 
 def u_index():
@@ -135,99 +237,213 @@ def u_index():
     return names
 
 
+THROW_OUTPUTS = ("theta", "x", "v", "a", "x_err", "v_err", "a_err", "F_contact", "pen", "F_friction",
+                 "contact")
 JOURNAL_OUTPUTS = ("xj", "yj", "vxj", "vyj", "omegaj", "rub")
 OUTPUT_NAMES = (["T_motor_end", "T_crank_end"]
-                + [f"{q}_{i + 1}" for q in ("theta", "x", "v", "a", "F_contact", "pen") for i in range(N_THROWS)]
-                + [f"{q}_{j + 1}" for q in JOURNAL_OUTPUTS for j in range(N_JOURNALS)])
+                + [f"{q}_{i + 1}" for q in THROW_OUTPUTS for i in range(N_THROWS)]
+                + [f"{q}_{j + 1}" for q in JOURNAL_OUTPUTS for j in range(N_JOURNALS)]
+                + ["energy", "max_pen_ratio"])
 
 
-def _model(p: CrankTrainParams):
-    """Symbolic state derivative and outputs (CasADi SX)."""
-    X = ca.SX.sym("x", NX)
-    U = ca.SX.sym("u", NU)
+def _rot(a):
+    return ca.vertcat(ca.horzcat(ca.cos(a), -ca.sin(a)), ca.horzcat(ca.sin(a), ca.cos(a)))
+
+
+def _model():
+    """Symbolic state derivative f(x, u, p), outputs g(x, u, p) and the impact-velocity
+    update h(x, p) (CasADi SX)."""
+    X, U, P = ca.SX.sym("x", NX), ca.SX.sym("u", NU), ca.SX.sym("p", NP)
+    q = _unpack(P)
     nb = len(BEARING_PORTS)
-    phi = [X[idx_angle(k)] for k in range(2 + N_THROWS)]
-    om = [X[idx_speed(k)] for k in range(2 + N_THROWS)]
+    phi = [X[idx_angle(k)] for k in range(N_CHAIN)]
+    om = [X[idx_speed(k)] for k in range(N_CHAIN)]
     tau = X[IDX_TAU]
     phi_m = U[0] + U[1] * tau                    # motor angle extrapolated within the step
     om_m = U[1]
     F_gas = [U[2 + i] for i in range(N_THROWS)]
+    r, l = q["r"], q["l"]
 
-    T_me = p.k_motor_shaft * (phi_m - phi[0]) + p.c_motor_shaft * (om_m - om[0])
-    T_cp = p.k_coupling * (phi[0] - phi[1]) + p.c_coupling * (om[0] - om[1])
-    T_ce = p.k_crank_input * (phi[1] - phi[2]) + p.c_crank_input * (om[1] - om[2])
-    T_sec = [p.k_crank[i] * (phi[2 + i] - phi[3 + i]) + p.c_crank[i] * (om[2 + i] - om[3 + i])
+    T_me = q["k_motor_shaft"] * (phi_m - phi[0]) + q["c_motor_shaft"] * (om_m - om[0])
+    T_cp = q["k_coupling"] * (phi[0] - phi[1]) + q["c_coupling"] * (om[0] - om[1])
+    T_ce = q["k_crank_input"] * (phi[1] - phi[2]) + q["c_crank_input"] * (om[1] - om[2])
+    T_sec = [q["k_crank"][i] * (phi[2 + i] - phi[3 + i]) + q["c_crank"][i] * (om[2 + i] - om[3 + i])
              for i in range(N_THROWS - 1)]
+    V_el = (0.5 * q["k_motor_shaft"] * (phi_m - phi[0]) ** 2 + 0.5 * q["k_coupling"] * (phi[0] - phi[1]) ** 2
+            + 0.5 * q["k_crank_input"] * (phi[1] - phi[2]) ** 2
+            + sum(0.5 * q["k_crank"][i] * (phi[2 + i] - phi[3 + i]) ** 2 for i in range(N_THROWS - 1)))
+    T_kin = 0.5 * q["J_hub_motor"] * om[0] ** 2 + 0.5 * q["J_hub_crank"] * om[1] ** 2
 
-    dphi = list(om)
-    dom = [None] * (2 + N_THROWS)
-    dom[0] = (T_me - T_cp) / p.J_hub_motor
-    dom[1] = (T_cp - T_ce) / p.J_hub_crank
-    outs_throw = {q: [] for q in ("theta", "x", "v", "a", "F_contact", "pen")}
-    pin_forces = []
+    dX = [ca.SX(0.0)] * NX
+    dX[idx_speed(0)] = (T_me - T_cp) / q["J_hub_motor"]
+    dX[idx_speed(1)] = (T_cp - T_ce) / q["J_hub_crank"]
+    for k in range(N_CHAIN):
+        dX[idx_angle(k)] = om[k]
+    outs = {n: [] for n in THROW_OUTPUTS}
+    big_end = []                      # force of the conrod on the crank pin, bearing frame
+    imp_update = []
+    max_pen = ca.SX(0.0)
     for i in range(N_THROWS):
-        gam, dlt = math.radians(p.crank_phase_deg[i]), math.radians(p.cylinder_angle_deg[i])
+        gam, dlt = q["crank_phase"][i], q["cyl_angle"][i]
         th = phi[2 + i] + gam - dlt
         w = om[2 + i]
-        xp = sc.dx_dtheta(th, p.r, p.l, ca)
-        xpp = sc.d2x_dtheta2(th, p.r, p.l, ca)
         T_in = T_ce if i == 0 else T_sec[i - 1]
         T_out = T_sec[i] if i < N_THROWS - 1 else 0.0
-        J_eff = p.J_throw[i] + p.m_rot[i] * p.r ** 2 + p.m_rec[i] * xp ** 2
-        alpha = (T_in - T_out + F_gas[i] * xp - p.c_abs[i] * w - p.m_rec[i] * xp * xpp * w ** 2) / J_eff
-        dom[2 + i] = alpha
-        acc = xpp * w ** 2 + xp * alpha
-        # conrod force on the crank pin (bearing frame)
-        s = p.r * ca.cos(th) + ca.sqrt(p.l ** 2 - (p.r * ca.sin(th)) ** 2)
-        psi = phi[2 + i] + gam
-        pin = ca.vertcat(p.r * ca.cos(psi), p.r * ca.sin(psi))
-        e = ca.vertcat(math.cos(dlt), math.sin(dlt))
-        u_rod = (s * e - pin) / p.l
-        cos_b = ca.dot(u_rod, e)
-        S = (F_gas[i] - p.m_rec[i] * acc) / cos_b
-        pin_forces.append(S * u_rod)
-        outs_throw["theta"].append(th)
-        outs_throw["x"].append(sc.displacement(th, p.r, p.l, ca))
-        outs_throw["v"].append(xp * w)
-        outs_throw["a"].append(acc)
-        outs_throw["F_contact"].append(ca.fabs(S))
-        outs_throw["pen"].append(ca.SX(0.0))     # ideal joint: no penetration
+        m_rec, m_rot, J = q["m_rec"][i], q["m_rot"][i], q["J_throw"][i]
+        Q_chain = T_in - T_out - q["c_abs"][i] * w
+        # -- ideal joint --------------------------------------------------------------
+        xp = sc.dx_dtheta(th, r, l, ca)
+        xpp = sc.d2x_dtheta2(th, r, l, ca)
+        J_eff = J + m_rot * r ** 2 + m_rec * xp ** 2
+        alpha_id = (Q_chain + F_gas[i] * xp - m_rec * xp * xpp * w ** 2) / J_eff
+        acc_id_of = lambda alpha: xpp * w ** 2 + xp * alpha     # ideal piston accel for crank accel
+        s_id = r * ca.cos(th) + ca.sqrt(l ** 2 - (r * ca.sin(th)) ** 2)
+        pin_id = ca.vertcat(r * ca.cos(th), r * ca.sin(th))
+        u_rod = (ca.vertcat(s_id, 0.0) - pin_id) / l
+        S = (F_gas[i] - m_rec * acc_id_of(alpha_id)) / u_rod[0]
+        R_id = S * u_rod                                          # on the crank pin, cylinder frame
+        # -- clearance joint ----------------------------------------------------------
+        ipsi, is_, idpsi, ids, iimp = idx_clear(i)
+        v_imp = X[iimp]
+        c = ca.fmax(q["clearance"][i], 1e-9)
+        m_se = q["m_small_end"][i]
+        m_xh = m_rec - m_se
+        # Lagrange on local symbols (CasADi differentiates w.r.t. pure symbols only),
+        # substituted by the actual coordinates afterwards
+        qs, qds = ca.SX.sym("q", 3), ca.SX.sym("qd", 3)
+        ths, psis, ss = qs[0], qs[1], qs[2]
+        Pp = ca.vertcat(r * ca.cos(ths), r * ca.sin(ths))
+        B = Pp + l * ca.vertcat(ca.cos(psis), ca.sin(psis))
+        Cp = ca.vertcat(ss, 0.0)
+        dB = ca.jtimes(B, qs, qds)
+        Tk = 0.5 * (J + m_rot * r ** 2) * qds[0] ** 2 + 0.5 * m_se * ca.dot(dB, dB) + 0.5 * m_xh * qds[2] ** 2
+        e = Cp - B
+        dist = ca.sqrt(ca.dot(e, e) + 1e-24)
+        n = e / dist
+        t = ca.vertcat(-n[1], n[0])
+        pen = dist - c
+        dC = ca.vertcat(qds[2], 0.0)
+        hdot = ca.dot(dC - dB, n)
+        R_b = q["R_pin"] + c
+        v_t = ca.dot(dC - dB, t) - qds[1] * R_b
+        FN = pc.normal_force(q["model"][i], pen, hdot, v_imp, K_ln=q["K_ln"][i],
+                             restitution=q["restitution"][i], clearance=c, E_eff=q["E_eff"],
+                             length=q["L_pin"], C_max=q["C_max"], h_max=q["h_max"], ops=ca)
+        mu = pc.friction_coefficient(v_t, q["mu_s"], q["mu_d"], q["v_s"], q["v_d"], ops=ca)
+        Ff = mu * FN
+        F_pin = -FN * n + Ff * t                   # on the pin (crosshead)
+        F_bush = -F_pin                            # on the bushing (conrod small end)
+        M_bush = -R_b * Ff                         # friction moment on the conrod
+        g_loc = ca.vertcat(-q["g"] * ca.sin(dlt), -q["g"] * ca.cos(dlt))
+        Qc = (ca.mtimes(ca.jacobian(B, qs).T, F_bush + m_se * g_loc) + ca.mtimes(ca.jacobian(Cp, qs).T, F_pin)
+              + ca.vertcat(Q_chain, M_bush, F_gas[i]))
+        Mq = ca.hessian(Tk, qds)[0]
+        bq = ca.mtimes(ca.jacobian(ca.gradient(Tk, qds), qs), qds) - ca.gradient(Tk, qs)
+        qdd = ca.solve(Mq, Qc - bq)
+        ddB = ca.jtimes(dB, qs, qds) + ca.mtimes(ca.jacobian(B, qs), qdd)
+        # big-end reaction on the crank pin: conrod (point mass m_se at B, massless rod)
+        R_cl = F_bush + m_se * g_loc - m_se * ddB
+        actual = ca.vertcat(th, X[ipsi], X[is_], w, X[idpsi], X[ids])
+        sub = lambda ex: ca.substitute(ex, ca.vertcat(qs, qds), actual)
+        qdd, R_cl, FN, Ff, pen, hdot, Tk = (sub(v) for v in (qdd, R_cl, FN, Ff, pen, hdot, Tk))
+        s, ds, dpsi = X[is_], X[ids], X[idpsi]
+        # -- select ----------------------------------------------------------------------
+        clear = q["clearance"][i] > 0.0
+        alpha = ca.if_else(clear, qdd[0], alpha_id)
+        dX[idx_speed(2 + i)] = alpha
+        dX[ipsi] = ca.if_else(clear, dpsi, 0.0)
+        dX[is_] = ca.if_else(clear, ds, 0.0)
+        dX[idpsi] = ca.if_else(clear, qdd[1], 0.0)
+        dX[ids] = ca.if_else(clear, qdd[2], 0.0)
+        R_loc = ca.if_else(clear, R_cl, R_id)
+        big_end.append(ca.mtimes(_rot(dlt), R_loc))
+        x_id = sc.displacement(th, r, l, ca)
+        v_id = xp * w
+        a_id = acc_id_of(alpha)
+        x_cl = s - (l - r)
+        outs["theta"].append(th)
+        outs["x"].append(ca.if_else(clear, x_cl, x_id))
+        outs["v"].append(ca.if_else(clear, ds, v_id))
+        outs["a"].append(ca.if_else(clear, qdd[2], a_id))
+        outs["x_err"].append(ca.if_else(clear, x_cl - x_id, 0.0))
+        outs["v_err"].append(ca.if_else(clear, ds - v_id, 0.0))
+        outs["a_err"].append(ca.if_else(clear, qdd[2] - a_id, 0.0))
+        outs["F_contact"].append(ca.if_else(clear, FN, ca.fabs(S)))
+        outs["pen"].append(ca.if_else(clear, ca.fmax(pen, 0.0), 0.0))
+        outs["F_friction"].append(ca.if_else(clear, Ff, 0.0))
+        outs["contact"].append(ca.if_else(clear, ca.if_else(pen > 0, 1.0, 0.0), 1.0))
+        # energy (kinetic + elastic), for the conservation test
+        T_kin += ca.if_else(clear, Tk, 0.5 * J_eff * w ** 2)
+        V_el += ca.if_else(clear, ca.if_else(pen > 0, 0.4 * q["K_ln"][i] * ca.fmax(pen, 0) ** 2.5, 0.0), 0.0)
+        max_pen = ca.fmax(max_pen, ca.if_else(clear, ca.fmax(pen, 0.0) / c, 0.0))
+        imp_update.append((iimp, pen, hdot))
 
-    dX = [None] * NX
-    for k in range(2 + N_THROWS):
-        dX[idx_angle(k)] = dphi[k]
-        dX[idx_speed(k)] = dom[k]
-    outs_j = {q: [] for q in JOURNAL_OUTPUTS}
+    outs_j = {n: [] for n in JOURNAL_OUTPUTS}
+    free = q["film"]
     for j in range(N_JOURNALS):
         ix, iy, ivx, ivy = idx_journal(j)
         b0 = 2 + N_THROWS + nb * j
         Fx, Fy, Kxx, Kxy, Kyx, Kyy, Cxx, Cxy, Cyx, Cyy = [U[b0 + m] for m in range(nb)]
         r0 = 2 + N_THROWS + nb * N_JOURNALS + 4 * j
-        dx, dy = X[ix] - U[r0], X[iy] - U[r0 + 1]
+        dxj, dyj = X[ix] - U[r0], X[iy] - U[r0 + 1]
         dvx, dvy = X[ivx] - U[r0 + 2], X[ivy] - U[r0 + 3]
-        Fbx = Fx - Kxx * dx - Kxy * dy - Cxx * dvx - Cxy * dvy
-        Fby = Fy - Kyx * dx - Kyy * dy - Cyx * dvx - Cyy * dvy
-        m = p.m_journal[j]
-        free = 1.0 if p.journal_support == "film" else 0.0    # rigid: journal stays centred
+        Fbx = Fx - Kxx * dxj - Kxy * dyj - Cxx * dvx - Cxy * dvy
+        Fby = Fy - Kyx * dxj - Kyy * dyj - Cyx * dvx - Cyy * dvy
+        qj = ca.vertcat(X[ix], X[iy])
+        vj = ca.vertcat(X[ivx], X[ivy])
+        ecc = ca.sqrt(ca.dot(qj, qj) + 1e-30)
+        nj = qj / ecc
+        tj = ca.vertcat(-nj[1], nj[0])
+        delta = ecc - q["c_bearing"][j]
+        Fn_rub = ca.if_else(delta > 0, ca.fmax(q["K_rub"] * delta + q["C_rub"] * ca.dot(vj, nj), 0.0), 0.0)
+        # journal surface slides with ω·R relative to the bush: friction opposes it
+        v_slide = om[2 + j] * 0.0445 + ca.dot(vj, tj)      # 0.0445 m: journal radius D/2
+        F_rub = -Fn_rub * nj - q["mu_rub"] * Fn_rub * ca.tanh(v_slide / 1e-2) * tj
+        m = q["m_journal"][j]
         dX[ix], dX[iy] = free * X[ivx], free * X[ivy]
-        dX[ivx] = free * ((pin_forces[j][0] + Fbx) / m)
-        dX[ivy] = free * ((pin_forces[j][1] + Fby) / m - p.g)
+        dX[ivx] = free * ((big_end[j][0] + Fbx + F_rub[0]) / m)
+        dX[ivy] = free * ((big_end[j][1] + Fby + F_rub[1]) / m - q["g"])
         outs_j["xj"].append(X[ix])
         outs_j["yj"].append(X[iy])
         outs_j["vxj"].append(X[ivx])
         outs_j["vyj"].append(X[ivy])
         outs_j["omegaj"].append(om[2 + j])
-        ecc = ca.sqrt(X[ix] ** 2 + X[iy] ** 2 + 1e-30)
-        outs_j["rub"].append(ca.fmax(0.0, ecc - p.c_bearing[j]))
-    dX[IDX_TAU] = 1.0
-    f = ca.Function("crank_train_rhs", [X, U], [ca.vertcat(*dX)], ["x", "u"], ["xdot"])
+        outs_j["rub"].append(ca.fmax(0.0, delta))
+    dX[IDX_TAU] = ca.SX(1.0)
+    f = ca.Function("ct_rhs", [X, U, P], [ca.vertcat(*dX)], ["x", "u", "p"], ["xdot"])
     y = [T_me, T_ce]
-    for q in ("theta", "x", "v", "a", "F_contact", "pen"):
-        y += outs_throw[q]
-    for q in JOURNAL_OUTPUTS:
-        y += outs_j[q]
-    g = ca.Function("crank_train_out", [X, U], [ca.vertcat(*y)], ["x", "u"], ["y"])
-    return f, g
+    for nme in THROW_OUTPUTS:
+        y += outs[nme]
+    for nme in JOURNAL_OUTPUTS:
+        y += outs_j[nme]
+    y += [T_kin + V_el, max_pen]
+    g = ca.Function("ct_out", [X, U, P], [ca.vertcat(*y)], ["x", "u", "p"], ["y"])
+    return f, g, imp_update, (X, U, P)
+
+
+_CACHE = {}
+
+
+def functions():
+    """(rhs, outputs, rk4_substep) CasADi functions, built once per process."""
+    if "f" not in _CACHE:
+        f, g, imp, (X, U, P) = _model()
+        h = ca.SX.sym("h")
+        k1 = f(X, U, P)
+        k2 = f(X + 0.5 * h * k1, U, P)
+        k3 = f(X + 0.5 * h * k2, U, P)
+        k4 = f(X + h * k3, U, P)
+        Xn = X + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+        # Lankarani–Nikravesh memory: ḣ at the substep where a pin contact begins
+        pen_fn = ca.Function("pen", [X, U, P], [ca.vertcat(*[p for _, p, _ in imp]),
+                                                 ca.vertcat(*[hd for _, _, hd in imp])])
+        pen0, _ = pen_fn(X, U, P)
+        pen1, hd1 = pen_fn(Xn, U, P)
+        for m, (iimp, _, _) in enumerate(imp):
+            Xn[iimp] = ca.if_else(ca.logic_and(pen0[m] <= 0, pen1[m] > 0), hd1[m], Xn[iimp])
+        _CACHE["f"], _CACHE["g"] = f, g
+        _CACHE["rk4"] = ca.Function("ct_rk4", [X, U, P, h], [Xn], ["x", "u", "p", "h"], ["x_next"])
+    return _CACHE["f"], _CACHE["g"], _CACHE["rk4"]
 
 
 def torsional_matrices(p: CrankTrainParams, motor_inertia: float | None = None):
@@ -255,30 +471,55 @@ def torsional_matrices(p: CrankTrainParams, motor_inertia: float | None = None):
 
 
 class CrankTrain:
-    """Communication-step integrator of the crank train (CasADi RK4, mapaccum)."""
+    """Communication-step integrator of the crank train.
 
-    def __init__(self, p: CrankTrainParams):
+    ``library``: a compiled stepper (:class:`cosimshaft.fmubuild.cranktrain_c.CompiledStepper`);
+    None evaluates the same CasADi functions in CasADi's virtual machine.
+    """
+
+    def __init__(self, p: CrankTrainParams, library=None):
         self.p = p
-        self.f, self.g = _model(p)
-        xs, us, h = ca.SX.sym("x", NX), ca.SX.sym("u", NU), ca.SX.sym("h")
-        k1 = self.f(xs, us)
-        k2 = self.f(xs + 0.5 * h * k1, us)
-        k3 = self.f(xs + 0.5 * h * k2, us)
-        k4 = self.f(xs + h * k3, us)
-        self._rk4 = ca.Function("rk4", [xs, us, h], [xs + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)])
-        self._multi: dict[int, ca.Function] = {}
+        self.pvec = param_vector(p)
+        self.lib = library
         M, K = torsional_matrices(p)
         self.omega_torsion_max = float(np.sqrt(np.max(np.linalg.eigvals(np.linalg.solve(M, K)).real)))
+        self.omega_contact_max = self._contact_eigen_estimate()
+        self._inv_mj = 1.0 / np.asarray(p.m_journal, dtype=float)
+        self._lam_rub = float(np.max(np.sqrt(p.K_rub * self._inv_mj) + p.C_rub * self._inv_mj))
         self.x = self.initial_state()
         self.u = np.zeros(NU)
+        self.n_sub = 0
+
+    def _contact_eigen_estimate(self) -> float:
+        """Fastest pin-contact mode √(k/m) + c/m at a penetration of 20 % of the
+        clearance (the blow-up guard sits far beyond), over the clearance throws."""
+        p, lam = self.p, 0.0
+        E_eff = pc.effective_modulus(p.E_pin, p.nu_pin, p.E_bush, p.nu_bush)
+        for i in range(N_THROWS):
+            c = p.clearance[i]
+            if c <= 0:
+                continue
+            h = 0.2 * c
+            m_se = p.m_small_end[i]
+            m = m_se * (p.m_rec[i] - m_se) / p.m_rec[i]        # reduced mass of the pair
+            e_r, v0 = p.restitution[i], pc.V_MIN_IMPACT
+            if p.contact_model[i] == "ln":
+                K = pc.ln_stiffness(p.R_pin, c, E_eff)
+                k = 1.5 * K * math.sqrt(h)                    # dF/dh of K·h^1.5
+                cd = K * h ** 1.5 * 3 * (1 - e_r ** 2) / (4 * v0)
+            else:
+                k = float(pc.efm_stiffness(h, c, E_eff, p.L_pin)) * 2.0   # ≈ d(K(h)·h)/dh
+                cd = (p.C_max if p.contact_model[i] == "hybrid"
+                      else 0.75 * k / 2 * (1 - e_r ** 2) * math.exp(2 * (1 - e_r)) * h / v0)
+            lam = max(lam, math.sqrt(k / m) + cd / m)
+        return lam
 
     def initial_state(self) -> np.ndarray:
-        """Rigid rotation at omega0, sections pre-twisted by T_initial, journals centred."""
+        """Rigid rotation at omega0, sections pre-twisted by T_initial, journals centred,
+        clearance joints at the ideal-joint position (pin centred in the bushing)."""
         p = self.p
         x = np.zeros(NX)
         T = p.T_initial
-        # twist accumulates from the motor: each section carries T except the throws,
-        # which share it (linear drop along the crankshaft, a good enough start)
         ang = -T / p.k_motor_shaft
         x[idx_angle(0)] = ang
         ang -= T / p.k_coupling
@@ -288,33 +529,53 @@ class CrankTrain:
         for i in range(N_THROWS - 1):
             ang -= T * (N_THROWS - 1 - i) / N_THROWS / p.k_crank[i]
             x[idx_angle(3 + i)] = ang
-        for k in range(2 + N_THROWS):
+        for k in range(N_CHAIN):
             x[idx_speed(k)] = p.omega0
+        for i in range(N_THROWS):
+            th = x[idx_angle(2 + i)] + math.radians(p.crank_phase_deg[i] - p.cylinder_angle_deg[i])
+            s = p.r * math.cos(th) + math.sqrt(p.l ** 2 - (p.r * math.sin(th)) ** 2)
+            psi = -math.asin(p.r * math.sin(th) / p.l)
+            xp = float(sc.dx_dtheta(th, p.r, p.l))
+            ipsi, is_, idpsi, ids, _ = idx_clear(i)
+            x[ipsi], x[is_] = psi, s
+            # ψ̇ from differentiating sin ψ = −(r/l) sin θ
+            x[idpsi] = -p.r * math.cos(th) * p.omega0 / (p.l * math.cos(psi))
+            x[ids] = xp * p.omega0
         return x
 
+    # CasADi functions only when needed: with a compiled library no CasADi object lives
+    # in the instance (a host's interpreter shutdown then has nothing of CasADi's to free)
+    @property
+    def f(self):
+        return functions()[0]
+
+    @property
+    def g(self):
+        return functions()[1]
+
+    @property
+    def rk4(self):
+        return functions()[2]
+
     def substeps(self, dt: float, u: np.ndarray) -> int:
-        """Number of RK4 substeps for one communication step dt.
+        """RK4 substeps for one communication step dt.
 
         Stability: RK4's region reaches |h·λ| ≈ 2.8 on both axes; we keep h·λ_max ≤ 1.0
-        where λ_max = max(ω_torsion_max, max_j(√(‖K_j‖/m_j) + ‖C_j‖/m_j)). Accuracy:
-        h ≤ max_substep.
+        with λ_max the largest of the torsional chain's top frequency, the film
+        (2√(‖K‖/m) + 2‖C‖/m per journal, K, C from the bearing inputs), the rub contact
+        (√(K_rub/m) + C_rub/m) and the pin contacts (√(k/m) + c/m at 20 % of the
+        clearance). Accuracy: h ≤ max_substep.
         """
-        lam = self.omega_torsion_max
-        nb = len(BEARING_PORTS)
-        for j in range(N_JOURNALS if self.p.journal_support == "film" else 0):
-            b0 = 2 + N_THROWS + nb * j
-            Kn = np.abs(u[b0 + 2:b0 + 6]).max()
-            Cn = np.abs(u[b0 + 6:b0 + 10]).max()
-            m = self.p.m_journal[j]
-            lam = max(lam, 2.0 * math.sqrt(Kn / m) + 2.0 * Cn / m)
-        return max(1, math.ceil(dt / self.p.max_substep), math.ceil(dt * lam / 1.0))
-
-    def _stepper(self, n: int) -> ca.Function:
-        fn = self._multi.get(n)
-        if fn is None:
-            fn = self._rk4.mapaccum("rk4_n", n)
-            self._multi[n] = fn
-        return fn
+        lam = max(self.omega_torsion_max, self.omega_contact_max)
+        if self.p.journal_support == "film":
+            nb = len(BEARING_PORTS)
+            b = np.abs(u[2 + N_THROWS:2 + N_THROWS + nb * N_JOURNALS].reshape(N_JOURNALS, nb))
+            Kn, Cn = b[:, 2:6].max(axis=1), b[:, 6:10].max(axis=1)
+            lam = max(lam, float(np.max(2.0 * np.sqrt(Kn * self._inv_mj) + 2.0 * Cn * self._inv_mj)),
+                      self._lam_rub)
+        # (1 − 1e-9): a host's dt a few ulp above a multiple of max_substep (libcosim's
+        # integer-nanosecond clock) must not add a substep
+        return max(1, math.ceil(dt / self.p.max_substep * (1 - 1e-9)), math.ceil(dt * lam / 1.0))
 
     def set_reference(self, u: np.ndarray) -> None:
         """Fill the journal reference state (q_k, q̇_k) of u from the current state."""
@@ -328,18 +589,28 @@ class CrankTrain:
         u = np.asarray(u, dtype=float).copy()
         self.set_reference(u)
         n = self.substeps(dt, u)
-        x0 = self.x.copy()
-        x0[IDX_TAU] = 0.0
-        fn = self._stepper(n)
-        traj = fn(x0, np.tile(u[:, None], (1, n)), np.full((1, n), dt / n))
-        self.x = np.asarray(traj[:, -1]).ravel()
+        x = self.x.copy()
+        x[IDX_TAU] = 0.0
+        if self.lib is not None:
+            x = self.lib.step(x, u, self.pvec, dt / n, n)
+        else:
+            h = dt / n
+            for _ in range(n):                # reference path only (no compiled library)
+                x = np.asarray(self.rk4(x, u, self.pvec, h)).ravel()
+        self.x = x
         self.u = u
+        self.n_sub = n
         return n
 
     def outputs(self, u: np.ndarray | None = None) -> np.ndarray:
         u = self.u if u is None else np.asarray(u, dtype=float)
-        return np.asarray(self.g(self.x, u)).ravel()
+        if self.lib is not None:
+            return self.lib.outputs(self.x, u, self.pvec)
+        return np.asarray(self.g(self.x, u, self.pvec)).ravel()
 
     def derivative(self, u: np.ndarray | None = None) -> np.ndarray:
         u = self.u if u is None else np.asarray(u, dtype=float)
-        return np.asarray(self.f(self.x, u)).ravel()
+        return np.asarray(self.f(self.x, u, self.pvec)).ravel()
+
+    def output(self, name: str) -> float:
+        return float(self.outputs()[OUTPUT_NAMES.index(name)])
