@@ -1,0 +1,205 @@
+r"""Campbell diagram, resonance table and the API 618 torsional margin check.
+
+Resonance table (the paper's Fig. 17 reading): every natural frequency f (a horizontal
+line, the value at the running speed) crosses the order line f = n·N/60 at
+N = 60 f / n rpm; the crossing is *in band* when |N − N0| ≤ band·N0 (inclusive). The
+paper counts the in-band crossings of the torsional modes ("resonance points").
+
+API 618 (torsional natural frequencies, DESIGN §4): a torsional mode passes when it is
+more than 10 % away from running speed, |f − f0|/f0 > 0.10, and more than 5 % away from
+every multiple n = 2…orders, |f − n f0|/(n f0) > 0.05. Torsional modes are those whose
+label contains "torsion" (torsion, bending-torsion).
+"""
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+
+SEP_RUNNING = 0.10
+SEP_ORDERS = 0.05
+
+
+class CampbellInputError(ValueError):
+    pass
+
+
+def parse_frequencies(text: str):
+    """``"f1:label,f2:label,…"`` (Hz) → [(f, label)]; a missing label means "torsion"."""
+    out = []
+    for k, item in enumerate(t for t in text.split(",") if t.strip()):
+        f, _, lab = item.partition(":")
+        try:
+            fv = float(f)
+        except ValueError:
+            raise CampbellInputError(f"--frequencies item {k + 1} {item.strip()!r}: {f.strip()!r} is not a "
+                                     "number (expected f_hz:label)") from None
+        if not (math.isfinite(fv) and fv > 0):
+            raise CampbellInputError(f"--frequencies item {k + 1} {item.strip()!r}: frequency must be > 0 Hz")
+        out.append((fv, lab.strip() or "torsion"))
+    if not out:
+        raise CampbellInputError("--frequencies: no frequency given (expected f1:label,f2:label,…)")
+    return out
+
+
+def is_torsional(label: str) -> bool:
+    return "torsion" in label.lower()
+
+
+def _check_args(rpm, band, orders):
+    if not (math.isfinite(rpm) and rpm > 0):
+        raise CampbellInputError(f"rpm = {rpm!r}: must be > 0")
+    if not (0 <= band < 1):
+        raise CampbellInputError(f"band = {band!r}: must be in [0, 1)")
+    if int(orders) != orders or orders < 1:
+        raise CampbellInputError(f"orders = {orders!r}: must be an integer >= 1")
+
+
+def resonance_table(modes, rpm: float, band: float = 0.10, orders: int = 10):
+    """Rows {mode, f_hz, label, order, rpm, in_band} for every mode and order 1…orders."""
+    _check_args(rpm, band, orders)
+    rows = []
+    for i, (f, lab) in enumerate(modes, 1):
+        for n in range(1, int(orders) + 1):
+            N = 60.0 * f / n
+            rows.append({"mode": i, "f_hz": float(f), "label": lab, "order": n, "rpm": N,
+                         "in_band": bool(abs(N - rpm) <= band * rpm * (1 + 1e-12))})
+    return rows
+
+
+def api618(modes, rpm: float, orders: int = 10, sep_running=SEP_RUNNING, sep_orders=SEP_ORDERS):
+    """Verdict per torsional mode: {mode, f_hz, label, passed, order, margin, required}
+    with the order whose margin is tightest relative to its requirement."""
+    _check_args(rpm, 0.0, orders)
+    f0 = rpm / 60.0
+    out = []
+    for i, (f, lab) in enumerate(modes, 1):
+        if not is_torsional(lab):
+            continue
+        worst = None
+        for n in range(1, int(orders) + 1):
+            req = sep_running if n == 1 else sep_orders
+            m = abs(f - n * f0) / (n * f0)
+            if worst is None or m / req < worst[1] / worst[2]:
+                worst = (n, m, req)
+        n, m, req = worst
+        out.append({"mode": i, "f_hz": float(f), "label": lab, "passed": bool(m > req), "order": n,
+                    "margin": m, "required": req})
+    return out
+
+
+def plot_campbell(path, rpm, band, orders, modes, sweep=None, title="Campbell diagram"):
+    """PNG: natural frequencies (swept curves if ``sweep`` = (rpms, F) else horizontal lines),
+    order lines 1…orders, the ±band around running speed shaded, in-band crossings marked."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    n_max = 2.0 * rpm
+    fig, ax = plt.subplots(figsize=(8, 5.5))
+    ax.axvspan(rpm * (1 - band), rpm * (1 + band), color="tab:orange", alpha=0.18,
+               label=f"±{100 * band:g} % of {rpm:g} rpm")
+    ax.axvline(rpm, color="tab:orange", lw=1)
+    f_top = 1.15 * max(f for f, _ in modes)
+    N = np.array([0.0, n_max])
+    for n in range(1, int(orders) + 1):
+        ax.plot(N, n * N / 60.0, color="0.55", lw=0.8)
+        x_lab = min(n_max, 60.0 * f_top / n)
+        ax.text(x_lab, n * x_lab / 60.0, f" {n}×", fontsize=7, color="0.35", va="bottom")
+    colours = {"torsion": "tab:red", "bending-torsion": "tab:purple", "bending": "tab:blue",
+               "tension-compression": "tab:green"}
+    seen = set()
+    for i, (f, lab) in enumerate(modes):
+        c = colours.get(lab, "tab:red" if is_torsional(lab) else "tab:gray")
+        kw = {"label": lab} if lab not in seen else {}
+        seen.add(lab)
+        if sweep is not None:
+            ax.plot(sweep[0], sweep[1][:, i], color=c, lw=1.4, **kw)
+        else:
+            ax.axhline(f, color=c, lw=1.4, **kw)
+    for r in resonance_table(modes, rpm, band, orders):
+        if r["in_band"]:
+            mk = "o" if is_torsional(r["label"]) else "x"
+            ax.plot(r["rpm"], r["f_hz"], mk, color="k", ms=5, mfc="none" if mk == "o" else None)
+    ax.set_xlim(0, n_max)
+    ax.set_ylim(0, f_top)
+    ax.set_xlabel("speed [rpm]")
+    ax.set_ylabel("frequency [Hz]")
+    ax.set_title(title + " (o: torsional crossing in band, x: other)")
+    ax.legend(loc="upper left", fontsize=8)
+    ax.grid(alpha=0.3)
+    fig.tight_layout()
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+    return path
+
+
+def report(modes, rpm, band=0.10, orders=10, extra=None):
+    """The JSON object of the CLI: modes, resonances, api618 (+ ``extra`` keys)."""
+    mode_dicts = []
+    for f, lab, *more in modes:
+        d = {"f_hz": float(f), "label": lab}
+        if more and more[0]:
+            d.update(more[0])
+        mode_dicts.append(d)
+    fl = [(f, lab) for f, lab, *_ in modes]
+    out = {"rpm": rpm, "band": band, "orders": int(orders), "modes": mode_dicts,
+           "resonances": resonance_table(fl, rpm, band, orders), "api618": api618(fl, rpm, orders)}
+    out["resonance_points"] = sum(1 for r in out["resonances"] if r["in_band"] and is_torsional(r["label"]))
+    out.update(extra or {})
+    return out
+
+
+def format_text(rep) -> str:
+    rpm, band = rep["rpm"], rep["band"]
+    L = [f"running speed {rpm:g} rpm ({rpm / 60:.2f} Hz), band ±{100 * band:g} % "
+         f"({rpm * (1 - band):.1f}…{rpm * (1 + band):.1f} rpm), orders 1…{rep['orders']}"]
+    if rep.get("case"):
+        L[0] = f"case {rep['case']}: " + L[0]
+    L.append("")
+    L.append("natural frequencies")
+    has_fr = any("fractions" in m for m in rep["modes"])
+    hdr = "  mode    f [Hz]  label              "
+    if has_fr:
+        hdr += " torsion bending axial"
+    L.append(hdr)
+    for i, m in enumerate(rep["modes"], 1):
+        s = f"  {i:4d} {m['f_hz']:9.2f}  {m['label']:<19s}"
+        if has_fr and "fractions" in m:
+            fr = m["fractions"]
+            s += f"  {fr['torsion']:6.2f}  {fr['bending']:6.2f} {fr['axial']:5.2f}"
+        L.append(s)
+    if rep.get("damped_modes"):
+        L.append("")
+        L.append("damped modes (full film K, C): f_n = |λ|/2π, f_d = Im λ/2π, ζ = −Re λ/|λ|")
+        L.append("  mode  f_n [Hz]  f_d [Hz]     zeta  label")
+        for i, m in enumerate(rep["damped_modes"], 1):
+            L.append(f"  {i:4d} {m['f_hz']:9.2f} {m['f_damped_hz']:9.2f} {m['zeta']:8.4f}  {m['label']}")
+    L.append("")
+    lim = 2.0 * rpm
+    rows = [r for r in rep["resonances"] if r["rpm"] <= lim]
+    L.append(f"resonances: crossing speed N = 60 f / n (crossings above {lim:g} rpm omitted here, all in --json)")
+    L.append("  mode    f [Hz]  label                order   N [rpm]  in band")
+    for r in rows:
+        L.append(f"  {r['mode']:4d} {r['f_hz']:9.2f}  {r['label']:<19s} {r['order']:5d} {r['rpm']:9.1f}  "
+                 f"{'YES' if r['in_band'] else 'no'}")
+    L.append(f"resonance points (torsional modes, in band): {rep['resonance_points']}")
+    L.append("")
+    L.append(f"API 618: torsional modes ≥ {100 * SEP_RUNNING:g} % from 1×, ≥ {100 * SEP_ORDERS:g} % from "
+             f"2×…{rep['orders']}×")
+    if not rep["api618"]:
+        L.append("  (no torsional mode)")
+    for a in rep["api618"]:
+        L.append(f"  mode {a['mode']:3d} {a['f_hz']:9.2f} Hz  {a['label']:<16s} "
+                 f"{'pass' if a['passed'] else 'FAIL'}: tightest {a['order']}× "
+                 f"({a['order'] * rpm / 60:.2f} Hz), margin {100 * a['margin']:.1f} % "
+                 f"(required > {100 * a['required']:g} %)")
+    n_fail = sum(not a["passed"] for a in rep["api618"])
+    L.append(f"  verdict: {'PASS' if n_fail == 0 else f'FAIL ({n_fail} torsional mode(s) inside a margin)'}")
+    if rep.get("png"):
+        L.append("")
+        L.append(f"Campbell diagram: {rep['png']}")
+    return "\n".join(L)
