@@ -58,7 +58,7 @@ import numpy as np
 import scipy.linalg as sl
 
 from . import bearing_short, craig_bampton as cbm, crankshaft_fe as fe
-from . import slider_crank as sc
+from . import pin_contact, slider_crank as sc
 from .crank_train import CrankTrainParams
 
 CASES = {"CPC": ("rigid", True), "SBC": ("film", False), "MC": ("film", True), "rigid": ("rigid", False)}
@@ -84,29 +84,58 @@ class Bearing:
 
 @dataclass(frozen=True)
 class PinContact:
-    """Linearised crosshead-pin contact: Lankarani–Nikravesh/Hertz law F = K h^n with
-    K = 4/(3(σ1+σ2))·√(R1R2/(R2−R1)) (R2 = R1 + c), σ = (1−ν²)/E, linearised at the
-    penetration of the mean pin load F_mean: k = nK h0^(n−1), h0 = (F_mean/K)^(1/n).
-    Defaults assumed: 70 mm steel pin, bronze bush, c = 0.10 mm (Table 6 middle), F_mean
-    20 kN (of the order of the default machine's rod load)."""
+    """Linearised crosshead-pin contact: the Lankarani–Nikravesh/Hertz law F = K h^n of
+    :mod:`pin_contact` (K = (4/3)·E_eff·√(R_p R_b/c)), linearised at the penetration of
+    the mean pin load: k = n K h0^(n−1), h0 = (F_mean/K)^(1/n). Pin and bushing data from
+    the crank parameters (``R_pin``, ``E_pin``…, ``clearance`` when > 0, else 0.10 mm, the
+    middle of Table 6); F_mean 20 kN assumed (order of the default machine's rod load)."""
     R_pin: float = 0.035
     clearance: float = 0.10e-3
-    E_pin: float = 210e9
-    nu_pin: float = 0.30
-    E_bush: float = 110e9
+    E_pin: float = 2.07e11
+    nu_pin: float = 0.29
+    E_bush: float = 1.10e11
     nu_bush: float = 0.34
     n: float = 1.5
     F_mean: float = 20e3
     k_override: float | None = None
 
+    @classmethod
+    def from_crank(cls, p: CrankTrainParams, throw: int = 0, **kw) -> "PinContact":
+        c = p.clearance[throw] if p.clearance[throw] > 0 else cls.clearance
+        return cls(R_pin=p.R_pin, clearance=c, E_pin=p.E_pin, nu_pin=p.nu_pin, E_bush=p.E_bush,
+                   nu_bush=p.nu_bush, **kw)
+
     def stiffness(self) -> float:
         if self.k_override is not None:
             return float(self.k_override)
-        s = (1 - self.nu_pin**2) / self.E_pin + (1 - self.nu_bush**2) / self.E_bush
-        R1, R2 = self.R_pin, self.R_pin + self.clearance
-        K = 4.0 / (3.0 * s) * math.sqrt(R1 * R2 / (R2 - R1))
+        K = pin_contact.ln_stiffness(self.R_pin, self.clearance,
+                                     pin_contact.effective_modulus(self.E_pin, self.nu_pin,
+                                                                   self.E_bush, self.nu_bush))
         h0 = (self.F_mean / K) ** (1.0 / self.n)
         return self.n * K * h0 ** (self.n - 1.0)
+
+
+def fd_table_coefficients(tables):
+    """Coefficient source from the finite-bearing tables (:mod:`bearing_tables`): the
+    eccentricity whose load number W̄ = W c²/(μωR³L) matches, then K = K̄·W̄·μωR³L/c³,
+    C = C̄·W̄·μR³L/c³. Use as ``TrainSpec(coefficients=fd_table_coefficients(t))``."""
+    def coefficients(W, L, D, c, mu, omega):
+        R = 0.5 * D
+        scale = mu * omega * R**3 * L / c**3
+        target = W * c**2 / (mu * omega * R**3 * L)
+        lo, hi = float(tables.eps_coef[0]), float(tables.eps_coef[-1])
+        ld = L / D
+        if not (tables.coefficients_at(ld, lo)["Wbar"] <= target <= tables.coefficients_at(ld, hi)["Wbar"]):
+            raise ModalError(f"bearing load number {target:.4g} outside the tables' eccentricity range")
+        for _ in range(60):
+            mid = 0.5 * (lo + hi)
+            if tables.coefficients_at(ld, mid)["Wbar"] < target:
+                lo = mid
+            else:
+                hi = mid
+        co = tables.coefficients_at(ld, 0.5 * (lo + hi))
+        return co["Kbar"] * co["Wbar"] * scale, co["Cbar"] * co["Wbar"] * scale / omega
+    return coefficients
 
 
 @dataclass
@@ -116,7 +145,7 @@ class TrainSpec:
     motor_inertia: float | None = None          # None: rotor held (prescribed speed)
     bearings: tuple = ()                        # one Bearing per journal; () → Table 2 for all
     coefficients: Callable = bearing_short.dynamic_coefficients   # (W, L, D, c, mu, ω) → K, C
-    pin: PinContact = field(default_factory=PinContact)
+    pin: PinContact | None = None               # None: PinContact.from_crank per throw
     hub_radius: float = 0.30                    # m, flywheel disk radius (hub mass 2J/R²)
     n_modes_cb: int = 24
     prestress: bool = False
@@ -260,7 +289,6 @@ class TrainBuilder:
             spring("hub_motor.rz", None, p.k_motor_shaft, "torsion", p.c_motor_shaft)
         # conrods and reciprocating masses at the pins
         xp2 = mean_xp2(p)
-        k_pin = sp.pin.stiffness() if contact else None
         for k, pn in enumerate(self.pins):
             r, psi = s.model.radius[pn]
             et = np.array([-math.sin(psi), math.cos(psi)])
@@ -268,6 +296,7 @@ class TrainBuilder:
             M[np.ix_(ii, ii)] += p.m_rot[k] * np.eye(2)
             C[np.ix_(ii, ii)] += p.c_abs[k] / r**2 * np.outer(et, et)
             if contact:
+                k_pin = (sp.pin or PinContact.from_crank(p, k)).stiffness()
                 g = np.zeros(n)
                 g[ii] = -math.sqrt(xp2) / r * et
                 g[ix[f"crosshead_{k + 1}"]] = 1.0
@@ -411,7 +440,8 @@ def spec_from_system(system) -> tuple[TrainSpec, float]:
             vals = list(v)
             for i in range(len(vals)):
                 if f"{f}_{i + 1}" in pars:
-                    vals[i] = float(pars[f"{f}_{i + 1}"])
+                    x = pars[f"{f}_{i + 1}"]
+                    vals[i] = str(x) if isinstance(v[i], str) else float(x)
             kw[f] = tuple(vals)
         elif f in pars:
             kw[f] = pars[f] if isinstance(v, str) else float(pars[f])
@@ -443,8 +473,10 @@ def spec_from_system(system) -> tuple[TrainSpec, float]:
 
 
 def default_case(system) -> str:
-    """SBC for film-supported journals, ``rigid`` for rigid ones (today's CrankTrain has
-    ideal crosshead pins: no pin clearance parameter yet)."""
+    """From the CrankTrain parameters: film journals → SBC (ideal pins) or MC (any pin
+    clearance_i > 0); rigid journals → rigid (ideal pins) or CPC (pin clearance)."""
     crank = [c for c in system.components.values() if c.fmu == "CrankTrain"]
-    sup = crank[0].parameters.get("journal_support", "film") if crank else "film"
-    return "SBC" if sup == "film" else "rigid"
+    pars = crank[0].parameters if crank else {}
+    film = str(pars.get("journal_support", "film")) == "film"
+    clear = any(float(v) > 0 for k, v in pars.items() if k.startswith("clearance_"))
+    return ("MC" if clear else "SBC") if film else ("CPC" if clear else "rigid")
