@@ -1,7 +1,8 @@
 """The native OilFilmBearing FMU driven through fmpy.
 
 References: the numpy short-bearing module (itself checked against quadrature in
-test_bearing_short.py), hand-computed linear responses ΔF = -K Δq - C v, and
+test_bearing_short.py), the finite-bearing solver called directly (reynolds_sor,
+reynolds_perturbation), hand-computed linear responses ΔF = -K Δq - C v, and
 ``fmpy validate`` for the FMI side.
 """
 import ctypes
@@ -16,9 +17,11 @@ from fmpy.validation import validate_fmu
 
 from cosimshaft.fmubuild.native import build_bearing_fmu
 from cosimshaft.physics import bearing_short as bs
+from cosimshaft.physics import reynolds_perturbation as rp
+from cosimshaft.physics import reynolds_sor as rs
 
-DEF = dict(L=0.0482, D=0.089, c=0.10e-3, mu=0.018, W_static=1776.0, omega_nominal=155.6)
-OUTS = ["Fx", "Fy", "Kxx", "Kxy", "Kyx", "Kyy", "Cxx", "Cxy", "Cyx", "Cyy", "eps", "attitude", "h_min"]
+DEF = dict(L=0.0482, D=0.089, c=0.10e-3, mu=0.018, W_static=1344.0, omega_nominal=155.6)
+OUTS = ["Fx", "Fy", "Kxx", "Kxy", "Kyx", "Kyy", "Cxx", "Cxy", "Cyx", "Cyy", "eps", "attitude", "h_min", "rub"]
 
 
 def _geo(p):
@@ -53,11 +56,11 @@ class Slave:
         self.s.instantiate(callbacks=self._cb)
         self.s.setupExperiment(startTime=0.0)
 
-    def init(self, mode="linear", **params):
+    def init(self, mode="linear", method="fd", **params):
         self.s.enterInitializationMode()
         if params:
             self.s.setReal([self.vr[k] for k in params], list(params.values()))
-        self.s.setString([self.vr["mode"]], [mode])
+        self.s.setString([self.vr["mode"], self.vr["method"]], [mode, method])
         self.s.exitInitializationMode()
         return self
 
@@ -83,7 +86,7 @@ def test_model_description(unzipped):
     assert md.coSimulation.canHandleVariableCommunicationStepSize
     for name in OUTS:
         assert v[name].causality == "output" and v[name].initial == "exact"
-    for name in list(DEF) + ["mode"]:
+    for name in list(DEF) + ["mode", "method"]:
         assert v[name].causality == "parameter" and v[name].variability == "fixed"
     assert v["attitude"].unit == "rad" and v["attitude"].displayUnit == "deg"
     assert v["h_min"].unit == "m" and v["h_min"].displayUnit == "um"
@@ -96,7 +99,7 @@ def test_equilibrium_and_coefficients(unzipped, params):
     p = {**DEF, **params}
     eq = bs.equilibrium(p["W_static"], *_geo(p), p["omega_nominal"])
     K, C = bs.dynamic_coefficients(p["W_static"], *_geo(p), p["omega_nominal"])
-    s = Slave(unzipped).init(**params)
+    s = Slave(unzipped).init(method="short", **params)
     s.set(x=eq.x, y=eq.y, vx=0.0, vy=0.0)
     s.s.doStep(0.0, 1e-3)
     y = s.get(*OUTS)
@@ -113,7 +116,7 @@ def test_equilibrium_and_coefficients(unzipped, params):
 def test_linear_response(unzipped):
     eq = bs.equilibrium(DEF["W_static"], *_geo(DEF), DEF["omega_nominal"])
     K, C = bs.dynamic_coefficients(DEF["W_static"], *_geo(DEF), DEF["omega_nominal"])
-    s = Slave(unzipped).init()
+    s = Slave(unzipped).init(method="short")
     dq, v = np.array([3e-6, -2e-6]), np.array([1e-3, 4e-3])
     s.set(x=eq.x + dq[0], y=eq.y + dq[1], vx=v[0], vy=v[1])
     s.s.doStep(0.0, 1e-3)
@@ -138,7 +141,7 @@ def test_simulate_fmu_with_inputs(fmu):
                    dtype=[("time", float), ("x", float), ("y", float), ("vx", float), ("vy", float),
                           ("omega", float)])
     res = simulate_fmu(fmu, start_time=0, stop_time=0.01, output_interval=1e-3, input=inp,
-                       start_values={"W_static": 5000.0}, output=["Fy", "Kyy", "Cyy", "eps"])
+                       start_values={"W_static": 5000.0, "method": "short"}, output=["Fy", "Kyy", "Cyy", "eps"])
     K, C = bs.dynamic_coefficients(5000.0, *_geo(DEF), DEF["omega_nominal"])
     expect = 5000.0 - K[1, 1] * dy - C[1, 1] * 1e-4
     # co-simulation: the output at t_k is computed from the inputs set at t_(k-1)
@@ -149,7 +152,7 @@ def test_simulate_fmu_with_inputs(fmu):
 
 def test_nonlinear_mode(unzipped):
     eq = bs.equilibrium(DEF["W_static"], *_geo(DEF), DEF["omega_nominal"])
-    s = Slave(unzipped).init(mode="nonlinear")
+    s = Slave(unzipped).init(mode="nonlinear", method="short")
     q = (eq.x + 5e-6, eq.y - 4e-6, 0.01, -0.02)
     s.set(x=q[0], y=q[1], vx=q[2], vy=q[3], omega=140.0)
     s.s.doStep(0.0, 1e-3)
@@ -162,14 +165,15 @@ def test_nonlinear_mode(unzipped):
     y = s.get(*OUTS)
     np.testing.assert_allclose([y[k] for k in OUTS[2:6]], K.ravel(), rtol=1e-7)
     np.testing.assert_allclose([y[k] for k in OUTS[6:10]], C.ravel(), rtol=1e-7)
-    # journal at the wall: error naming the inputs, no NaN published
-    s.set(x=0.0, y=-0.995e-4)
-    with pytest.raises(FMICallException) as exc:
-        s.s.doStep(2e-3, 1e-3)
-    assert exc.value.status == 3
-    assert any(st == 3 and "inputs x, y" in m for st, m in s.log)
-    assert np.all(np.isfinite(list(s.get(*OUTS).values())))
-    s.s.freeInstance()
+    # journal at and beyond the wall: no failure, h_min <= 0 and the rub flag
+    assert y["rub"] == 0.0
+    for yy in (-1.0e-4, -1.2e-4):
+        s.set(x=0.0, y=yy)
+        s.s.doStep(2e-3 if yy == -1.0e-4 else 3e-3, 1e-3)
+        out = s.get(*OUTS)
+        assert out["rub"] == 1.0 and out["h_min"] <= 0.0
+        assert np.all(np.isfinite(list(out.values())))
+    s.close()
 
 
 @pytest.mark.parametrize("params, needle", [
@@ -265,3 +269,72 @@ def test_dostep_time(unzipped, capsys):
         print(f"\nOilFilmBearing doStep through fmpy: {dt * 1e6:.2f} us")
     assert dt < 1e-3
     s.close()
+
+
+# ---- method fd: the finite-bearing tables behind the same ports -------------------------
+def test_fd_linear_matches_solver(unzipped):
+    """Default (method fd, linear): equilibrium and coefficients from the B-spline tables
+    agree with a direct 60x40 solve of the perturbation equations at the same ε."""
+    s = Slave(unzipped).init()
+    y0 = s.get(*OUTS)
+    ld = DEF["L"] / DEF["D"]
+    c = rp.coefficients(y0["eps"], ld)
+    W = c.Wbar * rs.force_scale(*_geo(DEF), DEF["omega_nominal"])
+    assert W == pytest.approx(DEF["W_static"], rel=2e-3)              # the table inverts the load
+    assert y0["eps"] == pytest.approx(0.6, abs=2e-3)                  # default: Table 2's ε
+    K, C = c.dimensional(DEF["W_static"], DEF["c"], DEF["omega_nominal"])
+    Kf = np.array([y0[k] for k in OUTS[2:6]]).reshape(2, 2)
+    Cf = np.array([y0[k] for k in OUTS[6:10]]).reshape(2, 2)
+    assert np.max(np.abs(Kf - K)) < 5e-3 * np.max(np.abs(K))
+    assert np.max(np.abs(Cf - C)) < 5e-3 * np.max(np.abs(C))
+    # the equilibrium carries the load: the tabulated nonlinear force there is (0, W)
+    n = Slave(unzipped, "nl").init(mode="nonlinear")
+    n.set(x=s.s.getReal([s.vr["x"]])[0], y=s.s.getReal([s.vr["y"]])[0], vx=0.0, vy=0.0,
+          omega=DEF["omega_nominal"])
+    n.s.doStep(0.0, 1e-3)
+    f = n.get("Fx", "Fy", "Kxx", "Cyy")
+    assert abs(f["Fx"]) < 2e-3 * DEF["W_static"] and f["Fy"] == pytest.approx(DEF["W_static"], rel=2e-3)
+    assert f["Kxx"] == pytest.approx(K[0, 0], rel=0.03) and f["Cyy"] == pytest.approx(C[1, 1], rel=0.03)
+    s.close()
+    n.close()
+
+
+def test_fd_nonlinear_matches_direct_solve(unzipped):
+    """A moving journal: the tabulated force equals a direct Reynolds-BC solve with the
+    squeeze term (independent assembly of the right-hand side here)."""
+    L, D, c, mu = _geo(DEF)
+    x, y, vx, vy, om = 2.1e-5, -5.3e-5, 3e-3, -2e-3, 150.0
+    s = Slave(unzipped).init(mode="nonlinear")
+    s.set(x=x, y=y, vx=vx, vy=vy, omega=om)
+    s.s.doStep(0.0, 1e-3)
+    f = s.get("Fx", "Fy")
+    e = np.hypot(x, y)
+    er = np.array([x, y]) / e
+    et = np.array([-er[1], er[0]])
+    edot = np.dot([vx, vy], er)
+    phidot = np.dot([vx, vy], et) / e
+    # rhs 3 (s sin θ + k cos θ): s = 2 ε (ω/2 - φ̇)/ω, k = -2 ε̇/(c ω)
+    sv, kv = 2 * (e / c) * (0.5 * om - phidot) / om, -2 * edot / (c * om)
+    film = rs.solve_film(e / c, L / D, s=sv, k=kv)
+    F = rs.force_scale(L, D, c, mu, om) * (film.Fr * er + film.Ft * et)
+    np.testing.assert_allclose([f["Fx"], f["Fy"]], F, rtol=5e-3, atol=5e-3 * np.linalg.norm(F))
+    s.close()
+
+
+def test_fd_rub_and_ld_range(unzipped):
+    s = Slave(unzipped).init(mode="nonlinear")
+    s.set(x=0.0, y=-1.05e-4, vy=-0.01)
+    s.s.doStep(0.0, 1e-3)
+    out = s.get(*OUTS)
+    assert out["rub"] == 1.0 and out["h_min"] < 0 and np.all(np.isfinite(list(out.values())))
+    s.close()
+    b = Slave(unzipped)
+    b.s.enterInitializationMode()
+    b.set(L=0.2)                                       # L/D = 2.2: outside the tables
+    with pytest.raises(FMICallException) as exc:
+        b.s.exitInitializationMode()
+    assert exc.value.status == 3
+    assert any(st == 3 and "L/D is outside the tables" in m for st, m in b.log), b.log
+    b.s.freeInstance()
+    # the closed form has no table: the same bearing initialises with method short
+    Slave(unzipped, "short").init(method="short", L=0.2).close()

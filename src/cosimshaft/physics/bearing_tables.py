@@ -196,3 +196,92 @@ def get_tables(spec: TableSpec = TableSpec(), rebuild: bool = False, progress=No
     t = build_tables(spec, progress=progress)
     t.path = save(t, path)
     return t
+
+
+# ---- CasADi look-ups (code-generated into the OilFilmBearing FMU) ----------------------------
+N_BISECT = 60
+
+
+def casadi_functions(t: Tables, interp: str = "bspline", ld_degree: int = 3) -> dict:
+    """CasADi Functions on the tables (``interp``: "linear" or "bspline"), SI units,
+    cosimshaft frame, p = (L, D, c, mu):
+
+    * ``equilibrium(W, omega, p) -> (eps, attitude, x0, y0, K[4], C[4], status)``: the
+      static equilibrium for the load W (N, on the journal in -y) and its coefficients
+      (row-major xx, xy, yx, yy); status 0 ok, 1 L/D outside the tables, 2 ε above the
+      table (W too large). Below the table's smallest ε the equilibrium is held there.
+    * ``force(q[4], omega, p) -> F[2]`` and ``force_jac(q, omega, p) -> (F, K[4], C[4])``:
+      the tabulated Reynolds-BC film force at the state q = (x, y, vx, vy) and its local
+      linearisation K = -∂F/∂(x, y), C = -∂F/∂(vx, vy); ε is clamped to the table edge
+      (the caller reports contact).
+    """
+    import casadi as ca
+    ld, ec = [float(v) for v in t.ld], [float(v) for v in t.eps_coef]
+    coef_vals = np.concatenate([np.log(t.Wbar)[..., None], t.attitude[..., None], t.Khat, t.Chat], axis=2)
+    # grid order (ε, L/D): first dimension fastest in CasADi's flattening
+    opts = lambda n: {"degree": [3] * n + [ld_degree]} if interp == "bspline" else {}
+    coef = ca.interpolant("bearing_coef", interp, [ec, ld], _flatten(coef_vals, (1, 0)), opts(1))
+    fvals = np.stack([t.Fr, t.Ft], axis=-1)       # (nL, nF, nP+1, 2)
+    ftab = ca.interpolant("bearing_force", interp, [[float(v) for v in t.eps_force], [float(v) for v in t.psi], ld],
+                          _flatten(fvals, (1, 2, 0)), opts(2))
+
+    W = ca.SX.sym("W")
+    om = ca.SX.sym("omega")
+    p = ca.SX.sym("p", 4)
+    L, D, c, mu = p[0], p[1], p[2], p[3]
+    R = 0.5 * D
+    r_ld = L / D
+    in_ld = ca.logic_and(r_ld >= ld[0], r_ld <= ld[-1])
+    ldc = ca.fmin(ca.fmax(r_ld, ld[0]), ld[-1])
+    Fs = mu * om * R**3 * L / c**2
+    target = ca.log(ca.fmax(W / Fs, 1e-300))
+    lo, hi = 0.0 * W + ec[0], 0.0 * W + ec[-1]
+    too_big = coef(ca.vertcat(hi, ldc))[0] < target
+    for _ in range(N_BISECT):
+        mid = 0.5 * (lo + hi)
+        below = coef(ca.vertcat(mid, ldc))[0] < target
+        lo = ca.if_else(below, mid, lo)
+        hi = ca.if_else(below, hi, mid)
+    eps = 0.5 * (lo + hi)
+    v = coef(ca.vertcat(eps, ldc))
+    att = v[1]
+    K = v[2:6] * Fs / c
+    C = v[6:10] * Fs / (c * om)
+    status = ca.if_else(in_ld, ca.if_else(too_big, 2, 0), 1)
+    e = eps * c
+    eqm = ca.Function("fd_equilibrium", [W, om, p], [eps, att, e * ca.sin(att), -e * ca.cos(att), K, C, status],
+                      ["W", "omega", "p"], ["eps", "attitude", "x0", "y0", "K", "C", "status"])
+
+    q = ca.SX.sym("q", 4)
+    x, y, vx, vy = q[0], q[1], q[2], q[3]
+    x = x + ca.if_else(x * x + y * y > (1e-9 * c) ** 2, 0.0, 1e-9 * c)   # as in bearing_short
+    ecc = ca.sqrt(x * x + y * y)
+    epsq = ca.fmin(ecc / c, float(t.eps_force[-1]))
+    phi = ca.atan2(y, x)
+    cp, sp = ca.cos(phi), ca.sin(phi)
+    gs = 0.5 * om * x - vy
+    gc = -0.5 * om * y - vx
+    a = (gs * cp - gc * sp) / c
+    b = (gs * sp + gc * cp) / c
+    a = a + ca.if_else(a * a + b * b > 1e-30, 0.0, 1e-15)
+    psi = ca.atan2(b, a)
+    psi = psi + ca.if_else(psi < 0, 2 * np.pi, 0.0)
+    fv = ftab(ca.vertcat(epsq, psi, ldc))
+    scale = 2.0 * mu * R**3 * L * ca.sqrt(a * a + b * b) / c**2 / (1.0 - epsq * epsq) ** 2
+    Fr, Ft = fv[0] * scale, fv[1] * scale
+    F = ca.vertcat(Fr * cp - Ft * sp, Fr * sp + Ft * cp)
+    J = ca.jacobian(F, q)
+    Kq = -ca.vertcat(J[0, 0], J[0, 1], J[1, 0], J[1, 1])
+    Cq = -ca.vertcat(J[0, 2], J[0, 3], J[1, 2], J[1, 3])
+    force = ca.Function("fd_force", [q, om, p], [F], ["q", "omega", "p"], ["F"])
+    force_jac = ca.Function("fd_force_jac", [q, om, p], [F, Kq, Cq], ["q", "omega", "p"], ["F", "K", "C"])
+    return {"equilibrium": eqm, "force": force, "force_jac": force_jac, "coef": coef, "ftab": ftab}
+
+
+def _flatten(vals: np.ndarray, grid_axes: tuple[int, ...]) -> list[float]:
+    """Values for casadi.interpolant: ``vals`` has the grid axes first and the output
+    axis last; ``grid_axes`` lists them in the interpolant's grid order. CasADi wants the
+    first grid dimension fastest and the outputs contiguous per point."""
+    nout = vals.shape[-1]
+    v = np.transpose(vals, tuple(reversed(grid_axes)) + (vals.ndim - 1,))
+    return v.reshape(-1, nout).reshape(-1).tolist()
