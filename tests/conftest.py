@@ -11,3 +11,11 @@ def fmu_dir(tmp_path_factory) -> Path:
     out = tmp_path_factory.mktemp("fmus")
     build_all(out, quiet=True)
     return out
+
+
+@pytest.fixture(scope="session")
+def ct_lib(tmp_path_factory):
+    """The crank train's compiled stepper, built once per session."""
+    from cosimshaft.fmubuild.cranktrain_c import CompiledStepper, cached_library
+
+    return CompiledStepper(cached_library(tmp_path_factory.mktemp("ct_cache")))
