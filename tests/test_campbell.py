@@ -74,7 +74,8 @@ def test_cli_default_scenario_text(tmp_path, capsys):
     rc = main(["campbell", "--rpm", "1486", "--band", "0.10", "--orders", "10", "--out", str(tmp_path)])
     out = capsys.readouterr().out
     assert rc == 0
-    assert "case SBC" in out and "API 618" in out and "resonance points" in out
+    # the default scenario is the paper's mixed-clearance case (film + pin clearance)
+    assert "case MC" in out and "API 618" in out and "resonance points" in out
     assert "torsion" in out and (tmp_path / "campbell.png").exists()
 
 

@@ -60,7 +60,12 @@ RTOL = 1e-9
 
 
 def _scenarios():
-    return ["rigid", "default"]
+    # With crosshead-pin clearance (the default MC case) trajectories are sensitive to
+    # round-off: a host's time grid differing in the last bit (libcosim's ulp steps, Ecos'
+    # accumulated t fed to the prescribed motor) grows to 0.1–0.3 % of the torque range
+    # within 10–20 ms (measured). The round-off comparison therefore runs the film
+    # system without pin clearance (sbc) and the rigid one.
+    return ["rigid", "sbc"]
 
 
 @pytest.fixture(params=_scenarios())

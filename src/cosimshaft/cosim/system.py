@@ -158,6 +158,9 @@ class System:
             data = tomllib.loads(text)
         except tomllib.TOMLDecodeError as exc:
             raise ScenarioError(f"{path}: {exc}") from None
+        base_ref = data.get("scenario", {}).get("extends") if isinstance(data.get("scenario"), dict) else None
+        if base_ref is not None:
+            data = _extend(path, data, str(base_ref), _Locator(str(path), text))
         return cls.from_dict(data, source=str(path), text=text)
 
     @classmethod
@@ -165,7 +168,7 @@ class System:
         loc = _Locator(source, text)
         _only(data, {"scenario", "experiment", "components", "connections"}, "", loc)
         sc = data.get("scenario", {})
-        _only(sc, {"name", "description"}, "scenario", loc)
+        _only(sc, {"name", "description", "extends"}, "scenario", loc)
         sysm = cls(name=str(sc.get("name", Path(source).stem)), description=str(sc.get("description", "")),
                    source=source)
         ex = data.get("experiment", {})
@@ -220,6 +223,42 @@ class System:
                                                              if c.extrapolation is not None else {})}
                             for c in self.connections],
         }
+
+
+def _extend(path: Path, data: dict, base_ref: str, loc: "_Locator") -> dict:
+    """Merge a scenario onto the one it ``extends`` (a sibling file's stem or a path):
+    experiment keys and component parameters override, components and connections add."""
+    base_path = Path(base_ref)
+    if not base_path.suffix:
+        base_path = path.parent / f"{base_ref}.toml"
+    elif not base_path.is_absolute():
+        base_path = path.parent / base_path
+    if base_path.resolve() == path.resolve():
+        raise ScenarioError(f"{loc.at('extends', 'scenario')}: extends = {base_ref!r} names this file itself")
+    if not base_path.exists():
+        raise ScenarioError(f"{loc.at('extends', 'scenario')}: extends = {base_ref!r}: no file {base_path}")
+    System.from_toml(base_path)                      # the base must be valid on its own
+    base = tomllib.loads(base_path.read_text())
+    if "extends" in base.get("scenario", {}):
+        base = _extend(base_path, base, str(base["scenario"]["extends"]), _Locator(str(base_path), ""))
+    merged = {k: v for k, v in base.items()}
+    merged["scenario"] = {**base.get("scenario", {}), **data.get("scenario", {})}
+    merged["scenario"].pop("extends", None)
+    merged["experiment"] = {**base.get("experiment", {}), **data.get("experiment", {})}
+    comps = {n: {"fmu": c.get("fmu"), "parameters": dict(c.get("parameters", {}))}
+             for n, c in base.get("components", {}).items()}
+    for n, c in data.get("components", {}).items():
+        if not isinstance(c, dict):
+            continue
+        cur = comps.setdefault(n, {"parameters": {}})
+        for k, v in c.items():
+            if k == "parameters" and isinstance(v, dict):
+                cur["parameters"].update(v)
+            else:
+                cur[k] = v
+    merged["components"] = {n: {k: v for k, v in c.items() if v is not None} for n, c in comps.items()}
+    merged["connections"] = list(base.get("connections", [])) + list(data.get("connections", []))
+    return merged
 
 
 def _only(d: Any, allowed: set, section: str, loc: "_Locator", index: int | None = None):
