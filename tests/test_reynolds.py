@@ -222,3 +222,9 @@ def test_cli_json_keys_and_bad_input():
         assert p.returncode == 2 and "error" in p.stderr and "Traceback" not in p.stderr, bad
     p = subprocess.run([*args[:10], "0", *args[11:], "--eps", "0.5"], capture_output=True, text=True)
     assert p.returncode == 2 and "--c = 0" in p.stderr
+
+
+def test_table_key_follows_code_not_docs():
+    src = "def f(x):\n    'doc'\n    return x + 1\n"
+    assert bt._code_fingerprint(src) == bt._code_fingerprint(src.replace("'doc'", "'other doc'  # note"))
+    assert bt._code_fingerprint(src) != bt._code_fingerprint(src.replace("x + 1", "x + 2"))

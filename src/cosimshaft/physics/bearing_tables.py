@@ -17,8 +17,9 @@ Two tables per L/D value of :attr:`TableSpec.ld`:
   F̂ is stored multiplied by (1 - ε²)² (smooth up to the table edge); steady running is
   ψ = 0 (F̂ = F̄/ε there).
 
-The cache file is keyed by a hash of the solver sources and the :class:`TableSpec`, so
-any change of either rebuilds it on the next use.
+The cache file is keyed by a hash of the solver code (reynolds_sor, reynolds_perturbation,
+this module; docstrings and comments excluded) and the :class:`TableSpec`, so any change
+of either rebuilds it on the next use.
 """
 from __future__ import annotations
 
@@ -46,6 +47,18 @@ def _eps_force_default():
     return tuple(float(v) for v in np.round(0.97 * np.sin(0.5 * np.pi * u), 6))
 
 
+def _code_fingerprint(text: str) -> str:
+    import ast
+    tree = ast.parse(text)
+    for node in ast.walk(tree):
+        body = getattr(node, "body", None)
+        if (isinstance(node, (ast.Module, ast.FunctionDef, ast.ClassDef, ast.AsyncFunctionDef))
+                and body and isinstance(body[0], ast.Expr) and isinstance(body[0].value, ast.Constant)
+                and isinstance(body[0].value.value, str)):
+            node.body = body[1:] or [ast.Pass()]
+    return ast.dump(tree)
+
+
 @dataclass(frozen=True)
 class TableSpec:
     ld: tuple[float, ...] = (0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.85, 1.0, 1.25, 1.5)
@@ -64,9 +77,11 @@ class TableSpec:
         return np.linspace(0.0, 2 * np.pi, self.n_psi + 1)
 
     def key(self) -> str:
+        """Hash of the solver code (the sources' syntax trees without docstrings, so that
+        comments and documentation do not invalidate the cache) and of the spec."""
         h = hashlib.sha256()
         for name in _SOURCES:
-            h.update((_HERE / name).read_bytes())
+            h.update(_code_fingerprint((_HERE / name).read_text()).encode())
         h.update(json.dumps(asdict(self), sort_keys=True).encode())
         return h.hexdigest()[:16]
 

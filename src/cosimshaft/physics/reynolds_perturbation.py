@@ -32,10 +32,38 @@ horizontal, y up, load in -y, rotation from +x to +y) with the line of centres a
 
 The paper's Table 2 (L/D = 48.2/89, ε = 0.6): what the solution shows
 ----------------------------------------------------------------------
-Filled in from :func:`paper_comparison` (60×40 grid, see the module test and the
-report of ``cosimshaft bearing coefficients --L 0.0482 --D 0.089 ...``):
+From :func:`paper_comparison` / :func:`frames` (60×40 grid, the paper's; 120×80 moves no
+entry by more than 1.5 % of the largest one). The solution: W̄ = 1.1297 (S = 0.2818),
+attitude 48.53°, and in the cosimshaft frame
 
-PAPER_COMPARISON_NOTES
+    K̄ = [[2.068, 0.463], [-3.696, 3.204]],   C̄ = [[2.509, -2.217], [-2.221, 6.411]].
+
+* Damping agrees with Table 2 once x is reversed (rotation from y to x, as the paper's
+  Fig. 9 is drawn): Cxx 2.509 / 2.469 (+1.6 %), Cxy 2.217 / 2.138 (+3.7 %), Cyx 2.221 /
+  2.257 (-1.6 %), Cyy 6.411 / 6.297 (+1.8 %); trace 8.92 vs 8.77. So Table 2 does use
+  C̄ = C c ω / W and the load frame.
+* Stiffness does not. In the load frame (either handedness) our Kxy, Kyx are 0.46 and
+  -3.70 where the table has -2.70 and 1.09. The sign pattern of the table is that of the
+  line-of-centres frame of eq. 20 (y along the eccentricity, x 90° ahead of it), where we
+  get 1.102, -2.842, 1.317, 4.170 against 1.213, -2.700, 1.090, 3.556 (-9 %, +5 %, +21 %,
+  +17 %) — but in that frame our Cxy, Cyx are negative where the table's are positive, so
+  one frame cannot serve both halves of the table. Decisively, the invariants of K̄
+  under any rotation or reflection of the axes differ: trace 5.27 vs 4.77 (-9.5 %),
+  determinant 8.34 vs 7.26 (-13 %), skew part (Kxy - Kyx)/2 ∓2.08 vs ∓1.90 (-9 %); no
+  single ε reproduces them (trace matches near ε 0.53, skew near 0.75, our determinant
+  stays above 8.3 for ε 0.4-0.8).
+* Not explained either by: the short-bearing closed form (line-of-centres frame at 0.6:
+  1.151, -3.239, 1.205, 4.892); the half-Sommerfeld (Gümbel) condition (ROSS FluidFlow at
+  the same point is within 2.2 % of our K); eq. 21 itself — its rows 1-2 re-derived from
+  eq. 15 are exactly what is solved here, and solving them literally (nodal differences)
+  gives the same K to 0.2 %; dropping or flipping its P0 term or its 9 sin θ H0'/H0 term
+  moves the entries in directions that do not reach the table.
+* The damping rows of eq. 21 (6 sin θ, 6 cos θ) do not involve P0, the stiffness rows do
+  (through ∂P0/∂θ and the film extent). The table's damping matching and its stiffness
+  not matching points to the steady-film part of their stiffness computation (or to a
+  different operating point for K), which the paper does not document. The solver is
+  not tuned to it; the tests pin the damping within 5 % and record the stiffness
+  invariants' disagreement.
 """
 from __future__ import annotations
 
