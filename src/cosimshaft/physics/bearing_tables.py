@@ -47,9 +47,15 @@ def _eps_force_default():
     return tuple(float(v) for v in np.round(0.97 * np.sin(0.5 * np.pi * u), 6))
 
 
-def _code_fingerprint(text: str) -> str:
+#: the parts of this module that make the numbers (the rest: I/O, look-ups, CasADi)
+_TABLE_CODE = ("_eps_force_default", "TableSpec", "force_table_row", "_build_one_ld", "build_tables")
+
+
+def _code_fingerprint(text: str, only: tuple[str, ...] | None = None) -> str:
     import ast
     tree = ast.parse(text)
+    if only is not None:
+        tree.body = [n for n in tree.body if getattr(n, "name", None) in only]
     for node in ast.walk(tree):
         body = getattr(node, "body", None)
         if (isinstance(node, (ast.Module, ast.FunctionDef, ast.ClassDef, ast.AsyncFunctionDef))
@@ -81,7 +87,8 @@ class TableSpec:
         comments and documentation do not invalidate the cache) and of the spec."""
         h = hashlib.sha256()
         for name in _SOURCES:
-            h.update(_code_fingerprint((_HERE / name).read_text()).encode())
+            only = _TABLE_CODE if name == "bearing_tables.py" else None
+            h.update(_code_fingerprint((_HERE / name).read_text(), only).encode())
         h.update(json.dumps(asdict(self), sort_keys=True).encode())
         return h.hexdigest()[:16]
 
@@ -188,6 +195,7 @@ def save(t: Tables, path: Path) -> Path:
     np.savez_compressed(tmp, spec=json.dumps(asdict(t.spec)), ld=t.ld, eps_coef=t.eps_coef, Wbar=t.Wbar,
                         attitude=t.attitude, Khat=t.Khat, Chat=t.Chat, eps_force=t.eps_force, psi=t.psi,
                         Fr=t.Fr, Ft=t.Ft, build_seconds=t.build_seconds)
+    os.chmod(tmp, 0o644)
     os.replace(tmp, path)
     return path
 
