@@ -61,6 +61,22 @@ class _Instance:
 
 
 _EXTRACTED: dict[tuple[Path, float], tuple[str, object]] = {}
+_LOADED: list[int] = []          # library handles of every FMU2Slave created here
+
+
+@atexit.register
+def _unload_libraries():
+    """Unload the FMU libraries while Python is still fully alive. Left to the C
+    runtime's exit, pythonfmu 0.7.0's library finaliser reads state its own static
+    destructors already freed (seen as heap corruption at exit with two pythonfmu
+    FMUs in one process); unloading and *reloading* mid-process corrupts it as well,
+    so libraries stay loaded for the whole process and are released once, here."""
+    from fmpy import freeLibrary
+    while _LOADED:
+        try:
+            freeLibrary(_LOADED.pop())
+        except Exception:
+            pass
 
 
 def _extracted(path: Path):
@@ -110,6 +126,7 @@ class Master:
             log: list = []
             fmu = FMU2Slave(guid=md.guid, unzipDirectory=unzip,
                             modelIdentifier=md.coSimulation.modelIdentifier, instanceName=comp.name)
+            _LOADED.append(fmu.dll._handle)
             inst = _Instance(comp.name, path, md, fmu, log)
             inst.variables = {v.name: v for v in md.modelVariables}
             # own callbacks per instance, keeping its log messages (fmpy's default is global)
