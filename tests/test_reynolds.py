@@ -228,3 +228,13 @@ def test_table_key_follows_code_not_docs():
     src = "def f(x):\n    'doc'\n    return x + 1\n"
     assert bt._code_fingerprint(src) == bt._code_fingerprint(src.replace("'doc'", "'other doc'  # note"))
     assert bt._code_fingerprint(src) != bt._code_fingerprint(src.replace("x + 1", "x + 2"))
+
+
+def test_bearing_plots_written(tmp_path, monkeypatch):
+    from cosimshaft.analysis.bearing_plots import bearing_plots
+    monkeypatch.setenv("COSIMSHAFT_CACHE", str(tmp_path / "cache"))
+    spec = bt.TableSpec(ld=(0.4, 0.8), eps_coef=(0.1, 0.3, 0.5, 0.7, 0.9), eps_force=(0.0, 0.5, 0.9),
+                        n_psi=8, m=24, n=12)
+    paths = bearing_plots(bt.get_tables(spec), tmp_path / "png", ld=0.6, eps=0.6)
+    assert [p.name for p in paths] == ["bearing_pressure.png", "bearing_coefficients.png", "bearing_locus.png"]
+    assert all(p.stat().st_size > 10_000 for p in paths)

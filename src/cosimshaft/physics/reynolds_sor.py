@@ -393,10 +393,6 @@ class SteadyPoint:
     Wbar: float         #: W c² / (μ ω R³ L)
     S: float            #: Sommerfeld number μ N L D (R/c)² / W
 
-    @property
-    def load_scale_ratio(self) -> float:
-        return self.Wbar
-
 
 def steady(eps: float, ld: float, settings: Settings = Settings(), film: Film | None = None) -> SteadyPoint:
     f = film or solve_film(eps, ld, settings=settings)
