@@ -67,17 +67,24 @@ def cmd_build(a):
 def cmd_run(a):
     from cosimshaft.analysis.plots import run_plots
     from cosimshaft.analysis.summary import human, summarize
-    from cosimshaft.cosim.master import Master
+    from cosimshaft.cosim.master import Master, MasterError
 
     system = load_system(a.scenario)
     if a.stop_time is not None:
         system.experiment.stop_time = a.stop_time
     out = Path(a.out)
     out.mkdir(parents=True, exist_ok=True)
-    fmu_dir = Path(a.fmus)
-    if getattr(system, "fmu_dir", None):
-        fmu_dir = system.fmu_dir
-    result = Master(system, fmu_dir).run(out / "results.csv")
+    if getattr(a, "monolithic", False):
+        from cosimshaft.cosim.monolithic import run_monolithic
+        try:
+            result = run_monolithic(system, out_csv=out / "results.csv")
+        except FloatingPointError as exc:
+            raise MasterError(str(exc)) from None
+    else:
+        fmu_dir = Path(a.fmus)
+        if getattr(system, "fmu_dir", None):
+            fmu_dir = system.fmu_dir
+        result = Master(system, fmu_dir).run(out / "results.csv")
     summary = summarize(result, system.name)
     (out / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
     if not a.no_plots:
@@ -118,6 +125,8 @@ def main(argv=None) -> int:
     r.add_argument("--fmus", default=str(DEFAULT_FMU_DIR), help="folder of built FMUs")
     r.add_argument("--stop-time", type=float, default=None, help="override the stop time [s]")
     r.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
+    r.add_argument("--monolithic", action="store_true",
+                   help="integrate the system as one ODE (reference; no FMUs needed)")
     r.set_defaults(fn=cmd_run)
     e = sub.add_parser("export-ssp", help="write the system as SSP 1.0 (.ssp with the FMUs)")
     e.add_argument("scenario", nargs="?", help="scenario (default: the embedded default)")
