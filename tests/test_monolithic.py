@@ -127,7 +127,7 @@ def test_monolithic_rigid_is_converged(runs):
 
 @pytest.mark.xfail(strict=True, reason=(
     "default scenario (pins 0.10 mm + linear films): pin impacts (penetration up to 50 µm) "
-    "and journal rub (up to 47 µm; the linear film about W_static = 1800 N is far softer "
+    "and journal rub (up to 48 µm; the linear film about W_static = 1344 N is far softer "
     "than the throw loads) make the forces non-smooth, RK4 converges only to first order "
     "there and zeta, a max-min of the speed, follows the impact spikes: halving h = 1e-5 "
     "moves zeta by +0.80 % (peaks by 0.02 %); over 1 s by -5.2 %"))
@@ -152,7 +152,7 @@ def test_cosimulation_matches_monolithic_rigid(runs):
     "besides the gas-force lag and the start kick of the rigid case, under Jacobi the crank "
     "train linearises the film about the current journal state while the bearing's force is "
     "from the previous one, and the reference's own zeta is step-sensitive (see above): "
-    "measured motor-end peak -1.38 %, crank-end peak -2.92 %, zeta +3.16 %"))
+    "measured motor-end peak -1.31 %, crank-end peak -2.40 %, zeta +2.82 %"))
 def test_cosimulation_matches_monolithic_default(runs):
     r = runs["default"]
     for k, v in _rel(r["cosim"], r["mono"]).items():
