@@ -83,8 +83,9 @@ _OUT_META = {
 
 
 class CrankTrain(CosimSlave):
-    description = ("Crank train: 4 exact slider-crank throws on a lumped torsional chain "
-                   "(motor shaft, elastic coupling, crankshaft) with main-journal lateral DOFs")
+    description = ("Crank train: 4 exact slider-crank throws on a torsional chain (motor shaft, "
+                   "elastic coupling, crankshaft lumped or Craig-Bampton-reduced FE) with "
+                   "main-journal lateral DOFs")
     default_experiment = default_experiment(stop_time=0.5, step_size=1e-4)
     state_attrs = ("_x", "_u", "_y")
 
@@ -99,6 +100,11 @@ class CrankTrain(CosimSlave):
                                desc.format(i=i + 1), unit, disp, min=lo)
         self.parameter("journal_support", d.journal_support,
                        "Main journals: film (lateral DOFs on the bearing inputs) | rigid (held centred)")
+        self.parameter("shaft_model", d.shaft_model,
+                       "Crankshaft hub -> throws: lumped (J_throw, k_crank_input, k_crank, c_crank chain) | "
+                       f"fe (Craig-Bampton-reduced FE crankshaft of the default geometry, torsion, "
+                       f"{ct.N_MODES} fixed-interface modes; damping beta*K with beta = c/k of the lumped "
+                       "sections; J_throw, k_crank_input, k_crank unused)")
         for i in range(ct.N_THROWS):
             self.parameter(f"contact_model_{i + 1}", d.contact_model[i],
                            f"Pin contact law of throw {i + 1}: {' | '.join(MODELS)} "
@@ -129,6 +135,7 @@ class CrankTrain(CosimSlave):
     def _params(self) -> ct.CrankTrainParams:
         kw = {name: getattr(self, name) for name, *_ in _SCALARS}
         kw["journal_support"] = self.journal_support
+        kw["shaft_model"] = self.shaft_model
         kw["contact_model"] = tuple(getattr(self, f"contact_model_{i + 1}") for i in range(ct.N_THROWS))
         for name, *_rest, n in _ARRAYS:
             kw[name] = tuple(getattr(self, f"{name}_{i + 1}") for i in range(n))

@@ -11,6 +11,24 @@ The motor rotor angle and speed are inputs (MotorDrive FMU); the torque in the
 motor-shaft section is the coupling *motor-end torque* ``T_motor_end`` and the one in
 the hub_c → crankshaft section the *crank-end torque* ``T_crank_end``.
 
+*Shaft model* (``shaft_model``). The part hub_c → throws is one linear block
+M_s q̈ + C_s q̇ + K_s q = Q over q = (φ_hub_c, φ_1 … φ_4, η_1 … η_N_MODES), whose matrices
+travel in the parameter vector, so one generated stepper serves both models:
+
+* ``lumped``: M_s = diag(J_hub_crank, J_throw), K_s, C_s the chain sections above
+  (k_crank_input, k_crank, c_crank_input, c_crank); the modal coordinates η are inert.
+* ``fe``: the Craig–Bampton-reduced FE crankshaft of the default geometry
+  (:func:`cosimshaft.physics.craig_bampton.torsional_interface`, ``N_MODES``
+  fixed-interface modes): M_s = M_r + J_hub_crank at ``coupling.rz`` (= φ_hub_c),
+  K_s = K_r, C_s = β·K_r with β = (c_crank_input + Σc_crank)/(k_crank_input + Σk_crank);
+  J_throw, k_crank_input and k_crank are not used. Torsion only: the journals' lateral
+  DOFs stay the lumped masses m_journal (the reduced shaft's bending is not coupled).
+
+The throws' slider-crank or clearance terms add to the throw rows (their effective
+inertia and generalised force, the clearance joint's conrod and crosshead DOFs
+eliminated per throw); the block is solved by eliminating η (mass-normalised modes:
+η̈ = −ω_m² η − c_m η̇ − M_mb q̈_b) and an LDLᵀ solve of the 5 × 5 rest.
+
 Throw k, crank angle relative to its cylinder θ = φ_k + γ_k − δ_k (γ crank phase, δ
 cylinder axis angle in the bearing frame), cylinder frame: axis toward the head end.
 
@@ -55,6 +73,9 @@ N_JOURNALS = 4
 N_CHAIN = 2 + N_THROWS
 BEARING_PORTS = ("Fx", "Fy", "Kxx", "Kxy", "Kyx", "Kyy", "Cxx", "Cxy", "Cyx", "Cyy")
 JOURNAL_SUPPORTS = ("film", "rigid")
+SHAFT_MODELS = ("lumped", "fe")
+N_MODES = 6               # fixed-interface modes of the reduced shaft (states; inert when lumped)
+N_SHAFT = 1 + N_THROWS    # physical DOFs of the shaft block: hub_c, throws
 NU = 2 + N_THROWS + len(BEARING_PORTS) * N_JOURNALS + 4 * N_JOURNALS
 
 
@@ -91,6 +112,7 @@ class CrankTrainParams:
     T_initial: float = 0.0           # N·m, torque pre-twisting the chain at t = 0
     max_substep: float = 5e-5        # s, accuracy bound on the RK4 substep
     journal_support: str = "film"    # film: journals on the bearing inputs; rigid: held centred
+    shaft_model: str = "lumped"      # lumped: J_throw/k_crank chain; fe: Craig–Bampton-reduced FE shaft
     # ---- crosshead-pin clearance joints (paper §2.1) ----
     clearance: tuple = _four(0.0)    # m, radial pin clearance per throw; 0 ⇒ ideal joint
     contact_model: tuple = _four("ln")   # ln | efm | hybrid per throw
@@ -150,19 +172,83 @@ class CrankTrainParams:
                 bad.append((f"m_small_end_{i + 1}", "must be in (0, m_rec) for a clearance joint"))
         if self.journal_support not in JOURNAL_SUPPORTS:
             bad.append(("journal_support", f"allowed: {', '.join(JOURNAL_SUPPORTS)}"))
+        if self.shaft_model not in SHAFT_MODELS:
+            bad.append(("shaft_model", f"allowed: {', '.join(SHAFT_MODELS)}"))
+        elif self.shaft_model == "fe":
+            r_fe, phases = fe_shaft_geometry()
+            if abs(self.r - r_fe) > 1e-9:
+                bad.append(("r", f"shaft_model = fe: must be the reduced shaft's crank radius {r_fe:g} m"))
+            for i in range(N_THROWS):
+                if abs((self.crank_phase_deg[i] - phases[i] + 180.0) % 360.0 - 180.0) > 1e-6:
+                    bad.append((f"crank_phase_deg_{i + 1}",
+                                f"shaft_model = fe: must be the reduced shaft's pin angle {phases[i]:g} deg"))
         return bad
 
     def as_dict(self) -> dict:
         return {f.name: getattr(self, f.name) for f in fields(self)}
 
 
+# ---- the shaft block (hub_c, throws, modes) -------------------------------------------------
+_FE = {}
+
+
+def fe_shaft():
+    """The reduced FE crankshaft of the default geometry (torsional interface with
+    N_MODES fixed-interface modes), built once per process."""
+    if "ts" not in _FE:
+        from . import craig_bampton
+        _FE["ts"] = craig_bampton.torsional_interface(n_modes=N_MODES)
+    return _FE["ts"]
+
+
+def fe_shaft_geometry():
+    """(crank radius [m], pin angles [deg]) of the default FE crankshaft."""
+    from . import crankshaft_fe
+    g = crankshaft_fe.CrankshaftGeometry.default()
+    return g.r, tuple(t.angle_deg for t in g.throws)
+
+
+def shaft_matrices(p: CrankTrainParams) -> dict:
+    """The shaft block as the stepper takes it (numpy), over q_b = (hub_c, throws) and η:
+
+    ``S`` = M_bb − M_bm·M_mb (5×5, without J_hub_crank), ``Mbm`` (5×N_MODES), ``K``, ``C``
+    (5×5, boundary part), ``w2``, ``cm`` (N_MODES: modal stiffness ω_m² and damping; the
+    modes are mass-normalised, K and C have no boundary–mode coupling)."""
+    nb = N_SHAFT
+    out = {"Mbm": np.zeros((nb, N_MODES)), "w2": np.zeros(N_MODES), "cm": np.zeros(N_MODES)}
+    if p.shaft_model == "fe":
+        ts = fe_shaft()
+        M, K = ts.M, ts.K
+        Mbm = M[:nb, nb:]
+        if not np.allclose(M[nb:, nb:], np.eye(N_MODES), atol=1e-9):
+            raise ValueError("reduced shaft: fixed-interface modes are not mass-normalised")
+        if np.abs(K[:nb, nb:]).max() > 1e-9 * np.abs(K).max():     # Craig–Bampton: K_bm = 0
+            raise ValueError("reduced shaft: boundary-mode stiffness coupling is not zero")
+        beta = (p.c_crank_input + sum(p.c_crank)) / (p.k_crank_input + sum(p.k_crank))
+        Kb = 0.5 * (K[:nb, :nb] + K[:nb, :nb].T)
+        w2 = np.diag(K)[nb:].copy()
+        out.update(S=M[:nb, :nb] - Mbm @ Mbm.T, Mbm=Mbm.copy(), K=Kb, C=beta * Kb, w2=w2, cm=beta * w2)
+    elif p.shaft_model == "lumped":
+        S = np.diag([0.0, *p.J_throw])
+        K, C = np.zeros((nb, nb)), np.zeros((nb, nb))
+        for i, (k, c) in enumerate(zip([p.k_crank_input, *p.k_crank], [p.c_crank_input, *p.c_crank])):
+            K[i:i + 2, i:i + 2] += k * np.array([[1.0, -1.0], [-1.0, 1.0]])
+            C[i:i + 2, i:i + 2] += c * np.array([[1.0, -1.0], [-1.0, 1.0]])
+        out.update(S=S, K=K, C=C)
+    else:
+        raise ValueError(f"shaft_model = {p.shaft_model!r}: allowed: {', '.join(SHAFT_MODELS)}")
+    return out
+
+
 # ---- parameter vector: what the generated code takes at run time ---------------------------
 _PSCALARS = ["r", "l", "J_hub_motor", "J_hub_crank", "k_motor_shaft", "c_motor_shaft", "k_coupling",
-             "c_coupling", "k_crank_input", "c_crank_input", "g", "R_pin", "L_pin", "C_max", "h_max",
+             "c_coupling", "g", "R_pin", "L_pin", "C_max", "h_max",
              "mu_s", "mu_d", "v_s", "v_d", "K_rub", "C_rub", "mu_rub", "E_eff", "film"]
-_PARRAYS = [("m_rec", 4), ("m_rot", 4), ("J_throw", 4), ("crank_phase", 4), ("cyl_angle", 4),
-            ("k_crank", 3), ("c_crank", 3), ("c_abs", 4), ("m_journal", 4), ("c_bearing", 4),
-            ("clearance", 4), ("model", 4), ("restitution", 4), ("m_small_end", 4), ("K_ln", 4)]
+_PARRAYS = [("m_rec", 4), ("m_rot", 4), ("crank_phase", 4), ("cyl_angle", 4),
+            ("c_abs", 4), ("m_journal", 4), ("c_bearing", 4),
+            ("clearance", 4), ("model", 4), ("restitution", 4), ("m_small_end", 4), ("K_ln", 4),
+            ("shaft_S", N_SHAFT ** 2), ("shaft_Mbm", N_SHAFT * N_MODES), ("shaft_K", N_SHAFT ** 2),
+            ("shaft_C", N_SHAFT ** 2), ("shaft_w2", N_MODES), ("shaft_cm", N_MODES)]
 NP = len(_PSCALARS) + sum(n for _, n in _PARRAYS)
 
 
@@ -173,15 +259,18 @@ def param_vector(p: CrankTrainParams) -> np.ndarray:
     vals["E_eff"] = E_eff
     vals["film"] = 1.0 if p.journal_support == "film" else 0.0
     out = [float(vals[n]) for n in _PSCALARS]
+    sm = shaft_matrices(p)
     arr = {
-        "m_rec": p.m_rec, "m_rot": p.m_rot, "J_throw": p.J_throw,
+        "m_rec": p.m_rec, "m_rot": p.m_rot,
         "crank_phase": [math.radians(v) for v in p.crank_phase_deg],
         "cyl_angle": [math.radians(v) for v in p.cylinder_angle_deg],
-        "k_crank": p.k_crank, "c_crank": p.c_crank, "c_abs": p.c_abs, "m_journal": p.m_journal,
+        "c_abs": p.c_abs, "m_journal": p.m_journal,
         "c_bearing": p.c_bearing, "clearance": p.clearance,
         "model": [pc.MODEL_CODE[m] for m in p.contact_model], "restitution": p.restitution,
         "m_small_end": p.m_small_end,
         "K_ln": [pc.ln_stiffness(p.R_pin, c, E_eff) if c > 0 else 0.0 for c in p.clearance],
+        "shaft_S": sm["S"].ravel(), "shaft_Mbm": sm["Mbm"].ravel(), "shaft_K": sm["K"].ravel(),
+        "shaft_C": sm["C"].ravel(), "shaft_w2": sm["w2"], "shaft_cm": sm["cm"],
     }
     for name, n in _PARRAYS:
         out += [float(v) for v in arr[name]]
@@ -223,7 +312,14 @@ def idx_clear(i):          # (psi, s, psi_dot, s_dot, hdot_impact) of throw i
         _CB + 4 * N_THROWS + i
 
 
-IDX_TAU = _CB + 5 * N_THROWS
+_MB = _CB + 5 * N_THROWS
+
+
+def idx_mode(m):           # (η, η̇) of fixed-interface mode m of the reduced shaft
+    return _MB + m, _MB + N_MODES + m
+
+
+IDX_TAU = _MB + 2 * N_MODES
 NX = IDX_TAU + 1
 
 
@@ -250,6 +346,25 @@ def _rot(a):
     return ca.vertcat(ca.horzcat(ca.cos(a), -ca.sin(a)), ca.horzcat(ca.sin(a), ca.cos(a)))
 
 
+def _ldl_solve(A, b):
+    """x with A x = b for a symmetric positive definite A (lists of SX, lower triangle
+    read), by an unrolled LDLᵀ factorisation; exact divisions for a diagonal A."""
+    n = len(b)
+    L = [[None] * n for _ in range(n)]
+    D = [None] * n
+    for j in range(n):
+        D[j] = A[j][j] - sum(L[j][k] ** 2 * D[k] for k in range(j))
+        for i in range(j + 1, n):
+            L[i][j] = (A[i][j] - sum(L[i][k] * L[j][k] * D[k] for k in range(j))) / D[j]
+    z = []
+    for i in range(n):
+        z.append(b[i] - sum(L[i][k] * z[k] for k in range(i)))
+    x = [None] * n
+    for i in reversed(range(n)):
+        x[i] = z[i] / D[i] - sum(L[k][i] * x[k] for k in range(i + 1, n))
+    return x
+
+
 def _model():
     """Symbolic state derivative f(x, u, p), outputs g(x, u, p) and the impact-velocity
     update h(x, p) (CasADi SX)."""
@@ -266,42 +381,44 @@ def _model():
 
     T_me = q["k_motor_shaft"] * (phi_m - phi[0]) + q["c_motor_shaft"] * (om_m - om[0])
     T_cp = q["k_coupling"] * (phi[0] - phi[1]) + q["c_coupling"] * (om[0] - om[1])
-    T_ce = q["k_crank_input"] * (phi[1] - phi[2]) + q["c_crank_input"] * (om[1] - om[2])
-    T_sec = [q["k_crank"][i] * (phi[2 + i] - phi[3 + i]) + q["c_crank"][i] * (om[2 + i] - om[3 + i])
-             for i in range(N_THROWS - 1)]
+    # shaft block hub_c → throws: angles relative to hub_c (a rigid rotation is free)
+    ns = N_SHAFT
+    mat = lambda name, nc: [[q[name][i * nc + j] for j in range(nc)] for i in range(len(q[name]) // nc)]
+    S_, Mbm, K_, C_ = mat("shaft_S", ns), mat("shaft_Mbm", N_MODES), mat("shaft_K", ns), mat("shaft_C", ns)
+    d = [phi[1 + k] - phi[1] for k in range(ns)]
+    dv = [om[1 + k] - om[1] for k in range(ns)]
+    T_sh = [sum(K_[i][k] * d[k] + C_[i][k] * dv[k] for k in range(1, ns)) for i in range(ns)]
+    eta = [X[idx_mode(m)[0]] for m in range(N_MODES)]
+    etad = [X[idx_mode(m)[1]] for m in range(N_MODES)]
+    f_m = [-q["shaft_w2"][m] * eta[m] - q["shaft_cm"][m] * etad[m] for m in range(N_MODES)]
     V_el = (0.5 * q["k_motor_shaft"] * (phi_m - phi[0]) ** 2 + 0.5 * q["k_coupling"] * (phi[0] - phi[1]) ** 2
-            + 0.5 * q["k_crank_input"] * (phi[1] - phi[2]) ** 2
-            + sum(0.5 * q["k_crank"][i] * (phi[2 + i] - phi[3 + i]) ** 2 for i in range(N_THROWS - 1)))
-    T_kin = 0.5 * q["J_hub_motor"] * om[0] ** 2 + 0.5 * q["J_hub_crank"] * om[1] ** 2
+            + 0.5 * sum(d[i] * K_[i][k] * d[k] for i in range(1, ns) for k in range(1, ns))
+            + 0.5 * sum(q["shaft_w2"][m] * eta[m] ** 2 for m in range(N_MODES)))
+    wb = [om[1 + k] for k in range(ns)]
+    v_mode = [sum(Mbm[i][m] * wb[i] for i in range(ns)) + etad[m] for m in range(N_MODES)]
+    T_kin = (0.5 * q["J_hub_motor"] * om[0] ** 2 + 0.5 * q["J_hub_crank"] * om[1] ** 2
+             + 0.5 * sum(wb[i] * S_[i][k] * wb[k] for i in range(ns) for k in range(ns))
+             + 0.5 * sum(v ** 2 for v in v_mode))
 
     dX = [ca.SX(0.0)] * NX
     dX[idx_speed(0)] = (T_me - T_cp) / q["J_hub_motor"]
-    dX[idx_speed(1)] = (T_cp - T_ce) / q["J_hub_crank"]
     for k in range(N_CHAIN):
         dX[idx_angle(k)] = om[k]
-    outs = {n: [] for n in THROW_OUTPUTS}
-    big_end = []                      # force of the conrod on the crank pin, bearing frame
-    imp_update = []
-    max_pen = ca.SX(0.0)
+    # -- pass 1: each throw's effective inertia and generalised force on its shaft row,
+    #    beyond the shaft's own torques (clearance joint: ψ, s eliminated) ----------------
+    thr = []
+    m_eff, f_eff = [], []
     for i in range(N_THROWS):
         gam, dlt = q["crank_phase"][i], q["cyl_angle"][i]
         th = phi[2 + i] + gam - dlt
         w = om[2 + i]
-        T_in = T_ce if i == 0 else T_sec[i - 1]
-        T_out = T_sec[i] if i < N_THROWS - 1 else 0.0
-        m_rec, m_rot, J = q["m_rec"][i], q["m_rot"][i], q["J_throw"][i]
-        Q_chain = T_in - T_out - q["c_abs"][i] * w
+        m_rec, m_rot = q["m_rec"][i], q["m_rot"][i]
+        Q_abs = -q["c_abs"][i] * w
         # -- ideal joint --------------------------------------------------------------
         xp = sc.dx_dtheta(th, r, l, ca)
         xpp = sc.d2x_dtheta2(th, r, l, ca)
-        J_eff = J + m_rot * r ** 2 + m_rec * xp ** 2
-        alpha_id = (Q_chain + F_gas[i] * xp - m_rec * xp * xpp * w ** 2) / J_eff
-        acc_id_of = lambda alpha: xpp * w ** 2 + xp * alpha     # ideal piston accel for crank accel
-        s_id = r * ca.cos(th) + ca.sqrt(l ** 2 - (r * ca.sin(th)) ** 2)
-        pin_id = ca.vertcat(r * ca.cos(th), r * ca.sin(th))
-        u_rod = (ca.vertcat(s_id, 0.0) - pin_id) / l
-        S = (F_gas[i] - m_rec * acc_id_of(alpha_id)) / u_rod[0]
-        R_id = S * u_rod                                          # on the crank pin, cylinder frame
+        m_id = m_rot * r ** 2 + m_rec * xp ** 2
+        f_id = Q_abs + F_gas[i] * xp - m_rec * xp * xpp * w ** 2
         # -- clearance joint ----------------------------------------------------------
         ipsi, is_, idpsi, ids, iimp = idx_clear(i)
         v_imp = X[iimp]
@@ -310,13 +427,14 @@ def _model():
         m_xh = m_rec - m_se
         # Lagrange on local symbols (CasADi differentiates w.r.t. pure symbols only),
         # substituted by the actual coordinates afterwards
-        qs, qds = ca.SX.sym("q", 3), ca.SX.sym("qd", 3)
+        qs, qds, qdds = ca.SX.sym("q", 3), ca.SX.sym("qd", 3), ca.SX.sym("qdd", 3)
         ths, psis, ss = qs[0], qs[1], qs[2]
         Pp = ca.vertcat(r * ca.cos(ths), r * ca.sin(ths))
         B = Pp + l * ca.vertcat(ca.cos(psis), ca.sin(psis))
         Cp = ca.vertcat(ss, 0.0)
         dB = ca.jtimes(B, qs, qds)
-        Tk = 0.5 * (J + m_rot * r ** 2) * qds[0] ** 2 + 0.5 * m_se * ca.dot(dB, dB) + 0.5 * m_xh * qds[2] ** 2
+        # throw inertia (J_throw or the FE shaft's) sits in the shaft block
+        Tk = 0.5 * m_rot * r ** 2 * qds[0] ** 2 + 0.5 * m_se * ca.dot(dB, dB) + 0.5 * m_xh * qds[2] ** 2
         e = Cp - B
         dist = ca.sqrt(ca.dot(e, e) + 1e-24)
         n = e / dist
@@ -336,25 +454,71 @@ def _model():
         M_bush = -R_b * Ff                         # friction moment on the conrod
         g_loc = ca.vertcat(-q["g"] * ca.sin(dlt), -q["g"] * ca.cos(dlt))
         Qc = (ca.mtimes(ca.jacobian(B, qs).T, F_bush + m_se * g_loc) + ca.mtimes(ca.jacobian(Cp, qs).T, F_pin)
-              + ca.vertcat(Q_chain, M_bush, F_gas[i]))
+              + ca.vertcat(Q_abs, M_bush, F_gas[i]))
         Mq = ca.hessian(Tk, qds)[0]
         bq = ca.mtimes(ca.jacobian(ca.gradient(Tk, qds), qs), qds) - ca.gradient(Tk, qs)
-        qdd = ca.solve(Mq, Qc - bq)
-        ddB = ca.jtimes(dB, qs, qds) + ca.mtimes(ca.jacobian(B, qs), qdd)
+        rq = Qc - bq
+        ddB = ca.jtimes(dB, qs, qds) + ca.mtimes(ca.jacobian(B, qs), qdds)
         # big-end reaction on the crank pin: conrod (point mass m_se at B, massless rod)
         R_cl = F_bush + m_se * g_loc - m_se * ddB
         actual = ca.vertcat(th, X[ipsi], X[is_], w, X[idpsi], X[ids])
         sub = lambda ex: ca.substitute(ex, ca.vertcat(qs, qds), actual)
-        qdd, R_cl, FN, Ff, pen, hdot, Tk = (sub(v) for v in (qdd, R_cl, FN, Ff, pen, hdot, Tk))
+        Mq, rq, R_cl, FN, Ff, pen, hdot, Tk = (sub(v) for v in (Mq, rq, R_cl, FN, Ff, pen, hdot, Tk))
+        # eliminate (ψ, s): [a bᵀ; b D]·(θ̈, ÿ) = (r0, r1) → ÿ = D⁻¹(r1 − b θ̈)
+        a_, b_ = Mq[0, 0], Mq[1:, 0]
+        D_ = Mq[1:, 1:]
+        det = D_[0, 0] * D_[1, 1] - D_[0, 1] * D_[1, 0]
+        Dinv = ca.vertcat(ca.horzcat(D_[1, 1], -D_[0, 1]), ca.horzcat(-D_[1, 0], D_[0, 0])) / det
+        Db = ca.mtimes(Dinv, b_)
+        Dr = ca.mtimes(Dinv, rq[1:])
+        clear = q["clearance"][i] > 0.0
+        m_eff.append(ca.if_else(clear, a_ - ca.dot(b_, Db), m_id))
+        f_eff.append(ca.if_else(clear, rq[0] - ca.dot(b_, Dr), f_id))
+        thr.append(dict(th=th, w=w, xp=xp, xpp=xpp, Db=Db, Dr=Dr, R_cl=R_cl, qdds=qdds, FN=FN, Ff=Ff,
+                        pen=pen, hdot=hdot, Tk=Tk, m_id=m_id, clear=clear, c=c, iimp=iimp))
+    # -- the shaft block: η̈ = f_m − M_mb q̈_b, (S + diag(J_hub_crank, m_eff)) q̈_b = Q_b − M_bm f_m
+    Q_b = [T_cp - T_sh[0]] + [f_eff[i] - T_sh[1 + i] for i in range(N_THROWS)]
+    Q_b = [Q_b[k] - sum(Mbm[k][m] * f_m[m] for m in range(N_MODES)) for k in range(ns)]
+    A = [[S_[i][k] + (([q["J_hub_crank"]] + m_eff)[i] if i == k else 0.0) for k in range(ns)] for i in range(ns)]
+    acc = _ldl_solve(A, Q_b)
+    dX[idx_speed(1)] = acc[0]
+    # crank-end torque: what hub_c passes into the shaft at the coupling seat (lumped:
+    # the hub_c → throw 1 section torque; fe: includes the seat's share of the shaft's
+    # consistent mass, not only the elastic + damping torque T_sh[0])
+    T_ce = T_cp - q["J_hub_crank"] * acc[0]
+    for m in range(N_MODES):
+        ie, ied = idx_mode(m)
+        dX[ie] = etad[m]
+        dX[ied] = f_m[m] - sum(Mbm[k][m] * acc[k] for k in range(ns))
+    # -- pass 2: per throw, the joint's accelerations and reactions ----------------------
+    outs = {n: [] for n in THROW_OUTPUTS}
+    big_end = []                      # force of the conrod on the crank pin, bearing frame
+    imp_update = []
+    max_pen = ca.SX(0.0)
+    for i in range(N_THROWS):
+        tr = thr[i]
+        th, w, xp, xpp, clear, c = tr["th"], tr["w"], tr["xp"], tr["xpp"], tr["clear"], tr["c"]
+        dlt, m_rec = q["cyl_angle"][i], q["m_rec"][i]
+        ipsi, is_, idpsi, ids, iimp = idx_clear(i)
+        alpha = acc[1 + i]
+        dX[idx_speed(2 + i)] = alpha
+        # ideal joint: the piston follows the crank
+        acc_id_of = lambda al: xpp * w ** 2 + xp * al     # ideal piston accel for crank accel
+        s_id = r * ca.cos(th) + ca.sqrt(l ** 2 - (r * ca.sin(th)) ** 2)
+        pin_id = ca.vertcat(r * ca.cos(th), r * ca.sin(th))
+        u_rod = (ca.vertcat(s_id, 0.0) - pin_id) / l
+        S = (F_gas[i] - m_rec * acc_id_of(alpha)) / u_rod[0]
+        R_id = S * u_rod                                          # on the crank pin, cylinder frame
+        # clearance joint: ψ̈, s̈ back-substituted
+        yy = tr["Dr"] - tr["Db"] * alpha
+        R_cl = ca.substitute(tr["R_cl"], tr["qdds"], ca.vertcat(alpha, yy))
+        FN, Ff, pen, hdot = tr["FN"], tr["Ff"], tr["pen"], tr["hdot"]
         s, ds, dpsi = X[is_], X[ids], X[idpsi]
         # -- select ----------------------------------------------------------------------
-        clear = q["clearance"][i] > 0.0
-        alpha = ca.if_else(clear, qdd[0], alpha_id)
-        dX[idx_speed(2 + i)] = alpha
         dX[ipsi] = ca.if_else(clear, dpsi, 0.0)
         dX[is_] = ca.if_else(clear, ds, 0.0)
-        dX[idpsi] = ca.if_else(clear, qdd[1], 0.0)
-        dX[ids] = ca.if_else(clear, qdd[2], 0.0)
+        dX[idpsi] = ca.if_else(clear, yy[0], 0.0)
+        dX[ids] = ca.if_else(clear, yy[1], 0.0)
         R_loc = ca.if_else(clear, R_cl, R_id)
         big_end.append(ca.mtimes(_rot(dlt), R_loc))
         x_id = sc.displacement(th, r, l, ca)
@@ -364,16 +528,16 @@ def _model():
         outs["theta"].append(th)
         outs["x"].append(ca.if_else(clear, x_cl, x_id))
         outs["v"].append(ca.if_else(clear, ds, v_id))
-        outs["a"].append(ca.if_else(clear, qdd[2], a_id))
+        outs["a"].append(ca.if_else(clear, yy[1], a_id))
         outs["x_err"].append(ca.if_else(clear, x_cl - x_id, 0.0))
         outs["v_err"].append(ca.if_else(clear, ds - v_id, 0.0))
-        outs["a_err"].append(ca.if_else(clear, qdd[2] - a_id, 0.0))
+        outs["a_err"].append(ca.if_else(clear, yy[1] - a_id, 0.0))
         outs["F_contact"].append(ca.if_else(clear, FN, ca.fabs(S)))
         outs["pen"].append(ca.if_else(clear, ca.fmax(pen, 0.0), 0.0))
         outs["F_friction"].append(ca.if_else(clear, Ff, 0.0))
         outs["contact"].append(ca.if_else(clear, ca.if_else(pen > 0, 1.0, 0.0), 1.0))
         # energy (kinetic + elastic), for the conservation test
-        T_kin += ca.if_else(clear, Tk, 0.5 * J_eff * w ** 2)
+        T_kin += ca.if_else(clear, tr["Tk"], 0.5 * tr["m_id"] * w ** 2)
         V_el += ca.if_else(clear, ca.if_else(pen > 0, 0.4 * q["K_ln"][i] * ca.fmax(pen, 0) ** 2.5, 0.0), 0.0)
         max_pen = ca.fmax(max_pen, ca.if_else(clear, ca.fmax(pen, 0.0) / c, 0.0))
         imp_update.append((iimp, pen, hdot))
@@ -449,25 +613,38 @@ def functions():
 def torsional_matrices(p: CrankTrainParams, motor_inertia: float | None = None):
     """Linear M, K of the torsional chain (throws at mean effective inertia).
 
-    ``motor_inertia`` None: motor rotor fixed (prescribed speed); otherwise the rotor
-    is a free DOF of that inertia. The mean of m_rec·x'² over a revolution is used.
+    DOFs: hub_m, hub_c, throw 1…4 and, with ``shaft_model = "fe"``, the reduced shaft's
+    modes 1…N_MODES. ``motor_inertia`` None: motor rotor fixed (prescribed speed);
+    otherwise the rotor is a free first DOF of that inertia. The mean of m_rec·x'² over
+    a revolution is used.
     """
     th = np.linspace(0.0, 2 * np.pi, 721)[:-1]
-    J = [p.J_hub_motor, p.J_hub_crank]
+    sm = shaft_matrices(p)
+    ns, nm = N_SHAFT, (N_MODES if p.shaft_model == "fe" else 0)
+    n = 1 + ns + nm
+    M, K = np.zeros((n, n)), np.zeros((n, n))
+    M[0, 0] = p.J_hub_motor
+    Mb = sm["S"] + sm["Mbm"] @ sm["Mbm"].T
+    Mb[0, 0] += p.J_hub_crank
+    xp = sc.dx_dtheta(th, p.r, p.l)
     for i in range(N_THROWS):
-        xp = sc.dx_dtheta(th, p.r, p.l)
-        J.append(p.J_throw[i] + p.m_rot[i] * p.r ** 2 + p.m_rec[i] * float(np.mean(xp ** 2)))
-    ks = [p.k_coupling, p.k_crank_input, *p.k_crank]
-    if motor_inertia is not None:
-        J = [motor_inertia] + J
-        ks = [p.k_motor_shaft] + ks
-    n = len(J)
-    K = np.zeros((n, n))
-    for i, k in enumerate(ks):
-        K[i:i + 2, i:i + 2] += k * np.array([[1, -1], [-1, 1]])
+        Mb[1 + i, 1 + i] += p.m_rot[i] * p.r ** 2 + p.m_rec[i] * float(np.mean(xp ** 2))
+    M[1:1 + ns, 1:1 + ns] = Mb
+    K[1:1 + ns, 1:1 + ns] = sm["K"]
+    if nm:
+        M[1:1 + ns, 1 + ns:] = sm["Mbm"]
+        M[1 + ns:, 1:1 + ns] = sm["Mbm"].T
+        M[1 + ns:, 1 + ns:] = np.eye(nm)
+        K[1 + ns:, 1 + ns:] = np.diag(sm["w2"])
+    K[0:2, 0:2] += p.k_coupling * np.array([[1, -1], [-1, 1]])
     if motor_inertia is None:
         K[0, 0] += p.k_motor_shaft      # rotor held by the prescribed motion
-    return np.diag(J), K
+        return M, K
+    Mf, Kf = np.zeros((n + 1, n + 1)), np.zeros((n + 1, n + 1))
+    Mf[0, 0] = motor_inertia
+    Mf[1:, 1:], Kf[1:, 1:] = M, K
+    Kf[0:2, 0:2] += p.k_motor_shaft * np.array([[1, -1], [-1, 1]])
+    return Mf, Kf
 
 
 class CrankTrain:
@@ -524,11 +701,12 @@ class CrankTrain:
         x[idx_angle(0)] = ang
         ang -= T / p.k_coupling
         x[idx_angle(1)] = ang
-        ang -= T / p.k_crank_input
-        x[idx_angle(2)] = ang
-        for i in range(N_THROWS - 1):
-            ang -= T * (N_THROWS - 1 - i) / N_THROWS / p.k_crank[i]
-            x[idx_angle(3 + i)] = ang
+        # shaft: each throw takes T / N_THROWS, hub_c carries T (the modes are not
+        # loaded statically: no boundary–mode stiffness coupling)
+        Ks = shaft_matrices(p)["K"][1:, 1:]
+        d = np.linalg.solve(Ks, np.full(N_THROWS, -T / N_THROWS))
+        for i in range(N_THROWS):
+            x[idx_angle(2 + i)] = ang + d[i]
         for k in range(N_CHAIN):
             x[idx_speed(k)] = p.omega0
         for i in range(N_THROWS):

@@ -1,0 +1,149 @@
+"""The crank train on the Craig–Bampton-reduced FE crankshaft (``shaft_model = "fe"``).
+
+References: (1) the eigenfrequencies of the reduced shaft's M, K
+(``craig_bampton.torsional_interface``) assembled here with numpy, independently of the
+crank train, with the hubs, the elastic coupling and the motor shaft; the stepper's
+equations linearised (CasADi Jacobian, m_rec = 0, rigid journals) must carry the same
+modes; (2) conservation of energy of the undamped, unforced train on the FE shaft;
+(3) the lumped default scenario: the FE shaft changes the shaft's constants, not the
+machine, so the co-simulated coupling torques stay near the lumped ones.
+"""
+from dataclasses import replace
+
+import casadi as ca
+import numpy as np
+import pytest
+import scipy.linalg as sl
+
+from cosimshaft.analysis.summary import summarize
+from cosimshaft.cli import DATA
+from cosimshaft.cosim.master import Master, MasterError
+from cosimshaft.cosim.system import System
+from cosimshaft.physics import craig_bampton as cb
+from cosimshaft.physics import crank_train as ct
+
+OUT = ct.OUTPUT_NAMES
+
+
+def undamped(**kw):
+    return replace(ct.CrankTrainParams(), journal_support="rigid", shaft_model="fe", c_motor_shaft=0.0,
+                   c_coupling=0.0, c_crank_input=0.0, c_crank=(0.0,) * 3, c_abs=(0.0,) * 4, **kw)
+
+
+def assembled_train_hz(p):
+    """hub_m ─k_coupling─ [coupling.rz of the reduced shaft + J_hub_crank] … throws
+    (+ m_rot·r², m_rec = 0) …; hub_m held to the prescribed rotor by k_motor_shaft."""
+    ts = cb.torsional_interface(n_modes=ct.N_MODES)
+    assert ts.dofs[:5] == ["coupling.rz", "throw_1", "throw_2", "throw_3", "throw_4"]
+    n = 1 + ts.M.shape[0]
+    M, K = np.zeros((n, n)), np.zeros((n, n))
+    M[1:, 1:], K[1:, 1:] = ts.M, ts.K
+    M[0, 0] = p.J_hub_motor
+    M[1, 1] += p.J_hub_crank
+    for i in range(4):
+        M[2 + i, 2 + i] += p.m_rot[i] * p.r ** 2
+    K[:2, :2] += p.k_coupling * np.array([[1.0, -1.0], [-1.0, 1.0]])
+    K[0, 0] += p.k_motor_shaft
+    return np.sqrt(sl.eigh(K, M, eigvals_only=True)) / (2 * np.pi)
+
+
+def test_stepper_on_the_fe_shaft_carries_the_reduced_shaft_modes():
+    p = undamped(m_rec=(0.0,) * 4)
+    model = ct.CrankTrain(p)
+    x = ca.SX.sym("x", ct.NX)
+    A = ca.Function("A", [x], [ca.jacobian(model.f(x, np.zeros(ct.NU), model.pvec), x)])(model.x).full()
+    pos = list(range(ct.N_CHAIN)) + [ct.idx_mode(m)[0] for m in range(ct.N_MODES)]
+    vel = [ct.idx_speed(k) for k in range(ct.N_CHAIN)] + [ct.idx_mode(m)[1] for m in range(ct.N_MODES)]
+    idx = pos + vel
+    ev = np.linalg.eigvals(A[np.ix_(idx, idx)])
+    f_sim = np.sort(np.abs(ev.imag))[::2] / (2 * np.pi)
+    f_ref = assembled_train_hz(p)
+    assert len(f_sim) == len(f_ref) == 2 + 4 + ct.N_MODES
+    np.testing.assert_allclose(f_sim, f_ref, rtol=1e-8)
+    # the remaining torsional DOFs (journals rigid, ideal joints) carry no dynamics
+    others = np.setdiff1d(np.arange(ct.NX), idx)
+    assert np.all(A[np.ix_(others, idx)] == 0) and np.all(A[np.ix_(idx, others)][:, :-1] == 0)
+    # and the lumped chain is not what the FE shaft gives (the option is effective)
+    f_lumped = np.sqrt(sl.eigh(*ct.torsional_matrices(replace(p, shaft_model="lumped"))[::-1],
+                               eigvals_only=True)) / (2 * np.pi)
+    assert abs(f_ref[1] / f_lumped[1] - 1) > 0.05
+
+
+def test_torsional_matrices_of_the_fe_train_are_the_assembled_ones():
+    p = undamped(m_rec=(0.0,) * 4)
+    M, K = ct.torsional_matrices(p)
+    np.testing.assert_allclose(np.sqrt(sl.eigh(K, M, eigvals_only=True)) / (2 * np.pi),
+                               assembled_train_hz(p), rtol=1e-9)
+
+
+@pytest.mark.parametrize("clearance", [0.0, 1e-4])
+def test_undamped_unforced_fe_train_conserves_energy(ct_lib, clearance):
+    """As tests/test_crank_clearance.py for the lumped chain: the total energy (with the
+    reduced shaft's ½q̇ᵀMq̇ + ½qᵀKq) drifts < 1e-6 relative over 10 revolutions, started
+    pre-twisted so the shaft's modes swing."""
+    p = undamped(k_motor_shaft=1e-9, mu_s=0.0, mu_d=0.0, g=0.0, clearance=(clearance,) * 4,
+                 restitution=(1.0,) * 4, T_initial=3000.0, max_substep=1e-5 if clearance else 2.5e-5)
+    m = ct.CrankTrain(p, library=ct_lib)
+    u = np.zeros(ct.NU)
+    E, eta = [], []
+    for k in range(4000):
+        u[0], u[1] = p.omega0 * k * 1e-4, p.omega0
+        m.step(1e-4, u)
+        E.append(m.outputs()[OUT.index("energy")])
+        eta.append(m.x[ct.idx_mode(0)[0]])
+    E = np.array(E)
+    assert np.max(np.abs(E - E[0])) / E[0] <= 1e-6
+    assert np.ptp(eta) > 0                                   # the modal DOFs take part
+    assert np.ptp(m.x[[ct.idx_speed(k) for k in range(2, 6)]]) > 0.1
+
+
+@pytest.fixture(scope="module")
+def fe_and_default(fmu_dir):
+    runs = {}
+    for name in ("default", "fe"):
+        s = System.from_toml(DATA / f"{name}.toml")
+        s.experiment.stop_time = 0.5
+        runs[name] = summarize(Master(s, fmu_dir, progress=False).run(), name, n_rev=5)
+    return runs
+
+
+def test_fe_scenario_runs_with_torques_near_the_lumped_default(fe_and_default):
+    """Band: peak coupling torques (last 5 revolutions) within ±25 % of the lumped
+    default, mean crank-end torque within 2 % (the load is the same machine's). Measured:
+    motor end +4…+12 %, crank end −12…−14 % (the reduced shaft is softer hub → throw 1,
+    7.96e5 against 2.0e6 N·m/rad, and lighter per throw)."""
+    d, f = fe_and_default["default"], fe_and_default["fe"]
+    assert f["scenario"] == "fe"
+    for key in ("peak_T_motor_end", "peak_T_crank_end"):
+        assert 0.75 < f[key] / d[key] < 1.25, (key, f[key], d[key])
+    assert f["mean_T_crank_end"] == pytest.approx(d["mean_T_crank_end"], rel=0.02)
+    # the FMU really ran the FE shaft (not the lumped chain under another name)
+    assert abs(f["peak_T_crank_end"] / d["peak_T_crank_end"] - 1) > 0.03
+    assert f["f0_hz"] == pytest.approx(24.77, abs=0.02)
+
+
+def test_fe_scenario_extends_default():
+    s = System.from_toml(DATA / "fe.toml")
+    d = System.from_toml(DATA / "default.toml")
+    assert s.components["crank"].parameters["shaft_model"] == "fe"
+    assert {k: v for k, v in s.components["crank"].parameters.items() if k != "shaft_model"} == \
+        d.components["crank"].parameters
+    assert set(s.components) == set(d.components)
+
+
+def test_bad_shaft_model_is_named_with_the_allowed_values(fmu_dir):
+    assert ct.CrankTrainParams(shaft_model="beam").check() == [("shaft_model", "allowed: lumped, fe")]
+    s = System.from_toml(DATA / "rigid.toml")
+    s.experiment.stop_time = 0.001
+    s.set("crank.shaft_model", "beam")
+    with pytest.raises(MasterError) as exc:
+        Master(s, fmu_dir, progress=False).run()
+    for w in ("shaft_model", "beam", "lumped", "fe"):
+        assert w in str(exc.value), str(exc.value)
+
+
+def test_fe_shaft_refuses_a_crank_geometry_it_does_not_have():
+    bad = dict(ct.CrankTrainParams(shaft_model="fe", r=0.05, crank_phase_deg=(0.0, 90.0, 180.0, 270.0)).check())
+    assert "reduced shaft's crank radius" in bad["r"]
+    assert "crank_phase_deg_2" in bad and "crank_phase_deg_3" in bad and "crank_phase_deg_1" not in bad
+    assert ct.CrankTrainParams(shaft_model="fe").check() == []
