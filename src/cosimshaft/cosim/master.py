@@ -8,6 +8,12 @@ outputs already computed in this step.
 Value references are resolved once; each FMU gets one fmi2SetReal and one
 fmi2GetReal per step through preallocated ctypes arrays that are views of numpy
 buffers (no Python lists in the loop).
+
+``Master(system, …)`` returns the master of ``system.experiment.algorithm``: this class
+for jacobi and gauss-seidel, :class:`~cosimshaft.cosim.iterative.IterativeMaster`,
+:class:`~cosimshaft.cosim.variable_step.VariableStepMaster` or
+:class:`~cosimshaft.cosim.multirate.MultirateMaster` for the others (subclasses sharing
+the set-up, wiring and buffers defined here).
 """
 from __future__ import annotations
 
@@ -48,6 +54,7 @@ class _Instance:
     in_vr: np.ndarray = None
     in_src: np.ndarray = None        # indices into the global output vector
     in_extrap: np.ndarray = None     # bool per input: linear extrapolation
+    in_fresh: np.ndarray = None      # bool per input: source stepped before this FMU (Gauss–Seidel)
     out_slice: slice = None
     in_buf: np.ndarray = None
     in_c: object = None
@@ -102,8 +109,29 @@ def resolve_fmu(ref: str, fmu_dir: Path | None) -> Path:
     raise ScenarioError(f"FMU {ref!r} not found (looked in {fmu_dir}); run 'cosimshaft build' first")
 
 
+def _algorithm_class(algorithm: str):
+    if algorithm == "iterative":
+        from .iterative import IterativeMaster
+        return IterativeMaster
+    if algorithm == "variable-step":
+        from .variable_step import VariableStepMaster
+        return VariableStepMaster
+    if algorithm == "multirate":
+        from .multirate import MultirateMaster
+        return MultirateMaster
+    return Master
+
+
 class Master:
     """Runs a :class:`System` with fixed communication steps."""
+
+    #: does this algorithm roll FMUs back (needs canGetAndSetFMUstate)?
+    needs_rollback = False
+
+    def __new__(cls, system: System, *args, **kwargs):
+        if cls is Master:
+            cls = _algorithm_class(system.experiment.algorithm)
+        return super().__new__(cls)
 
     def __init__(self, system: System, fmu_dir: str | Path | None = None, progress: bool | None = None):
         system.validate()
@@ -111,6 +139,27 @@ class Master:
         self.fmu_dir = Path(fmu_dir) if fmu_dir else None
         self.progress = progress
         self.instances: dict[str, _Instance] = {}
+        #: run statistics (accepted/rejected steps, iterations …), copied into the Result
+        self.stats: dict = {}
+
+    def check_state_support(self, required: bool) -> list[str]:
+        """Names of the components whose FMU cannot get and set its state; with
+        ``required`` a :class:`ScenarioError` naming the first one, before any FMU is
+        instantiated."""
+        missing = []
+        for comp in self.system.components.values():
+            path = resolve_fmu(comp.fmu, self.fmu_dir).resolve()
+            md = _extracted(path)[1]
+            if not md.coSimulation.canGetAndSetFMUstate:
+                missing.append(comp.name)
+        if missing and required:
+            name = missing[0]
+            raise ScenarioError(
+                f"{self.system.components[name].where or name}: FMU of {name!r} "
+                f"({Path(self.system.components[name].fmu).name}) cannot get and set its state "
+                f"(canGetAndSetFMUstate is false), which algorithm = "
+                f"{self.system.experiment.algorithm!r} needs for rollback")
+        return missing
 
     # ---- set-up -----------------------------------------------------------------------
     def _logger_for(self, inst_log: list):
@@ -243,10 +292,18 @@ class Master:
     def _gather(self, inst: _Instance):
         if inst.n_in:
             y = self.Y[inst.in_src]
-            if inst.in_extrap.any() and self._have_prev:
-                # linear extrapolation, mid-step value of the extrapolant
-                yp = self.Y_prev[inst.in_src]
-                y = np.where(inst.in_extrap, 1.5 * y - 0.5 * yp, y)
+            if inst.in_extrap.any():
+                if self._gs and inst.in_fresh.any():
+                    # Gauss–Seidel: a source already stepped holds y(t + h); its mid-step
+                    # value is the interpolant's, the others' the extrapolant's
+                    ys = self._Y_start[inst.in_src]
+                    yp = self.Y_prev[inst.in_src] if self._have_prev else ys
+                    mid = np.where(inst.in_fresh, 0.5 * (y + ys), 1.5 * y - 0.5 * yp)
+                    y = np.where(inst.in_extrap, mid, y)
+                elif self._have_prev:
+                    # linear extrapolation, mid-step value of the extrapolant
+                    yp = self.Y_prev[inst.in_src]
+                    y = np.where(inst.in_extrap, 1.5 * y - 0.5 * yp, y)
             inst.in_buf[:] = y
 
     def _push_and_step(self, inst: _Instance, t: float, h: float):
@@ -281,10 +338,20 @@ class Master:
             if inst.n_out:
                 inst.fmu.fmi2GetReal(inst.fmu.component, inst.out_vr_c, inst.n_out, inst.out_c)
         order = self.order if ex.algorithm == "gauss-seidel" else list(self.instances)
-        self._stepping = [self.instances[n] for n in order]
-        self._gs = ex.algorithm == "gauss-seidel"
+        self._set_order(order, ex.algorithm == "gauss-seidel")
         self._have_prev = False
         self._Y_start = np.empty_like(self.Y)
+
+    def _set_order(self, order: list[str], gauss_seidel: bool) -> None:
+        """Step the FMUs in ``order``; with ``gauss_seidel`` each sees the outputs of
+        those before it (marks which of its sources are then already at t + h)."""
+        self._stepping = [self.instances[n] for n in order]
+        self._gs = gauss_seidel
+        done: set[int] = set()
+        for inst in self._stepping:
+            inst.in_fresh = np.array([int(i) in done for i in inst.in_src], dtype=bool) if gauss_seidel \
+                else np.zeros(inst.n_in, dtype=bool)
+            done.update(range(inst.out_slice.start, inst.out_slice.stop))
 
     def do_step(self, t: float, h: float) -> None:
         """One communication step from t to t + h (Jacobi or Gauss–Seidel)."""
@@ -309,26 +376,12 @@ class Master:
     def run(self, out_csv: str | Path | None = None) -> Result:
         """Run the experiment; on an error or Ctrl-C the results recorded so far are
         written to ``out_csv`` before the exception propagates."""
-        ex = self.system.experiment
-        h = ex.step_size
-        n_steps = int(round((ex.stop_time - ex.start_time) / h))
-        rec_every = 1 if ex.record_interval is None else max(1, int(round(ex.record_interval / h)))
         wall0 = time.perf_counter()
         result = None
         try:
             self.initialize()
-            result = Result(self.system.name, self.out_names, self.out_units, n_steps // rec_every + 1)
-            result.record(ex.start_time, self.Y)
-            bar = self._progress(n_steps)
-            for k in range(n_steps):
-                self.do_step(ex.start_time + k * h, h)
-                result.macro_steps = k + 1
-                if (k + 1) % rec_every == 0:
-                    result.record(ex.start_time + (k + 1) * h, self.Y)
-                if bar is not None and (k + 1) % 500 == 0:
-                    bar.update(500)
-            if bar is not None:
-                bar.close()
+            result = self._new_result()
+            self._loop(result)
             self._finish(result, wall0)
         except (MasterError, KeyboardInterrupt) as exc:
             if result is not None:
@@ -346,6 +399,32 @@ class Master:
             result.to_csv(out_csv)
         return result
 
+    def _new_result(self) -> Result:
+        ex = self.system.experiment
+        n_steps = int(round((ex.stop_time - ex.start_time) / ex.step_size))
+        rec_every = 1 if ex.record_interval is None else max(1, int(round(ex.record_interval / ex.step_size)))
+        result = Result(self.system.name, self.out_names, self.out_units, n_steps // rec_every + 1)
+        result.record(ex.start_time, self.Y)
+        return result
+
+    def _loop(self, result: Result) -> None:
+        """The fixed-step loop: ``do_step`` per communication step, recording every
+        ``record_interval``."""
+        ex = self.system.experiment
+        h = ex.step_size
+        n_steps = int(round((ex.stop_time - ex.start_time) / h))
+        rec_every = 1 if ex.record_interval is None else max(1, int(round(ex.record_interval / h)))
+        bar = self._progress(n_steps)
+        for k in range(n_steps):
+            self.do_step(ex.start_time + k * h, h)
+            result.macro_steps = k + 1
+            if (k + 1) % rec_every == 0:
+                result.record(ex.start_time + (k + 1) * h, self.Y)
+            if bar is not None and (k + 1) % 500 == 0:
+                bar.update(500)
+        if bar is not None:
+            bar.close()
+
     def _progress(self, n_steps: int):
         if self.progress is False:
             return None
@@ -360,6 +439,7 @@ class Master:
     def _finish(self, result: Result, wall0: float):
         result.wall_time_s = time.perf_counter() - wall0
         result.fmu_seconds = {n: i.seconds for n, i in self.instances.items()}
+        result.stats = dict(self.stats)
 
     def _terminate(self):
         for inst in self.instances.values():

@@ -11,12 +11,24 @@ Scenario file format (all keys shown; units SI)::
     start_time = 0.0        # s
     stop_time = 1.0         # s
     step_size = 1e-4        # s, communication step
-    algorithm = "jacobi"    # jacobi | gauss-seidel
+    algorithm = "jacobi"    # jacobi | gauss-seidel | iterative | variable-step | multirate
     extrapolation = 0       # 0 (hold) | 1 (linear, mid-step value)
     record_interval = 1e-4  # s, multiple of step_size
 
+    # iterative, variable-step (see cosim/iterative.py, cosim/variable_step.py)
+    sweep = "gauss-seidel"  # jacobi | gauss-seidel: order of the FMU calls in one sweep
+    tolerance = 1e-4        # relative (to each coupling signal's running peak), > 0
+    abs_tolerance = 1e-9    # absolute floor of the same, > 0
+    max_iterations = 10     # iterative: sweeps per macro step, >= 1
+    relaxation = 1.0        # iterative: under-relaxation factor in (0, 2)
+    aitken = false          # iterative: dynamic Aitken relaxation
+    step_min = 1e-7         # s, variable-step bounds (default step_size/1000 and stop - start)
+    step_max = 1e-3         # s
+    step_control = "error"  # variable-step: error (coupling inputs) | energy (power bonds)
+
     [components.motor]
     fmu = "MotorDrive"      # model name in the FMU folder, or a path to a .fmu
+    step_multiple = 1       # multirate: steps of step_multiple * step_size (integer >= 1)
     [components.motor.parameters]
     mode = "prescribed"
 
@@ -24,6 +36,11 @@ Scenario file format (all keys shown; units SI)::
     from = "motor.phi"
     to = "crank.phi_motor"
     extrapolation = 0       # optional per-connection override
+
+    [[power_bonds]]         # energy exchanged at an interface (variable-step energy control,
+    effort = "crank.T_motor_end"    # exported to SSP for libcosim's ECCO): two outputs of two
+    flow = "motor.omega"            # components, each connected to an input of the other
+    name = "coupling"               # optional
 """
 from __future__ import annotations
 
@@ -37,8 +54,12 @@ try:
 except ModuleNotFoundError:  # Python 3.10
     import tomli as tomllib
 
-ALGORITHMS = ("jacobi", "gauss-seidel")
+ALGORITHMS = ("jacobi", "gauss-seidel", "iterative", "variable-step", "multirate")
+SWEEPS = ("jacobi", "gauss-seidel")
+STEP_CONTROLS = ("error", "energy")
 EXTRAPOLATIONS = (0, 1)
+#: algorithms that roll FMUs back through fmi2GetFMUstate/fmi2SetFMUstate
+ROLLBACK_ALGORITHMS = ("iterative", "variable-step")
 
 
 class ScenarioError(ValueError):
@@ -53,10 +74,44 @@ class Experiment:
     algorithm: str = "jacobi"
     extrapolation: int = 0
     record_interval: float | None = None
+    sweep: str = "gauss-seidel"
+    tolerance: float = 1e-4
+    abs_tolerance: float = 1e-9
+    max_iterations: int = 10
+    relaxation: float = 1.0
+    aitken: bool = False
+    step_min: float | None = None
+    step_max: float | None = None
+    step_control: str = "error"
+
+    @property
+    def step_bounds(self) -> tuple[float, float]:
+        """(step_min, step_max) with their defaults: step_size/1000 and the run length."""
+        lo = self.step_size * 1e-3 if self.step_min is None else self.step_min
+        hi = (self.stop_time - self.start_time) if self.step_max is None else self.step_max
+        return lo, hi
 
     def validate(self, where: str = "experiment") -> None:
         if self.algorithm not in ALGORITHMS:
             raise ScenarioError(f"{where}: algorithm = {self.algorithm!r}; allowed: {', '.join(ALGORITHMS)}")
+        if self.sweep not in SWEEPS:
+            raise ScenarioError(f"{where}: sweep = {self.sweep!r}; allowed: {', '.join(SWEEPS)}")
+        if self.step_control not in STEP_CONTROLS:
+            raise ScenarioError(f"{where}: step_control = {self.step_control!r}; "
+                                f"allowed: {', '.join(STEP_CONTROLS)}")
+        for key in ("tolerance", "abs_tolerance"):
+            v = getattr(self, key)
+            if not (isinstance(v, (int, float)) and v > 0 and v < float("inf")):
+                raise ScenarioError(f"{where}: {key} = {v!r}; must be > 0")
+        if isinstance(self.max_iterations, bool) or not isinstance(self.max_iterations, int) \
+                or self.max_iterations < 1:
+            raise ScenarioError(f"{where}: max_iterations = {self.max_iterations!r}; must be an integer >= 1")
+        if not 0 < self.relaxation < 2:
+            raise ScenarioError(f"{where}: relaxation = {self.relaxation!r}; must be in (0, 2)")
+        for key in ("step_min", "step_max"):
+            v = getattr(self, key)
+            if v is not None and not v > 0:
+                raise ScenarioError(f"{where}: {key} = {v!r}; must be > 0")
         if self.extrapolation not in EXTRAPOLATIONS:
             raise ScenarioError(f"{where}: extrapolation = {self.extrapolation!r}; allowed: 0, 1")
         if not self.step_size > 0:
@@ -68,6 +123,14 @@ class Experiment:
             if not self.record_interval > 0 or abs(k - round(k)) > 1e-9 * k or round(k) < 1:
                 raise ScenarioError(f"{where}: record_interval = {self.record_interval!r}; must be a "
                                     f"positive multiple of step_size = {self.step_size!r}")
+        lo, hi = self.step_bounds
+        if self.step_min is not None and self.step_max is not None and self.step_min > self.step_max:
+            raise ScenarioError(f"{where}: step_min = {self.step_min!r}; the step bounds are inverted "
+                                f"(step_min > step_max = {self.step_max!r})")
+        if self.algorithm == "variable-step" and not lo <= self.step_size <= hi:
+            key = "step_min" if self.step_size < lo else "step_max"
+            raise ScenarioError(f"{where}: {key} = {getattr(self, key)!r}; the initial step_size = "
+                                f"{self.step_size!r} must lie in [step_min, step_max] = [{lo!r}, {hi!r}]")
 
 
 @dataclass
@@ -76,6 +139,19 @@ class Component:
     fmu: str
     parameters: dict[str, Any] = field(default_factory=dict)
     where: str = ""           # "file:line" of its definition, for messages
+    step_multiple: int = 1    # multirate: this component steps step_multiple * step_size
+
+
+@dataclass
+class PowerBond:
+    """An energy port: ``effort`` and ``flow`` are outputs of two different components,
+    each connected to an input of the other (torque × speed at a coupling, force ×
+    velocity at a pin or journal). The power each side sees is its own output times the
+    input it receives; their difference over a step is the energy the coupling creates."""
+    effort: str
+    flow: str
+    name: str = ""
+    where: str = ""
 
 
 @dataclass
@@ -99,6 +175,7 @@ class System:
     connections: list[Connection] = field(default_factory=list)
     experiment: Experiment = field(default_factory=Experiment)
     source: str | None = None
+    power_bonds: list[PowerBond] = field(default_factory=list)
 
     # ---- Python API ---------------------------------------------------------------
     def add(self, name: str, fmu: str, **parameters) -> Component:
@@ -115,6 +192,41 @@ class System:
         self._check_connection(c)
         self.connections.append(c)
         return c
+
+    def bond(self, effort: str, flow: str, name: str = "") -> PowerBond:
+        """Declare a power bond (see :class:`PowerBond`)."""
+        b = PowerBond(effort, flow, name or f"bond{len(self.power_bonds) + 1}")
+        self._check_bond(b)
+        self.power_bonds.append(b)
+        return b
+
+    def _check_bond(self, b: PowerBond) -> None:
+        where = b.where or "power bond"
+        for key in ("effort", "flow"):
+            ref = getattr(b, key)
+            if not isinstance(ref, str) or "." not in ref:
+                raise ScenarioError(f"{where}: {key} = {ref!r}; expected 'component.variable'")
+            comp = ref.split(".", 1)[0]
+            if comp not in self.components:
+                raise ScenarioError(f"{where}: {key} = {ref!r}: unknown component {comp!r}; "
+                                    f"defined: {', '.join(self.components)}")
+        ce, cf = b.effort.split(".", 1)[0], b.flow.split(".", 1)[0]
+        if ce == cf:
+            raise ScenarioError(f"{where}: flow = {b.flow!r}: effort and flow must be outputs of two "
+                                f"different components (both are of {ce!r})")
+        for key, ref, other in (("effort", b.effort, cf), ("flow", b.flow, ce)):
+            if not any(c.src == ref and c.dst.split(".", 1)[0] == other for c in self.connections):
+                raise ScenarioError(f"{where}: {key} = {ref!r} is not connected to an input of {other!r}; "
+                                    "a bond needs both directions connected")
+        if any(o.name == b.name for o in self.power_bonds if o is not b):
+            raise ScenarioError(f"{where}: name = {b.name!r}: power bond defined twice")
+
+    def bond_inputs(self, b: PowerBond) -> tuple[str, str]:
+        """The inputs fed by a bond's effort and flow: (effort input, flow input)."""
+        ce, cf = b.effort.split(".", 1)[0], b.flow.split(".", 1)[0]
+        e_in = next(c.dst for c in self.connections if c.src == b.effort and c.dst.split(".", 1)[0] == cf)
+        f_in = next(c.dst for c in self.connections if c.src == b.flow and c.dst.split(".", 1)[0] == ce)
+        return e_in, f_in
 
     def set(self, name: str, value: Any) -> None:
         """Set a parameter by its dotted name ``component.parameter``."""
@@ -140,6 +252,19 @@ class System:
         self.experiment.validate()
         for c in self.connections:
             self._check_connection_ends(c)
+        for comp in self.components.values():
+            m = comp.step_multiple
+            where = comp.where or f"components.{comp.name}"
+            if isinstance(m, bool) or not isinstance(m, int) or m < 1:
+                raise ScenarioError(f"{where}: step_multiple = {m!r} ({comp.name}); must be an integer >= 1")
+            if m != 1 and self.experiment.algorithm != "multirate":
+                raise ScenarioError(f"{where}: step_multiple = {m!r} ({comp.name}) needs "
+                                    f"algorithm = 'multirate' (it is {self.experiment.algorithm!r})")
+        for b in self.power_bonds:
+            self._check_bond(b)
+        if self.experiment.algorithm == "variable-step" and self.experiment.step_control == "energy" \
+                and not self.power_bonds:
+            raise ScenarioError("experiment: step_control = 'energy' needs at least one [[power_bonds]] entry")
 
     def _check_connection_ends(self, c):
         for ref in (c.src, c.dst):
@@ -166,7 +291,7 @@ class System:
     @classmethod
     def from_dict(cls, data: dict, source: str = "<dict>", text: str = "") -> "System":
         loc = _Locator(source, text)
-        _only(data, {"scenario", "experiment", "components", "connections"}, "", loc)
+        _only(data, {"scenario", "experiment", "components", "connections", "power_bonds"}, "", loc)
         sc = data.get("scenario", {})
         _only(sc, {"name", "description", "extends"}, "scenario", loc)
         sysm = cls(name=str(sc.get("name", Path(source).stem)), description=str(sc.get("description", "")),
@@ -174,9 +299,14 @@ class System:
         ex = data.get("experiment", {})
         allowed = set(Experiment.__dataclass_fields__)
         _only(ex, allowed, "experiment", loc)
-        types = {"algorithm": str, "extrapolation": int}
+        types = {"algorithm": str, "extrapolation": int, "sweep": str, "step_control": str,
+                 "max_iterations": int, "aitken": bool}
         for k, v in ex.items():
             want = types.get(k, float)
+            if want is bool:
+                if not isinstance(v, bool):
+                    raise ScenarioError(f"{loc.at(k, 'experiment')}: {k} = {v!r}; expected true or false")
+                continue
             if want is float and isinstance(v, int) and not isinstance(v, bool):
                 v = float(v)
             if not isinstance(v, want) or isinstance(v, bool):
@@ -193,11 +323,17 @@ class System:
             raise ScenarioError(f"{source}: [components] is missing or empty")
         for name, cd in comps.items():
             sec = f"components.{name}"
-            _only(cd, {"fmu", "parameters"}, sec, loc)
+            _only(cd, {"fmu", "parameters", "step_multiple"}, sec, loc)
             if "fmu" not in cd:
                 raise ScenarioError(f"{loc.at(None, sec)}: [{sec}] has no 'fmu' key")
             c = sysm.add(name, str(cd["fmu"]), **cd.get("parameters", {}))
             c.where = loc.at(None, sec)
+            if "step_multiple" in cd:
+                m = cd["step_multiple"]
+                if isinstance(m, bool) or not isinstance(m, int) or m < 1:
+                    raise ScenarioError(f"{loc.at('step_multiple', sec)}: step_multiple = {m!r}; "
+                                        "must be an integer >= 1")
+                c.step_multiple = m
         for i, cd in enumerate(data.get("connections", [])):
             _only(cd, {"from", "to", "extrapolation"}, "connections", loc, index=i)
             if "from" not in cd or "to" not in cd:
@@ -211,6 +347,29 @@ class System:
                 key = msg.split(" =")[0] if " =" in msg.split(":")[0] else None
                 raise ScenarioError(f"{loc.nth_array(i, key)}: {msg}") from None
             sysm.connections.append(conn)
+        for i, bd in enumerate(data.get("power_bonds", [])):
+            _only(bd, {"effort", "flow", "name"}, "power_bonds", loc, index=i, array="power_bonds")
+            for key in ("effort", "flow"):
+                if key not in bd:
+                    raise ScenarioError(f"{loc.nth_array(i, array='power_bonds')}: a power bond needs "
+                                        "'effort' and 'flow'")
+            b = PowerBond(str(bd["effort"]), str(bd["flow"]), str(bd.get("name", f"bond{i + 1}")),
+                          where=loc.nth_array(i, array="power_bonds"))
+            try:
+                sysm._check_bond(b)
+            except ScenarioError as exc:
+                msg = str(exc).split(": ", 1)[1]
+                key = msg.split(" =")[0] if " =" in msg.split(":")[0] else None
+                raise ScenarioError(f"{loc.nth_array(i, key, array='power_bonds')}: {msg}") from None
+            sysm.power_bonds.append(b)
+        try:
+            sysm.validate()
+        except ScenarioError as exc:   # cross-section rules (step multiples, energy control)
+            msg = str(exc)
+            if msg.startswith("experiment: "):
+                key = msg.split(": ", 2)[1].split(" =")[0]
+                raise ScenarioError(f"{loc.at(key, 'experiment')}: {msg.split(': ', 1)[1]}") from None
+            raise
         return sysm
 
     def to_dict(self) -> dict:
@@ -218,10 +377,14 @@ class System:
         return {
             "scenario": {"name": self.name, "description": self.description},
             "experiment": ex,
-            "components": {n: {"fmu": c.fmu, "parameters": dict(c.parameters)} for n, c in self.components.items()},
+            "components": {n: {"fmu": c.fmu, "parameters": dict(c.parameters),
+                                **({"step_multiple": c.step_multiple} if c.step_multiple != 1 else {})}
+                           for n, c in self.components.items()},
             "connections": [{"from": c.src, "to": c.dst, **({"extrapolation": c.extrapolation}
                                                              if c.extrapolation is not None else {})}
                             for c in self.connections],
+            **({"power_bonds": [{"effort": b.effort, "flow": b.flow, "name": b.name} for b in self.power_bonds]}
+               if self.power_bonds else {}),
         }
 
 
@@ -245,7 +408,7 @@ def _extend(path: Path, data: dict, base_ref: str, loc: "_Locator") -> dict:
     merged["scenario"] = {**base.get("scenario", {}), **data.get("scenario", {})}
     merged["scenario"].pop("extends", None)
     merged["experiment"] = {**base.get("experiment", {}), **data.get("experiment", {})}
-    comps = {n: {"fmu": c.get("fmu"), "parameters": dict(c.get("parameters", {}))}
+    comps = {n: {**c, "parameters": dict(c.get("parameters", {}))}
              for n, c in base.get("components", {}).items()}
     for n, c in data.get("components", {}).items():
         if not isinstance(c, dict):
@@ -258,16 +421,20 @@ def _extend(path: Path, data: dict, base_ref: str, loc: "_Locator") -> dict:
                 cur[k] = v
     merged["components"] = {n: {k: v for k, v in c.items() if v is not None} for n, c in comps.items()}
     merged["connections"] = list(base.get("connections", [])) + list(data.get("connections", []))
+    bonds = list(base.get("power_bonds", [])) + list(data.get("power_bonds", []))
+    if bonds:
+        merged["power_bonds"] = bonds
     return merged
 
 
-def _only(d: Any, allowed: set, section: str, loc: "_Locator", index: int | None = None):
-    where = loc.nth_array(index) if index is not None else None
+def _only(d: Any, allowed: set, section: str, loc: "_Locator", index: int | None = None,
+          array: str = "connections"):
+    where = loc.nth_array(index, array=array) if index is not None else None
     if not isinstance(d, dict):
         raise ScenarioError(f"{where or loc.at(None, section)}: [{section}] must be a table")
     for k in d:
         if k not in allowed:
-            at = loc.nth_array(index, k) if index is not None else loc.at(k, section)
+            at = loc.nth_array(index, k, array=array) if index is not None else loc.at(k, section)
             raise ScenarioError(f"{at}: unknown key {k!r} in [{section or 'top level'}]; "
                                 f"allowed: {', '.join(sorted(allowed))}")
 
@@ -299,11 +466,11 @@ class _Locator:
                 return f"{self.source}:{i + 1}"
         return f"{self.source}:{start + 1}" if self.lines else self.source
 
-    def nth_array(self, index: int, key: str | None = None) -> str:
-        """Line of the index-th [[connections]] entry, or of ``key`` inside it."""
+    def nth_array(self, index: int, key: str | None = None, array: str = "connections") -> str:
+        """Line of the index-th [[array]] entry, or of ``key`` inside it."""
         n = -1
         for i, line in enumerate(self.lines):
-            if re.match(r"^\s*\[\[\s*connections\s*\]\]", line):
+            if re.match(r"^\s*\[\[\s*" + re.escape(array) + r"\s*\]\]", line):
                 n += 1
                 if n == index:
                     if key:
@@ -314,4 +481,5 @@ class _Locator:
                             if pat.match(self.lines[j]):
                                 return f"{self.source}:{j + 1}"
                     return f"{self.source}:{i + 1}"
-        return f"{self.source}: connection {index + 1}"
+        what = "connection" if array == "connections" else array.rstrip("s").replace("_", " ")
+        return f"{self.source}: {what} {index + 1}"
