@@ -177,6 +177,29 @@ def test_variable_step_rejects_steps_across_a_load_step(osc_dir):
     assert error(g, **load) < 1e-3
 
 
+# ---- multi-rate --------------------------------------------------------------------------
+def test_multirate_reduces_to_jacobi_and_keeps_the_order(osc_dir):
+    for extrapolation in (0, 1):
+        a = Master(oscillator(2e-3, "jacobi", extrapolation), osc_dir, progress=False).run()
+        b = Master(oscillator(2e-3, "multirate", extrapolation), osc_dir, progress=False).run()
+        np.testing.assert_allclose(b.data, a.data, rtol=0, atol=1e-13)
+    errs = []
+    for h in STEPS:
+        s = oscillator(h / 2, "multirate", 1)
+        s.components["m2"].step_multiple = 4           # m2 at 2h, m1 at h/2
+        r = Master(s, osc_dir, progress=False).run()
+        errs.append(error(r))
+        assert r.stats["steps"] == {"m1": round(4.0 / h), "m2": round(1.0 / h)}
+    assert all(abs(q - 2) < 0.15 for q in orders(errs)), errs
+    # the slow side interpolated between its points: better than both at the slow rate
+    slow = error(Master(oscillator(2 * STEPS[1], "jacobi", 1), osc_dir, progress=False).run())
+    assert errs[1] < 0.5 * slow, (errs[1], slow)
+    assert len(r.time) == round(2.0 / (STEPS[-1] / 2)) + 1
+    # recorded between the slow points: interpolated, so smooth (no staircase)
+    x2 = r["m2.x"]
+    assert np.max(np.abs(np.diff(x2, 2))) < 4 * np.max(np.abs(np.diff(exact(r.time)[:, 2], 2))) + 1e-12
+
+
 # ---- rollback -------------------------------------------------------------------------------
 def _restore_check(master: Master, n_before: int, n_after: int, h: float):
     from cosimshaft.cosim.iterative import _States
