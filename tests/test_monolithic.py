@@ -137,26 +137,44 @@ def test_monolithic_default_is_converged(runs):
         assert abs(v) < CONVERGED, (k, v)
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "Jacobi at 1e-4 s lags the gas force by 1.5 steps (one step of Jacobi delay + zero-order "
-    "hold) and the first step runs on the gas outputs of the inputs' start values: measured "
-    "co-simulation - monolithic = -1.6 % (motor-end peak), -4.8 % (crank-end peak), "
-    "-1.6 % (zeta); first order in the step (crank-end peak -2.5 % at 5e-5, -0.5 % at 1e-5)"))
+# The scenarios run Gauss–Seidel with the gas force extrapolated and the master starts
+# consistently (init propagation). Measured co-simulation − monolithic at 1e-4 s, 0.5 s:
+# rigid 0.0 / +0.1 / +0.15 %, default −0.06 / +0.32 / +0.31 % (motor-end peak, crank-end
+# peak, ζ). Under plain Jacobi with a start from the inputs' start values it was
+# −1.6 / −4.8 / −1.6 % (gas force 1.5 steps late, start kick).
 def test_cosimulation_matches_monolithic_rigid(runs):
     r = runs["rigid"]
     for k, v in _rel(r["cosim"], r["mono"]).items():
         assert abs(v) < TOL, (k, v)
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "besides the gas-force lag and the start kick of the rigid case, under Jacobi the crank "
-    "train linearises the film about the current journal state while the bearing's force is "
-    "from the previous one, and the reference's own zeta is step-sensitive (see above): "
-    "measured motor-end peak -1.31 %, crank-end peak -2.40 %, zeta +2.82 %"))
-def test_cosimulation_matches_monolithic_default(runs):
-    r = runs["default"]
-    for k, v in _rel(r["cosim"], r["mono"]).items():
-        assert abs(v) < TOL, (k, v)
+def _revolution_stats(r, n_rev=16):
+    """Means over the last n_rev revolutions of the per-revolution motor-end peak,
+    crank-end peak and ζ."""
+    t, w = r.time, r["crank.omegaj_1"]
+    T0 = 2 * np.pi / np.mean(w[t > t[-1] / 2])
+    out = []
+    for k in range(n_rev):
+        m = (t > t[-1] - (k + 1) * T0) & (t <= t[-1] - k * T0)
+        out.append([r["crank.T_motor_end"][m].max(), r["crank.T_crank_end"][m].max(),
+                    np.ptp(w[m]) / np.mean(w[m])])
+    return np.mean(out, axis=0)
+
+
+def test_cosimulation_matches_monolithic_default(fmu_dir):
+    """With crosshead-pin clearance the trajectory is chaotic: a 1e-9 N·m change of the
+    initial torque moves one window's ζ by 4 % and its crank-end peak by 0.9 %, and
+    halving the reference's step moves them by 8.5 % and 1.2 % (measured), so a single
+    window's extremes are no reference. Averaged per revolution over the last 16
+    revolutions of a 1 s run the statistics are reproducible (the same perturbation:
+    < 0.1 %), and the co-simulation at the default 1e-4 s step matches the monolithic
+    reference at h = 5 µs within 1 % (measured: +0.04 / −0.11 / +0.09 % for the motor-end
+    peak, crank-end peak and ζ; against h = 10 µs ζ differs by 1.4 %: the reference
+    itself is not converged there)."""
+    co = _revolution_stats(Master(_system("default", 1.0), fmu_dir, progress=False).run())
+    ref = _revolution_stats(mono.run_monolithic(_system("default", 1.0), step=5e-6))
+    rel = co / ref - 1.0
+    assert np.all(np.abs(rel) < TOL), rel
 
 
 def test_cosimulation_matches_monolithic_without_gas_lag(runs, fmu_dir):

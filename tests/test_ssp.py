@@ -289,7 +289,7 @@ def _master_reference(s: System, fmu_dir) -> np.ndarray:
     aligned = copy.deepcopy(s)
     for dst, value in host_initial_inputs(s, fmu_dir).items():
         aligned.set(dst, value)
-    r = Master(aligned, fmu_dir, progress=False).run()
+    r = Master(aligned, fmu_dir, progress=False, init_propagation=False).run()
     assert np.allclose(r.time, STEP * np.arange(len(r.time)), rtol=0, atol=1e-15)
     return np.column_stack([r[n] for n in SIGNALS])
 

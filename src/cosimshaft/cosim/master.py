@@ -133,11 +133,13 @@ class Master:
             cls = _algorithm_class(system.experiment.algorithm)
         return super().__new__(cls)
 
-    def __init__(self, system: System, fmu_dir: str | Path | None = None, progress: bool | None = None):
+    def __init__(self, system: System, fmu_dir: str | Path | None = None, progress: bool | None = None,
+                 init_propagation: bool = True):
         system.validate()
         self.system = system
         self.fmu_dir = Path(fmu_dir) if fmu_dir else None
         self.progress = progress
+        self.init_propagation = init_propagation
         self.instances: dict[str, _Instance] = {}
         #: run statistics (accepted/rejected steps, iterations …), copied into the Result
         self.stats: dict = {}
@@ -326,7 +328,20 @@ class Master:
             inst.fmu.enterInitializationMode()
             self._set_parameters(inst, comp.parameters, comp.where)
         self._wire()
-        for inst in self.instances.values():
+        # Consistent start: FMUs leave initialisation in the connection-graph order, each
+        # one first receiving the outputs of those already initialised (our FMUs compute
+        # their outputs when initialisation ends, so values copied earlier would be start
+        # values). Measured: without it the first step runs on gas and film forces of the
+        # inputs' start values, a kick worth 1–5 % of the peak torques over a 0.5 s run.
+        done = np.zeros(len(self.Y), dtype=bool)
+        for name in (self.order if self.init_propagation else list(self.instances)):
+            inst = self.instances[name]
+            if self.init_propagation and inst.n_in:
+                ready = done[inst.in_src]
+                if ready.any():
+                    vr = (ctypes.c_uint * int(ready.sum()))(*inst.in_vr[ready].tolist())
+                    vals = np.ascontiguousarray(self.Y[inst.in_src[ready]])
+                    inst.fmu.fmi2SetReal(inst.fmu.component, vr, len(vr), np.ctypeslib.as_ctypes(vals))
             try:
                 inst.fmu.exitInitializationMode()
                 status = max([s for s, _ in inst.log] or [0])
@@ -337,6 +352,7 @@ class Master:
                                   f"{self._fmu_message(inst)}")
             if inst.n_out:
                 inst.fmu.fmi2GetReal(inst.fmu.component, inst.out_vr_c, inst.n_out, inst.out_c)
+                done[inst.out_slice] = True
         order = self.order if ex.algorithm == "gauss-seidel" else list(self.instances)
         self._set_order(order, ex.algorithm == "gauss-seidel")
         self._have_prev = False
