@@ -4,10 +4,11 @@ The default train (4 throws, crosshead-pin clearance 0.10 mm at every pin — se
 the scenario does not — main journals on the oil films). For each communication step
 (1e-4, 2e-4, 5e-4 s by default) the co-simulation is run twice:
 
-* ``scenario``: as the scenario says (Jacobi, hold);
-* ``gs+extrap``: Gauss-Seidel, linear extrapolation of the gas force only, consistent
-  start values (:func:`cosimshaft.cosim.monolithic.consistent_start`) — the settings that
-  remove the gas-force lag, see tests/test_monolithic.py;
+* ``scenario``: as the scenario says (the embedded scenarios now run Gauss–Seidel with
+  the gas force extrapolated, and the master starts consistently);
+* ``gs+extrap``: the same settings forced explicitly, plus the start values of
+  :func:`cosimshaft.cosim.monolithic.consistent_start` (identical results for the
+  embedded scenarios; differs for a user scenario on plain Jacobi);
 
 and for each run printed: real-time factor (stepping wall time / simulated time;
 < 1 is faster than real time), the compiled stepper's cost per simulated second (time
