@@ -6,8 +6,6 @@ the head end); outputs the eq. (10) gas force F_gas_i = p_ce_i A_ce - p_he_i A_h
 the head end) and both end pressures. Mode ``indicator`` (polytropic cycle with valve
 losses) or ``table`` (measured p(theta), periodic cubic spline).
 """
-import os
-from pathlib import Path
 
 import numpy as np
 
@@ -18,23 +16,6 @@ from cosimshaft.physics.gas_force import (GAS_MODES, CylinderGas, GasParameterEr
 N_CYL = 4
 _SHARED = ("n_compression", "n_expansion", "loss_suction", "loss_discharge")
 _PER_CYL = ("bore", "d_rod", "Ps", "Pd", "clearance_he", "clearance_ce")
-
-
-def resolve_file(name: str, resources) -> Path:
-    """``name`` as given if absolute, else relative to the working directory, else to the
-    FMU's resources folder. Raises FileNotFoundError listing where it looked."""
-    p = Path(name)
-    if p.is_absolute():
-        if p.is_file():
-            return p
-        raise FileNotFoundError(f"file {name!r} does not exist")
-    tried = [Path(os.getcwd()) / p]
-    if resources:
-        tried.append(Path(resources) / p)
-    for cand in tried:
-        if cand.is_file():
-            return cand
-    raise FileNotFoundError(f"file {name!r} not found (looked in {', '.join(map(str, tried))})")
 
 
 class GasForce(CosimSlave):
@@ -117,7 +98,7 @@ class GasForce(CosimSlave):
             self.require(bool(self.table_file.strip()), "table_file",
                          "table mode needs a gas pressure table file")
             try:
-                path = resolve_file(self.table_file, self.resources)
+                path = self.resolve_file(self.table_file)
                 self._table = GasTable.from_csv(path, n_cylinders=N_CYL)
             except (OSError, ValueError) as exc:
                 self.require(False, "table_file", f"cannot use gas pressure table: {exc}")

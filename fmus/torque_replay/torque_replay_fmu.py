@@ -1,28 +1,9 @@
 """TorqueReplay FMU: plays a measured torque (and speed) record, for comparison with the
 crank train's coupling torque. Thin adapter over cosimshaft.physics.torque_record."""
-import os
-from pathlib import Path
 
 from cosimshaft.fmubuild.slave import CosimSlave, default_experiment
 from cosimshaft.physics.torque_record import (END_BEHAVIOURS, INTERPOLATIONS, RecordRangeError,
                                               TorqueRecord)
-
-
-def resolve_record(name: str, resources) -> Path:
-    """``name`` as given if absolute, else relative to the working directory, else to the
-    FMU's resources folder. Raises FileNotFoundError listing where it looked."""
-    p = Path(name)
-    if p.is_absolute():
-        if p.is_file():
-            return p
-        raise FileNotFoundError(f"file {name!r} does not exist")
-    tried = [Path(os.getcwd()) / p]
-    if resources:
-        tried.append(Path(resources) / p)
-    for cand in tried:
-        if cand.is_file():
-            return cand
-    raise FileNotFoundError(f"file {name!r} not found (looked in {', '.join(map(str, tried))})")
 
 
 class TorqueReplay(CosimSlave):
@@ -59,7 +40,7 @@ class TorqueReplay(CosimSlave):
                      f"unknown end behaviour; allowed values: {' | '.join(END_BEHAVIOURS)}")
         self.require(bool(self.file.strip()), "file", "no torque record file given")
         try:
-            path = resolve_record(self.file, self.resources)
+            path = self.resolve_file(self.file)
             self._record = TorqueRecord.from_csv(path, interpolation=self.interpolation,
                                                  end=self.end, time_offset=self.time_offset)
         except (OSError, ValueError) as exc:

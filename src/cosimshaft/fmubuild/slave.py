@@ -145,6 +145,24 @@ class CosimSlave(Fmi2Slave):
     def step(self, t: float, dt: float) -> None:
         raise NotImplementedError
 
+    def resolve_file(self, name: str):
+        """``name`` as given if absolute, else relative to the working directory, else to
+        the FMU's resources folder. Raises FileNotFoundError listing where it looked."""
+        from pathlib import Path
+        import os
+        p = Path(name)
+        if p.is_absolute():
+            if p.is_file():
+                return p
+            raise FileNotFoundError(f"file {name!r} does not exist")
+        tried = [Path(os.getcwd()) / p]
+        if self.resources:
+            tried.append(Path(self.resources) / p)
+        for cand in tried:
+            if cand.is_file():
+                return cand
+        raise FileNotFoundError(f"file {name!r} not found (looked in {', '.join(map(str, tried))})")
+
     def require(self, ok: bool, name: str, message: str) -> None:
         """Raise a ParameterError naming ``name`` unless ``ok``."""
         if not ok:
