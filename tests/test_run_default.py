@@ -48,3 +48,14 @@ def test_bad_scenario_prints_one_line(tmp_path, capsys, fmu_dir):
     assert main(["run", str(bad), "--fmus", str(fmu_dir), "--out", str(tmp_path / "o")]) == 2
     err = capsys.readouterr().err.strip()
     assert err.count("\n") == 0 and f"{bad}:2:" in err and "'step'" in err and "step_size" in err
+
+
+def test_two_runs_write_identical_results(fmu_dir, tmp_path):
+    """Determinism: the same scenario twice gives byte-identical results files."""
+    files = []
+    for k in range(2):
+        out = tmp_path / f"r{k}"
+        assert main(["run", "--fmus", str(fmu_dir), "--out", str(out), "--stop-time", "0.05",
+                     "--no-plots"]) == 0
+        files.append((out / "results.csv").read_bytes())
+    assert len(files[0]) > 10_000 and files[0] == files[1]
