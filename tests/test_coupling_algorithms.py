@@ -177,6 +177,86 @@ def test_variable_step_rejects_steps_across_a_load_step(osc_dir):
     assert error(g, **load) < 1e-3
 
 
+def force_coupled(h: float, algorithm: str = "jacobi", extrapolation: int = 1, **experiment) -> System:
+    """Force coupling: Osc7Coupler (mass 2 and the spring) returns the force on mass 1;
+    a power bond F_c × v_1 across the interface."""
+    s = System(name="oscf")
+    ex = s.experiment
+    ex.stop_time, ex.step_size, ex.algorithm, ex.extrapolation = 2.0, h, algorithm, extrapolation
+    for k, v in experiment.items():
+        setattr(ex, k, v)
+    s.add("mass", "Osc7Mass", x0=P["x0"])
+    s.add("coupler", "Osc7Coupler", x_1=P["x0"])
+    s.connect("mass.x", "coupler.x_1")
+    s.connect("mass.v", "coupler.v_1")
+    s.connect("coupler.F_c", "mass.F_c")
+    s.bond("coupler.F_c", "mass.v", "spring")
+    return s
+
+
+def error_f(r) -> float:
+    z = exact(r.time)
+    return float(np.max(np.abs(r["mass.x"] - z[:, 0])) / np.max(np.abs(z[:, 0])))
+
+
+def test_energy_controlled_step_on_a_power_bond(osc_dir):
+    """The coupler's force output feeds straight through from its held input, which the
+    input-error estimate cannot see; the bond's energy residual does."""
+    runs = [Master(force_coupled(2e-3, "variable-step", tolerance=tol, step_control="energy", sweep="jacobi"),
+                   osc_dir, progress=False).run() for tol in (1e-2, 3e-3)]
+    errs = [error_f(r) for r in runs]
+    res = [r.stats["bond_energy_residual"] for r in runs]
+    for tol, e, r in zip((1e-2, 3e-3), errs, runs):
+        assert e < 3 * tol, (tol, e)
+        assert r.stats["forced"] == 0
+    assert errs[1] < 0.5 * errs[0] and res[1] < 0.5 * res[0], (errs, res)
+    # the input-error estimate on the same system misses the feedthrough: larger error
+    blind = Master(force_coupled(2e-3, "variable-step", tolerance=1e-2, sweep="jacobi"), osc_dir,
+                   progress=False).run()
+    assert error_f(blind) > 3 * errs[0], (error_f(blind), errs[0])
+
+
+def test_power_bonds_and_step_multiples_go_through_ssp(osc_dir, tmp_path):
+    from cosimshaft.cosim.ssp import SSD_NAME, power_bonds_of, read_ssp, validate_ssp, write_ssp
+
+    s = force_coupled(1e-3, "variable-step", tolerance=1e-3, step_control="energy", step_min=1e-6,
+                      step_max=1e-2, aitken=True, max_iterations=7)
+    path = write_ssp(s, tmp_path / "oscf.ssp", osc_dir)
+    validate_ssp(path)
+    bonds = power_bonds_of(zipfile.ZipFile(path).read(SSD_NAME))
+    assert bonds == [{"name": "spring", "effort": "coupler.F_c", "flow": "mass.v",
+                      "effortInput": "mass.F_c", "flowInput": "coupler.v_1"}]
+    back = read_ssp(path)
+    assert back.experiment == s.experiment
+    assert [(b.effort, b.flow, b.name) for b in back.power_bonds] == [("coupler.F_c", "mass.v", "spring")]
+    m = oscillator(1e-3, "multirate")
+    m.components["m2"].step_multiple = 3
+    back = read_ssp(write_ssp(m, tmp_path / "mr.ssp", osc_dir))
+    assert {n: c.step_multiple for n, c in back.components.items()} == {"m1": 1, "m2": 3}
+    assert back.to_dict()["components"]["m2"]["step_multiple"] == 3
+
+
+def test_libcosim_ecco_runs_the_exported_bond(osc_dir, tmp_path):
+    pytest.importorskip("libcosimpy", reason="libcosimpy is not installed")
+    from libcosimpy.CosimAlgorithm import EccoParams
+
+    from cosimshaft.cosim.hosts import run_libcosim_ecco
+    from cosimshaft.cosim.ssp import write_ssp
+
+    path = write_ssp(force_coupled(1e-3, "variable-step", step_control="energy"), tmp_path / "o.ssp", osc_dir)
+    params = EccoParams(step_size=1e-3, min_step_size=1e-6, max_step_size=1e-2, abs_tolerance=1e-3,
+                        rel_tolerance=1e-3, min_change_rate=0.2, max_change_rate=1.5)
+    r = run_libcosim_ecco(path, 2.0, ["mass.x"], params)
+    assert 2.0 <= r.time[-1] < 2.01          # ECCO does not cut its last step at the stop time
+    assert r.macro_steps != 2000 and len(set(np.round(np.diff(r.time), 9))) > 10    # it varied the step
+    assert error_f(r) < 0.1
+    three = oscillator(1e-3)
+    three.add("m3", "Osc7Mass")
+    three.bond("m1.x", "m2.v")
+    with pytest.raises(ValueError, match="3 components, 1 power bonds"):
+        run_libcosim_ecco(write_ssp(three, tmp_path / "3.ssp", osc_dir), 1.0, ["m1.x"])
+
+
 # ---- multi-rate --------------------------------------------------------------------------
 def test_multirate_reduces_to_jacobi_and_keeps_the_order(osc_dir):
     for extrapolation in (0, 1):

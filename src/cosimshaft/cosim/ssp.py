@@ -31,8 +31,22 @@ Annotations (``ssc:Annotation`` inside ``ssd:DefaultExperiment``):
     ``<osp:Algorithm><osp:FixedStepAlgorithm baseStepSize=…/></osp:Algorithm>``: the step
     size for libcosim when no step size is given to it.
 
+    The iterative/variable-step keys ride along as further attributes (``sweep``,
+    ``tolerance``, ``absTolerance``, ``maxIterations``, ``relaxation``, ``aitken``,
+    ``stepMin``, ``stepMax``, ``stepControl``; defaults are not written).
+
 A per-connection extrapolation override is an ``org.cosimshaft.connection`` annotation on
-the ``ssd:Connection``: ``<cs:Connection extrapolation="1"/>``.
+the ``ssd:Connection``: ``<cs:Connection extrapolation="1"/>``; a multirate step multiple an
+``org.cosimshaft.component`` annotation on the ``ssd:Component``:
+``<cs:Component stepMultiple="4"/>``.
+
+Power bonds are an ``org.cosimshaft.powerbonds`` annotation on the ``ssd:System``:
+``<cs:PowerBond name= effort="crank.T_motor_end" flow="motor.omega" effortInput=
+flowInput=/>`` (the inputs each output feeds, i.e. both half-bonds as libcosim's ECCO
+wants them: per side one output and one input). libcosim reads ECCO power bonds only from
+its own OspSystemStructure.xml, not from an SSP; ``bench/bench_time_to_accuracy.py``
+therefore builds the ECCO execution through libcosimpy from this annotation
+(:func:`power_bonds_of`).
 
 :func:`validate_ssd` checks an SSD against the official SSP 1.0 XML schemas of the Modelica
 Association (shipped in ``cosimshaft/fmubuild/schema``) plus the structural rules the schema
@@ -53,7 +67,7 @@ from typing import Any
 
 from lxml import etree
 
-from .system import EXTRAPOLATIONS, Connection, Experiment, ScenarioError, System
+from .system import EXTRAPOLATIONS, Connection, Experiment, PowerBond, ScenarioError, System
 
 NS_SSD = "http://ssp-standard.org/SSP1/SystemStructureDescription"
 NS_SSC = "http://ssp-standard.org/SSP1/SystemStructureCommon"
@@ -67,6 +81,14 @@ FMU_MIME = "application/x-fmu-sharedlibrary"
 PARAMETER_SET = "initialValues"
 EXPERIMENT_ANNOTATION = "org.cosimshaft.experiment"
 CONNECTION_ANNOTATION = "org.cosimshaft.connection"
+COMPONENT_ANNOTATION = "org.cosimshaft.component"
+BONDS_ANNOTATION = "org.cosimshaft.powerbonds"
+#: Experiment field -> (cs:Experiment attribute, parser) for the keys beyond the fixed step
+_EXTRA = {"sweep": ("sweep", str), "tolerance": ("tolerance", float),
+          "abs_tolerance": ("absTolerance", float), "max_iterations": ("maxIterations", int),
+          "relaxation": ("relaxation", float), "aitken": ("aitken", lambda t: t == "true"),
+          "step_min": ("stepMin", float), "step_max": ("stepMax", float),
+          "step_control": ("stepControl", str)}
 OSP_ANNOTATION = "com.opensimulationplatform"
 SCHEMA_DIR = Path(__file__).resolve().parents[1] / "fmubuild" / "schema"
 
@@ -253,6 +275,10 @@ def build_ssd(system: System, fmu_dir=None) -> tuple[etree._ElementTree, dict[st
                 val = etree.SubElement(p, _q("ssv", vt), value=_fmt_value(vt, value, where))
                 if vt == "Real" and _variable_unit(var):
                     val.set("unit", _variable_unit(var))
+        if comp.step_multiple != 1:
+            anns = etree.SubElement(cel, _q("ssd", "Annotations"))
+            ann = etree.SubElement(anns, _q("ssc", "Annotation"), type=COMPONENT_ANNOTATION)
+            etree.SubElement(ann, _q("cs", "Component"), stepMultiple=str(int(comp.step_multiple)))
 
     if system.connections:
         cons = etree.SubElement(sysel, _q("ssd", "Connections"))
@@ -271,6 +297,14 @@ def build_ssd(system: System, fmu_dir=None) -> tuple[etree._ElementTree, dict[st
                 ann = etree.SubElement(anns, _q("ssc", "Annotation"), type=CONNECTION_ANNOTATION)
                 etree.SubElement(ann, _q("cs", "Connection"), extrapolation=str(int(c.extrapolation)))
 
+    if system.power_bonds:
+        anns = etree.SubElement(sysel, _q("ssd", "Annotations"))
+        ann = etree.SubElement(anns, _q("ssc", "Annotation"), type=BONDS_ANNOTATION)
+        for b in system.power_bonds:
+            e_in, f_in = system.bond_inputs(b)
+            etree.SubElement(ann, _q("cs", "PowerBond"), name=b.name, effort=b.effort, flow=b.flow,
+                             effortInput=e_in, flowInput=f_in)
+
     if units_used:
         units = etree.SubElement(root, _q("ssd", "Units"))
         for name in sorted(units_used):
@@ -285,6 +319,12 @@ def build_ssd(system: System, fmu_dir=None) -> tuple[etree._ElementTree, dict[st
                             algorithm=ex.algorithm, extrapolation=str(int(ex.extrapolation)))
     if ex.record_interval is not None:
         exel.set("recordInterval", _fmt_real(ex.record_interval))
+    default = Experiment()
+    for field, (attr, _) in _EXTRA.items():
+        v = getattr(ex, field)
+        if v is not None and v != getattr(default, field):
+            exel.set(attr, ("true" if v else "false") if isinstance(v, bool)
+                     else _fmt_real(v) if isinstance(v, float) else str(v))
     ann = etree.SubElement(anns, _q("ssc", "Annotation"), type=OSP_ANNOTATION)
     alg = etree.SubElement(ann, _q("osp", "Algorithm"))
     etree.SubElement(alg, _q("osp", "FixedStepAlgorithm"), baseStepSize=_fmt_real(ex.step_size))
@@ -571,6 +611,13 @@ def _system_from_root(root: etree._Element, path: Path, fetch) -> System:
         comp.where = where
         for pb in el.findall("ssd:ParameterBindings/ssd:ParameterBinding", NSMAP):
             comp.parameters.update(_binding_values(pb, path))
+        for x in el.xpath(f"ssd:Annotations/ssc:Annotation[@type='{COMPONENT_ANNOTATION}']/cs:Component",
+                          namespaces=NSMAP):
+            try:
+                comp.step_multiple = int(x.get("stepMultiple", "1"))
+            except ValueError:
+                raise SSPError(f"{path}:{x.sourceline}: stepMultiple = {x.get('stepMultiple')!r}; "
+                               "expected an integer") from None
     for c in sysel.findall("ssd:Connections/ssd:Connection", NSMAP):
         where = f"{path}:{c.sourceline}"
         if c.find("ssc:LinearTransformation", NSMAP) is not None or len(c.xpath(
@@ -588,8 +635,29 @@ def _system_from_root(root: etree._Element, path: Path, fetch) -> System:
         except ScenarioError as exc:
             raise SSPError(str(exc)) from None
         system.connections.append(conn)
+    for x in sysel.xpath(f"ssd:Annotations/ssc:Annotation[@type='{BONDS_ANNOTATION}']/cs:PowerBond",
+                         namespaces=NSMAP):
+        b = PowerBond(x.get("effort", ""), x.get("flow", ""), x.get("name", ""), where=f"{path}:{x.sourceline}")
+        try:
+            system._check_bond(b)
+        except ScenarioError as exc:
+            raise SSPError(str(exc)) from None
+        system.power_bonds.append(b)
     system.experiment = _experiment(root, path)
+    try:
+        system.validate()
+    except ScenarioError as exc:
+        raise SSPError(f"{path}: {exc}") from None
     return system
+
+
+def power_bonds_of(ssd) -> list[dict[str, str]]:
+    """The power bonds annotated on an SSD (bytes, path or tree): dicts with name, effort,
+    flow, effortInput, flowInput (``component.variable``)."""
+    root = _as_tree(ssd).getroot()
+    return [dict(x.attrib) for x in root.xpath(
+        f"ssd:System/ssd:Annotations/ssc:Annotation[@type='{BONDS_ANNOTATION}']/cs:PowerBond",
+        namespaces=NSMAP)]
 
 
 def _binding_values(pb: etree._Element, path: Path) -> dict[str, Any]:
@@ -643,6 +711,9 @@ def _experiment(root: etree._Element, path: Path) -> Experiment:
                 ex.extrapolation = int(e.get("extrapolation"))
             if e.get("recordInterval") is not None:
                 ex.record_interval = float(e.get("recordInterval"))
+            for field, (attr, parse) in _EXTRA.items():
+                if e.get(attr) is not None:
+                    setattr(ex, field, parse(e.get(attr)))
         except ValueError as exc:
             raise SSPError(f"{where}: {exc}") from None
         if ex.extrapolation not in EXTRAPOLATIONS:
@@ -655,4 +726,4 @@ def _experiment(root: etree._Element, path: Path) -> Experiment:
 
 
 __all__ = ["write_ssp", "read_ssp", "build_ssd", "validate_ssd", "validate_ssp", "ssd_problems",
-           "ssd_schema", "SSPError", "PARAMETER_SET", "SCHEMA_DIR"]
+           "ssd_schema", "SSPError", "PARAMETER_SET", "SCHEMA_DIR", "power_bonds_of"]
