@@ -10,11 +10,13 @@ One macro step from t to t + h:
    changing: ``max |y_k+1 − y_k| / (abs_tolerance + tolerance·peak|y|) ≤ 1`` over the
    coupled outputs (peak: running maximum of each signal), or ``max_iterations`` sweeps.
 
-The corrector input of a connection is the end-of-step value of the iterate
-(extrapolation 0: an implicit, first-order coupling) or, for a connection with
-extrapolation 1, the mid-step value of the line through the output at t and the iterate
-at t + h (a trapezoidal, second-order coupling). Converged, the step solves the coupled
-problem with that input approximation; the remaining error is the FMUs' own.
+The corrector input of a connection with extrapolation 1 is the mid-step value of the
+line through the output at t and the iterate at t + h (a trapezoidal, second-order
+coupling); a connection with extrapolation 0 keeps the value at t it had in the
+predictor (some inputs are a start value by contract: the crank train integrates the
+motor angle from phi_motor at the step start with omega_motor), so only extrapolated
+connections are iterated. Converged, the step solves the coupled problem with that input
+approximation; the remaining error is the FMUs' own.
 
 ``relaxation`` under-relaxes the iterate (x ← x + ω (G(x) − x)); ``aitken`` adapts ω
 per sweep (vector Aitken Δ², Irons–Tuck form). An FMU without canGetAndSetFMUstate is
@@ -90,10 +92,10 @@ class IterativeMaster(Master):
     # ---- one sweep ------------------------------------------------------------------------
     def _corrector_inputs(self, inst: _Instance):
         if inst.n_in:
-            y1 = self.Y[inst.in_src]
+            y0 = self._Y0[inst.in_src]
             if inst.in_extrap.any():
-                y1 = np.where(inst.in_extrap, 0.5 * (self._Y0[inst.in_src] + y1), y1)
-            inst.in_buf[:] = y1
+                y0 = np.where(inst.in_extrap, 0.5 * (y0 + self.Y[inst.in_src]), y0)
+            inst.in_buf[:] = y0
 
     def _sweep(self, insts, t: float, h: float, gather):
         if not self._gs:

@@ -1,0 +1,188 @@
+"""Time to accuracy on the default train: the wall time each master needs to get the peak
+motor-end coupling torque and ζ (speed non-uniformity, eq. 13) within 1 % of the
+monolithic reference, all on the same FMUs in one run, printed as ratios to ours.
+
+Masters: our fixed step (Jacobi), our variable step, our iterative (Gauss–Seidel
+sweeps), libcosim fixed step, libcosim ECCO (only where the system maps onto it: the
+installed libcosim's ECCO evaluates one bond between the first two simulators, so the
+seven-FMU train does not — reported as n/a), Ecos fixed step. Each master runs a ladder
+of settings from cheap to expensive (communication step, or tolerance for the variable
+step); its time to accuracy is the wall time of the cheapest setting that meets both 1 %
+criteria (the ladder stops there). Every run is sampled onto one common time grid before
+the summary metrics (last ``--revs`` revolutions, as ``cosimshaft run``) are computed.
+
+Reference: ``cosimshaft.cosim.monolithic.run_monolithic`` (the whole train as one ODE);
+``--reference fine`` uses our fixed-step master at ``--fine-step`` instead.
+
+Usage: python bench/bench_time_to_accuracy.py [--fmus build/fmus] [--stop 1.0]
+       [--scenario default] [--skip libcosim,ecos]
+Targets: ours ≤ 0.5 × libcosim fixed step and ≤ 1 × Ecos.
+"""
+from __future__ import annotations
+
+import argparse
+import copy
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+from cosimshaft.analysis import metrics
+from cosimshaft.analysis.summary import OMEGA, T_MOTOR
+from cosimshaft.cli import load_system
+from cosimshaft.cosim.master import Master
+from cosimshaft.cosim.results import Result
+from cosimshaft.cosim.system import System
+
+SIGNALS = [OMEGA, T_MOTOR, "crank.T_crank_end"]
+GRID = 1e-4           # s: common sampling grid of every result for the metrics
+STEPS = (4e-4, 2e-4, 1e-4, 5e-5)
+TOLERANCES = (3e-2, 1e-2, 3e-3, 1e-3, 3e-4)
+
+
+def measures(r: Result, stop: float, revs: int) -> dict:
+    t = np.arange(0.0, stop + 0.5 * GRID, GRID)
+    t = t[t <= r.time[-1] + 1e-12]
+    om = np.interp(t, r.time, r[OMEGA])
+    T = np.interp(t, r.time, r[T_MOTOR])
+    _, _, mask = metrics.steady_window(t, om, revs)
+    return {"peak_T": float(np.max(np.abs(T[mask]))), "zeta": metrics.nonuniformity(om[mask])}
+
+
+def rel_errors(m: dict, ref: dict) -> tuple[float, float]:
+    return abs(m["peak_T"] / ref["peak_T"] - 1), abs(m["zeta"] / ref["zeta"] - 1)
+
+
+def base_system(scenario: str, stop: float) -> System:
+    s = load_system(scenario)
+    s.experiment.stop_time = stop
+    s.experiment.record_interval = None
+    return s
+
+
+def ours(system: System, fmu_dir, **experiment) -> Result:
+    s = copy.deepcopy(system)
+    for k, v in experiment.items():
+        setattr(s.experiment, k, v)
+    if s.experiment.extrapolation:
+        for c in s.connections:           # the motor angle is extrapolated by the train itself
+            if c.dst == "crank.phi_motor":
+                c.extrapolation = 0
+    return Master(s, fmu_dir, progress=False).run()
+
+
+def ladder(name, runs, ref, stop, revs, log):
+    """Run ``runs`` (label, callable) cheapest first until both errors are ≤ 1 %."""
+    for label, fn in runs:
+        t0 = time.perf_counter()
+        try:
+            r = fn()
+        except Exception as exc:              # a setting that fails counts as not accurate
+            log.append(f"  {name:22s} {label:22s} failed: {str(exc).splitlines()[0][:80]}")
+            continue
+        wall = time.perf_counter() - t0
+        eT, ez = rel_errors(measures(r, stop, revs), ref)
+        extra = ""
+        st = getattr(r, "stats", {}) or {}
+        if "accepted" in st:
+            extra = f"  accepted {st['accepted']}, rejected {st['rejected']}, h {st['h_min']:.2g}…{st['h_max']:.2g} s"
+        elif "iterations" in st:
+            extra = f"  {st['iterations'] / max(st['steps'], 1):.2f} sweeps/step"
+        ok = eT <= 0.01 and ez <= 0.01
+        log.append(f"  {name:22s} {label:22s} {wall:7.2f} s  peak T {eT * 100:6.2f} %  zeta {ez * 100:6.2f} %"
+                   f"  {'ok' if ok else '--'}{extra}")
+        if ok:
+            return wall, label
+    return None, "not reached"
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--fmus", default="build/fmus")
+    ap.add_argument("--scenario", default="default")
+    ap.add_argument("--stop", type=float, default=1.0, help="simulated time [s]")
+    ap.add_argument("--revs", type=int, default=10, help="revolutions in the metric window")
+    ap.add_argument("--reference", choices=("monolithic", "fine"), default="monolithic")
+    ap.add_argument("--fine-step", type=float, default=2.5e-5)
+    ap.add_argument("--skip", default="", help="comma list of: fixed,variable,iterative,libcosim,ecco,ecos")
+    a = ap.parse_args()
+    skip = set(filter(None, a.skip.split(",")))
+    fmu_dir = Path(a.fmus)
+    system = base_system(a.scenario, a.stop)
+    log: list[str] = []
+
+    t0 = time.perf_counter()
+    if a.reference == "monolithic":
+        from cosimshaft.cosim.monolithic import run_monolithic
+        rs = copy.deepcopy(system)
+        rs.experiment.record_interval = GRID
+        rs.experiment.step_size = GRID
+        ref_r = run_monolithic(rs)
+        ref_name = "monolithic (run_monolithic)"
+    else:
+        ref_r = ours(system, fmu_dir, step_size=a.fine_step)
+        ref_name = f"our fixed step at {a.fine_step:g} s"
+    ref = measures(ref_r, a.stop, a.revs)
+    print(f"reference: {ref_name}, {time.perf_counter() - t0:.1f} s: peak motor-end torque "
+          f"{ref['peak_T']:.1f} N·m, zeta {ref['zeta']:.5f}")
+
+    results: dict[str, tuple] = {}
+    if "fixed" not in skip:
+        results["ours fixed step"] = ladder("ours fixed step", [
+            (f"h = {h:g}", lambda h=h: ours(system, fmu_dir, step_size=h)) for h in STEPS], ref, a.stop, a.revs, log)
+    if "variable" not in skip:
+        results["ours variable step"] = ladder("ours variable step", [
+            (f"tol = {tol:g}", lambda tol=tol: ours(system, fmu_dir, algorithm="variable-step", tolerance=tol,
+                                                    extrapolation=1, step_size=1e-4, step_min=1e-6, step_max=1e-3))
+            for tol in TOLERANCES], ref, a.stop, a.revs, log)
+    if "iterative" not in skip:
+        results["ours iterative"] = ladder("ours iterative", [
+            (f"h = {h:g}", lambda h=h: ours(system, fmu_dir, algorithm="iterative", step_size=h, extrapolation=1,
+                                            tolerance=1e-3, max_iterations=4)) for h in STEPS], ref, a.stop, a.revs, log)
+    with tempfile.TemporaryDirectory(prefix="tta_") as tmp:
+        if "libcosim" not in skip or "ecos" not in skip or "ecco" not in skip:
+            from cosimshaft.cosim.ssp import write_ssp
+        if "libcosim" not in skip:
+            from cosimshaft.cosim.hosts import run_libcosim
+
+            def lc(h):
+                s = copy.deepcopy(system)
+                s.experiment.step_size = h
+                return run_libcosim(write_ssp(s, Path(tmp) / f"lc_{h:g}.ssp", fmu_dir), h, a.stop, SIGNALS)
+            results["libcosim fixed step"] = ladder("libcosim fixed step", [
+                (f"h = {h:g}", lambda h=h: lc(h)) for h in STEPS], ref, a.stop, a.revs, log)
+        if "ecco" not in skip:
+            n = len(system.components)
+            results["libcosim ECCO"] = (None, f"n/a: {n} FMUs; libcosim's ECCO evaluates one bond between "
+                                              "the first two simulators")
+        if "ecos" not in skip:
+            from cosimshaft.cosim.hosts import run_ecos
+
+            def ec(h):
+                s = copy.deepcopy(system)
+                s.experiment.step_size = h
+                return run_ecos(write_ssp(s, Path(tmp) / f"ec_{h:g}.ssp", fmu_dir), h, a.stop, SIGNALS)
+            results["Ecos fixed step"] = ladder("Ecos fixed step", [
+                (f"h = {h:g}", lambda h=h: ec(h)) for h in STEPS], ref, a.stop, a.revs, log)
+
+    print("\nruns (cheapest setting first; errors relative to the reference):")
+    print("\n".join(log))
+    times = {k: v[0] for k, v in results.items() if v[0] is not None}
+    best = min((times[k] for k in ("ours fixed step", "ours variable step", "ours iterative") if k in times),
+               default=None)
+    print(f"\ntime to 1 % on peak motor-end torque and zeta ({a.scenario}, {a.stop:g} s simulated):")
+    for k, (wall, label) in results.items():
+        if wall is None:
+            print(f"  {k:22s}      —     {label}")
+        else:
+            ratio = f"{wall / best:6.2f}× ours" if best else ""
+            print(f"  {k:22s} {wall:7.2f} s  {label:14s} {ratio}")
+    if best is not None:
+        for k, target in (("libcosim fixed step", 0.5), ("Ecos fixed step", 1.0)):
+            if k in times:
+                print(f"  ours / {k}: {best / times[k]:.2f}  (target <= {target})")
+
+
+if __name__ == "__main__":
+    main()
