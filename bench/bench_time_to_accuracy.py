@@ -15,7 +15,7 @@ Reference: ``cosimshaft.cosim.monolithic.run_monolithic`` (the whole train as on
 ``--reference fine`` uses our fixed-step master at ``--fine-step`` instead.
 
 Usage: python bench/bench_time_to_accuracy.py [--fmus build/fmus] [--stop 1.0]
-       [--scenario default] [--skip libcosim,ecos]
+       [--scenario default] [--skip libcosim,ecos] [--max-run 60]
 Targets: ours ≤ 0.5 × libcosim fixed step and ≤ 1 × Ecos.
 """
 from __future__ import annotations
@@ -72,6 +72,9 @@ def ours(system: System, fmu_dir, **experiment) -> Result:
     return Master(s, fmu_dir, progress=False).run()
 
 
+MAX_RUN = [60.0]      # s: a master's ladder stops after a run longer than this (--max-run)
+
+
 def ladder(name, runs, ref, stop, revs, log):
     """Run ``runs`` (label, callable) cheapest first until both errors are ≤ 1 %."""
     for label, fn in runs:
@@ -94,6 +97,8 @@ def ladder(name, runs, ref, stop, revs, log):
                    f"  {'ok' if ok else '--'}{extra}")
         if ok:
             return wall, label
+        if wall > MAX_RUN[0]:
+            return None, f"not reached (stopped after a {wall:.0f} s run)"
     return None, "not reached"
 
 
@@ -105,9 +110,11 @@ def main():
     ap.add_argument("--revs", type=int, default=10, help="revolutions in the metric window")
     ap.add_argument("--reference", choices=("monolithic", "fine"), default="monolithic")
     ap.add_argument("--fine-step", type=float, default=2.5e-5)
+    ap.add_argument("--max-run", type=float, default=60.0, help="stop a ladder after a run this long [s]")
     ap.add_argument("--skip", default="", help="comma list of: fixed,variable,iterative,libcosim,ecco,ecos")
     a = ap.parse_args()
     skip = set(filter(None, a.skip.split(",")))
+    MAX_RUN[0] = a.max_run
     fmu_dir = Path(a.fmus)
     system = base_system(a.scenario, a.stop)
     log: list[str] = []
