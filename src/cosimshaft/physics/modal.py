@@ -424,8 +424,9 @@ def campbell_sweep(rpms, case="SBC", n=10, spec: TrainSpec | None = None, builde
 def spec_from_system(system) -> tuple[TrainSpec, float]:
     """TrainSpec and running speed (rpm) from a :class:`cosimshaft.cosim.system.System`:
     the CrankTrain component's parameters (scalars and ``name_i`` arrays), the
-    OilFilmBearing components' L, D, c, mu, W_static (in component order), the motor's
-    mode (``prescribed`` → rotor held) and J_rotor / rpm_set."""
+    OilFilmBearing components' L, D, c, mu, W_static (in component order) and their
+    coefficient source (``method`` fd → the finite-bearing tables, short → closed form),
+    the motor's mode (``prescribed`` → rotor held) and J_rotor / rpm_set."""
     from .motor import MotorParams
 
     comps = list(system.components.values())
@@ -469,6 +470,11 @@ def spec_from_system(system) -> tuple[TrainSpec, float]:
     mode = str(mpar.get("mode", mp.mode))
     J_rotor = None if mode == "prescribed" else float(mpar.get("J_rotor", mp.J_rotor))
     spec = TrainSpec(crank=crankp, geometry=geom, motor_inertia=J_rotor, bearings=tuple(bearings))
+    methods = {str(c.parameters.get("method", "fd")) for c in comps if c.fmu == "OilFilmBearing"}
+    if "fd" in methods:
+        # the film coefficients the scenario's bearing FMUs use: the finite-bearing tables
+        from . import bearing_tables
+        spec = replace(spec, coefficients=fd_table_coefficients(bearing_tables.get_tables()))
     return spec, rpm
 
 
