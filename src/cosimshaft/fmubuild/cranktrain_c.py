@@ -136,7 +136,10 @@ _DP = ctypes.POINTER(ctypes.c_double)
 
 
 class CompiledStepper:
-    """ctypes front of the compiled stepper: one native call per communication step."""
+    """ctypes front of the compiled stepper: one native call per communication step.
+
+    The state, input, parameter and output vectors live in buffers owned here, whose
+    ctypes pointers are made once (building them per call cost ≈ 1.5 µs each)."""
 
     def __init__(self, path: Path):
         self.path = Path(path)
@@ -145,23 +148,28 @@ class CompiledStepper:
         self.lib.ct_step.restype = ctypes.c_int
         self.lib.ct_outputs.argtypes = [_DP, _DP, _DP, _DP]
         self.lib.ct_outputs.restype = ctypes.c_int
-        self._y = np.zeros(len(ct.OUTPUT_NAMES))
+        self._x, self._u = np.zeros(ct.NX), np.zeros(ct.NU)
+        self._p, self._y = np.zeros(ct.NP), np.zeros(len(ct.OUTPUT_NAMES))
+        self._px, self._pu, self._pp, self._py = (b.ctypes.data_as(_DP) for b in (self._x, self._u, self._p, self._y))
+
+    def _load(self, x, u, p):
+        self._x[:] = x
+        self._u[:] = u
+        if p is not self._p_src:        # the parameter vector is the same object every step
+            self._p[:] = p
+            self._p_src = p
+
+    _p_src = None
 
     def step(self, x: np.ndarray, u: np.ndarray, p: np.ndarray, h: float, n: int) -> np.ndarray:
-        x = np.ascontiguousarray(x, dtype=float).copy()
-        u = np.ascontiguousarray(u, dtype=float)
-        p = np.ascontiguousarray(p, dtype=float)
-        rc = self.lib.ct_step(x.ctypes.data_as(_DP), u.ctypes.data_as(_DP), p.ctypes.data_as(_DP), h, n)
+        self._load(x, u, p)
+        rc = self.lib.ct_step(self._px, self._pu, self._pp, h, n)
         if rc != 0:
             raise FloatingPointError(f"crank-train state became non-finite in substep {rc} of {n} "
                                      f"(h = {h:.3g} s): the step is too large for the contact stiffness")
-        return x
+        return self._x.copy()
 
     def outputs(self, x: np.ndarray, u: np.ndarray, p: np.ndarray) -> np.ndarray:
-        x = np.ascontiguousarray(x, dtype=float)
-        u = np.ascontiguousarray(u, dtype=float)
-        p = np.ascontiguousarray(p, dtype=float)
-        y = np.empty(len(ct.OUTPUT_NAMES))
-        self.lib.ct_outputs(x.ctypes.data_as(_DP), u.ctypes.data_as(_DP), p.ctypes.data_as(_DP),
-                            y.ctypes.data_as(_DP))
-        return y
+        self._load(x, u, p)
+        self.lib.ct_outputs(self._px, self._pu, self._pp, self._py)
+        return self._y.copy()

@@ -319,6 +319,9 @@ def idx_mode(m):           # (η, η̇) of fixed-interface mode m of the reduced
     return _MB + m, _MB + N_MODES + m
 
 
+_REF_U = np.arange(2 + N_THROWS + len(BEARING_PORTS) * N_JOURNALS, NU)
+_REF_X = np.array([i for j in range(N_JOURNALS) for i in idx_journal(j)])
+_FILM = slice(2 + N_THROWS, 2 + N_THROWS + len(BEARING_PORTS) * N_JOURNALS)
 IDX_TAU = _MB + 2 * N_MODES
 NX = IDX_TAU + 1
 
@@ -662,6 +665,7 @@ class CrankTrain:
         self.omega_torsion_max = float(np.sqrt(np.max(np.linalg.eigvals(np.linalg.solve(M, K)).real)))
         self.omega_contact_max = self._contact_eigen_estimate()
         self._inv_mj = 1.0 / np.asarray(p.m_journal, dtype=float)
+        self._sub_key, self._sub_n = None, 0
         self._lam_rub = float(np.max(np.sqrt(p.K_rub * self._inv_mj) + p.C_rub * self._inv_mj))
         self.x = self.initial_state()
         self.u = np.zeros(NU)
@@ -736,6 +740,13 @@ class CrankTrain:
         return functions()[2]
 
     def substeps(self, dt: float, u: np.ndarray) -> int:
+        # the film K, C inputs rarely change (linear mode: never): reuse the last count
+        key = (dt, u[_FILM].tobytes()) if self.p.journal_support == "film" else dt
+        if key != self._sub_key:
+            self._sub_key, self._sub_n = key, self._substeps(dt, u)
+        return self._sub_n
+
+    def _substeps(self, dt: float, u: np.ndarray) -> int:
         """RK4 substeps for one communication step dt.
 
         Stability: RK4's region reaches |h·λ| ≈ 2.8 on both axes; we keep h·λ_max ≤ 1.0
@@ -757,10 +768,7 @@ class CrankTrain:
 
     def set_reference(self, u: np.ndarray) -> None:
         """Fill the journal reference state (q_k, q̇_k) of u from the current state."""
-        base = 2 + N_THROWS + len(BEARING_PORTS) * N_JOURNALS
-        for j in range(N_JOURNALS):
-            ix, iy, ivx, ivy = idx_journal(j)
-            u[base + 4 * j:base + 4 * j + 4] = self.x[[ix, iy, ivx, ivy]]
+        u[_REF_U] = self.x[_REF_X]
 
     def step(self, dt: float, u: np.ndarray) -> int:
         """Advance the state by dt with inputs u (held over the step); returns substeps."""
