@@ -329,3 +329,23 @@ def test_scalar_path_matches_vectorised(th, xf):
     np.testing.assert_allclose(hes, he, rtol=1e-12)
     np.testing.assert_allclose(ces, ce, rtol=1e-12)
     np.testing.assert_allclose(Fs, F, rtol=1e-9, atol=1e-6)
+
+
+def test_force_slope_matches_central_differences():
+    """dF/dx of the indicator cycle (the gas-spring stiffness handed to the crank train)
+    against central differences of the force itself, away from the valve kinks."""
+    cyc = IndicatorCycle([CylinderGas(bore=0.165)] * 4)
+    rng = np.random.default_rng(7)
+    checked = 0
+    for _ in range(400):
+        th, x = [rng.uniform(0, 2 * np.pi)] * 4, [rng.uniform(0.001, 0.0879)] * 4
+        F, _, _, S = cyc.force_slope_scalar(th, x)
+        assert F == pytest.approx(cyc.force_scalar(th, x)[0], rel=1e-14)
+        h = 1e-8
+        Fp = cyc.force_scalar(th, [x[0] + h] * 4)[0][0]
+        Fm = cyc.force_scalar(th, [x[0] - h] * 4)[0][0]
+        if abs((Fp - F[0]) - (F[0] - Fm)) > 1e-6 * abs(F[0]) + 1e-3:
+            continue                                  # a valve kink inside ±h
+        assert S[0] == pytest.approx((Fp - Fm) / (2 * h), rel=1e-5, abs=1e2)
+        checked += 1
+    assert checked > 300

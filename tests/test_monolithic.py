@@ -42,15 +42,17 @@ def _cylinders():
 def test_indicator_cycle_matches_the_gas_physics():
     cyc = gf.IndicatorCycle(_cylinders())
     th, x, G = ca.SX.sym("th", 4), ca.SX.sym("x", 4), ca.SX.sym("G", mono.N_GAS)
-    F, Ph, Pc = mono.indicator_sx([th[i] for i in range(4)], [x[i] for i in range(4)], G)
-    fn = ca.Function("gas", [th, x, G], [ca.vertcat(*F), ca.vertcat(*Ph), ca.vertcat(*Pc)])
+    F, Ph, Pc, S = mono.indicator_sx([th[i] for i in range(4)], [x[i] for i in range(4)], G)
+    fn = ca.Function("gas", [th, x, G], [ca.vertcat(*F), ca.vertcat(*Ph), ca.vertcat(*Pc), ca.vertcat(*S)])
     rng = np.random.default_rng(3)
     t = rng.uniform(-20.0, 20.0, (500, 4))
     xx = rng.uniform(-0.005, 0.095, (500, 4))          # includes x outside [0, stroke]
     for k in range(len(t)):
         got = [np.asarray(v).ravel() for v in fn(t[k], xx[k], mono.indicator_vector(cyc))]
-        for a, b in zip(got, cyc.force(t[k], xx[k])):
+        for a, b in zip(got[:3], cyc.force(t[k], xx[k])):
             np.testing.assert_allclose(a, b, rtol=1e-12, atol=1e-6)
+        slope = cyc.force_slope_scalar(list(t[k]), list(xx[k]))[3]
+        np.testing.assert_allclose(got[3], slope, rtol=1e-12, atol=1e-3)
 
 
 def test_gas_table_spline_matches_the_gas_physics():
@@ -61,7 +63,7 @@ def test_gas_table_spline_matches_the_gas_physics():
     A_he = np.array([c.A_he for c in _cylinders()])
     A_ce = np.array([c.A_ce for c in _cylinders()])
     th = ca.SX.sym("th", 4)
-    F, Ph, Pc = mono.table_sx([th[i] for i in range(4)], tab, A_he, A_ce)
+    F, Ph, Pc, _ = mono.table_sx([th[i] for i in range(4)], tab, A_he, A_ce)
     fn = ca.Function("tab", [th], [ca.vertcat(*F), ca.vertcat(*Ph), ca.vertcat(*Pc)])
     rng = np.random.default_rng(4)
     for t in rng.uniform(-20.0, 20.0, (500, 4)):
@@ -137,11 +139,10 @@ def test_monolithic_default_is_converged(runs):
         assert abs(v) < CONVERGED, (k, v)
 
 
-# The scenarios run Gauss–Seidel with the gas force extrapolated and the master starts
-# consistently (init propagation). Measured co-simulation − monolithic at 1e-4 s, 0.5 s:
-# rigid 0.0 / +0.1 / +0.15 %, default −0.06 / +0.32 / +0.31 % (motor-end peak, crank-end
-# peak, ζ). Under plain Jacobi with a start from the inputs' start values it was
-# −1.6 / −4.8 / −1.6 % (gas force 1.5 steps late, start kick).
+# The scenarios run Gauss–Seidel with the gas force's slope dF/dx coupled (the crank
+# train integrates F_k + dF/dx·(x − x_k)) and the master starts consistently (init
+# propagation). Under plain Jacobi, force held, start from the inputs' start values it
+# was −1.6 / −4.8 / −1.6 % at 1e-4 s (motor-end peak, crank-end peak, ζ).
 def test_cosimulation_matches_monolithic_rigid(runs):
     r = runs["rigid"]
     for k, v in _rel(r["cosim"], r["mono"]).items():
@@ -177,26 +178,28 @@ def test_cosimulation_matches_monolithic_default(fmu_dir):
     assert np.all(np.abs(rel) < TOL), rel
 
 
-def test_cosimulation_matches_monolithic_without_gas_lag(runs, fmu_dir):
-    """The diagnosis of the rigid case: with a consistent start, Gauss-Seidel (gas force
-    from this step's crank state) and linear extrapolation of the gas force only, the
-    co-simulation at the default step meets 1 %."""
-    s = _system("rigid")
-    for k, v in mono.consistent_start(s).items():
-        s.set(k, v)
-    s.experiment.algorithm = "gauss-seidel"
-    for c in s.connections:
-        if c.src.startswith("gas.F_gas"):
-            c.extrapolation = 1
-    co = summarize(Master(s, fmu_dir, progress=False).run(), "rigid")
-    for k, v in _rel(co, runs["rigid"]["mono"]).items():
-        assert abs(v) < TOL, (k, v)
+def test_gas_force_slope_coupling_beats_holding_the_force(runs, fmu_dir):
+    """The gas FMU's slope dF/dx lets the crank train follow the gas spring within a
+    step. At a 2e-4 s step (ideal train) dropping those connections — the force held
+    over the step — must be clearly worse against the reference than the scenario."""
+    def err(drop_slope):
+        s = _system("rigid")
+        s.experiment.step_size = 2e-4
+        if drop_slope:
+            s.connections = [c for c in s.connections if not c.src.startswith("gas.dFdx")]
+        co = summarize(Master(s, fmu_dir, progress=False).run(), "rigid")
+        return max(abs(v) for v in _rel(co, runs["rigid"]["mono"]).values())
+    with_slope, held = err(False), err(True)
+    assert with_slope < TOL, with_slope
+    assert held > 2 * with_slope, (held, with_slope)
 
 
-@pytest.mark.parametrize("name", ["rigid", "default"])
+@pytest.mark.parametrize("name", ["rigid", "sbc"])
 def test_cosimulation_converges_to_monolithic(name, fmu_dir):
     """Same equations: the co-simulation error against the reference falls with the
-    communication step (first order: gas-force hold), over a horizon before any rub."""
+    communication step, over a horizon before any rub. (With pin clearance the pins'
+    first impacts after the centred start dominate the 3 ms horizon and the error no
+    longer falls with the step: measured 7.9e-4 at 1e-4 s, 9.9e-4 at 2e-5 s.)"""
     stop = 0.003
     s = _system(name, stop)
     s.experiment.record_interval = 1e-4

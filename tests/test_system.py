@@ -43,7 +43,7 @@ def test_embedded_scenarios_load():
         assert {"motor", "gas", "crank"} <= set(s.components)
     d = System.from_toml(DATA / "default.toml")
     assert sum(c.fmu == "OilFilmBearing" for c in d.components.values()) == 4
-    assert len(d.connections) == 3 + 12 + 60
+    assert len(d.connections) == 3 + 12 + 4 + 60      # motor, gas (+ slopes), bearings
 
 
 def test_good_file_round_trips_to_dict(tmp_path):

@@ -113,6 +113,9 @@ class CrankTrain(CosimSlave):
         self.input("omega_motor", d.omega0, "Motor rotor speed", "rad/s", "rpm")
         for i in range(ct.N_THROWS):
             self.input(f"F_gas_{i + 1}", 0.0, f"Gas force on piston {i + 1}, + toward the head end", "N", "kN")
+        for i in range(ct.N_THROWS):
+            self.input(f"dFdx_{i + 1}", 0.0, f"Gas-force slope dF_gas_{i + 1}/dx_{i + 1} from the gas model "
+                       "(0: the force is held over the step)", "N/m")
         for j in range(ct.N_JOURNALS):
             for port in ct.BEARING_PORTS:
                 unit, disp, desc = _BEARING_UNITS[port[0]]
@@ -127,7 +130,10 @@ class CrankTrain(CosimSlave):
             q, i = name.rsplit("_", 1)
             unit, disp, desc = _OUT_META[q]
             self.output(name, 0.0, desc.format(i=i), unit, disp, getter=get(k))
-        self._u_names = ct.u_index()[:ct.NU - 4 * ct.N_JOURNALS]
+        # inputs are every u entry but the references the stepper fills itself
+        names = ct.u_index()
+        self._u_pos = np.array([k for k, n in enumerate(names) if "_ref_" not in n])
+        self._u_names = [names[k] for k in self._u_pos]
         self._x = np.zeros(ct.NX)
         self._u = np.zeros(ct.NU)
         self._model = None
@@ -165,7 +171,7 @@ class CrankTrain(CosimSlave):
 
     def _gather(self) -> np.ndarray:
         u = np.zeros(ct.NU)
-        u[:len(self._u_names)] = [getattr(self, n) for n in self._u_names]
+        u[self._u_pos] = [getattr(self, n) for n in self._u_names]
         return u
 
     def outputs_finite(self) -> bool:

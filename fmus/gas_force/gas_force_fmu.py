@@ -68,6 +68,9 @@ class GasForce(CosimSlave):
                         "Pa", "bar")
             self.output(f"p_ce_{i}", d.Ps, f"Cylinder {i} crank-end pressure (absolute)",
                         "Pa", "bar")
+            self.output(f"dFdx_{i}", 0.0, f"Slope dF_gas_{i}/dx_{i} at fixed crank angle: the gas-spring "
+                        "stiffness of the polytropic phases (0 on the valve lines and in table mode)",
+                        "N/m")
         self._theta_names = [f"theta_{i}" for i in range(1, N_CYL + 1)]
         self._x_names = [f"x_{i}" for i in range(1, N_CYL + 1)]
         self._model = None
@@ -127,14 +130,16 @@ class GasForce(CosimSlave):
     def _evaluate(self):
         theta = [getattr(self, n) for n in self._theta_names]
         if self.mode == "indicator":
-            F, p_he, p_ce = self._model.force_scalar(theta, [getattr(self, n) for n in self._x_names])
+            F, p_he, p_ce, slope = self._model.force_slope_scalar(theta, [getattr(self, n) for n in self._x_names])
         else:
             F, p_he, p_ce = self._table.force(np.array(theta), self._A_he, self._A_ce)
+            slope = [0.0] * N_CYL
         for k in range(N_CYL):
             i = k + 1
             setattr(self, f"F_gas_{i}", float(F[k]))
             setattr(self, f"p_he_{i}", float(p_he[k]))
             setattr(self, f"p_ce_{i}", float(p_ce[k]))
+            setattr(self, f"dFdx_{i}", float(slope[k]))
 
     def step(self, t, dt):
         if self.mode == "indicator" and self._tunables() != self._key:

@@ -68,7 +68,7 @@ MAX_STEP = 1e-5
 STABILITY = 0.5
 KINDS = ("MotorDrive", "GasForce", "CrankTrain", "OilFilmBearing")
 MOTOR_OUTPUTS = (("phi", "rad"), ("omega", "rad/s"), ("T_em", "N.m"), ("slip", ""), ("P_el", "W"))
-GAS_OUTPUTS = (("F_gas", "N"), ("p_he", "Pa"), ("p_ce", "Pa"))
+GAS_OUTPUTS = (("F_gas", "N"), ("p_he", "Pa"), ("p_ce", "Pa"), ("dFdx", "N/m"))
 NM = 4                       # motor states: phi, omega, T_em, integral of the speed error
 
 
@@ -145,6 +145,8 @@ def topology(system: System) -> Topology:
             expect.add((f"{crank}.{q}_{j}", f"{b}.{v}"))
         for port in ct.BEARING_PORTS:
             expect.add((f"{b}.{port}", f"{crank}.{port}_{j}"))
+    # optional: the gas-force slopes (co-simulation coupling aid; exact force here)
+    expect |= {(f"{gas}.dFdx_{i}", f"{crank}.dFdx_{i}") for i in range(1, N_CYL + 1)} & conns
     missing, extra = expect - conns, conns - expect
     if missing or extra:
         what = [f"missing {s} -> {d}" for s, d in sorted(missing)][:3] + \
@@ -249,19 +251,31 @@ N_GAS = 11 * N_CYL
 
 def indicator_sx(theta, x, G):
     """The indicator cycle of :meth:`IndicatorCycle.force_scalar` in CasADi:
-    (F_gas, p_he, p_ce) per cylinder from parameters G (:func:`indicator_vector`)."""
-    F, Ph, Pc = [], [], []
+    (F_gas, p_he, p_ce, dF_gas/dx) per cylinder from parameters G (:func:`indicator_vector`);
+    the slope as :meth:`IndicatorCycle.force_slope_scalar`."""
+    F, Ph, Pc, S = [], [], [], []
     for i in range(N_CYL):
         stroke, A_he, A_ce, lo, hi, nc, ne, v0h, v1h, v0c, v1c = [G[11 * i + k] for k in range(11)]
         head_comp = _mod2pi(theta[i]) > math.pi
-        V = ca.fmin(ca.fmax(A_he * (stroke - x[i]) + v0h, v0h), v1h)
-        ph = ca.if_else(head_comp, ca.fmin(lo * (v1h / V) ** nc, hi), ca.fmax(hi * (v0h / V) ** ne, lo))
-        V = ca.fmin(ca.fmax(A_ce * x[i] + v0c, v0c), v1c)
-        pc = ca.if_else(head_comp, ca.fmax(hi * (v0c / V) ** ne, lo), ca.fmin(lo * (v1c / V) ** nc, hi))
+        Vh_raw = A_he * (stroke - x[i]) + v0h
+        Vh = ca.fmin(ca.fmax(Vh_raw, v0h), v1h)
+        ph_c, ph_e = lo * (v1h / Vh) ** nc, hi * (v0h / Vh) ** ne
+        ph = ca.if_else(head_comp, ca.fmin(ph_c, hi), ca.fmax(ph_e, lo))
+        nh = ca.if_else(head_comp, ca.if_else(ph_c < hi, nc, 0.0), ca.if_else(ph_e > lo, ne, 0.0))
+        Vc_raw = A_ce * x[i] + v0c
+        Vc = ca.fmin(ca.fmax(Vc_raw, v0c), v1c)
+        pc_e, pc_c = hi * (v0c / Vc) ** ne, lo * (v1c / Vc) ** nc
+        pc = ca.if_else(head_comp, ca.fmax(pc_e, lo), ca.fmin(pc_c, hi))
+        ncn = ca.if_else(head_comp, ca.if_else(pc_e > lo, ne, 0.0), ca.if_else(pc_c < hi, nc, 0.0))
+        inside_h = ca.logic_and(Vh_raw > v0h, Vh_raw < v1h)
+        inside_c = ca.logic_and(Vc_raw > v0c, Vc_raw < v1c)
+        dph = ca.if_else(inside_h, nh * ph * A_he / Vh, 0.0)
+        dpc = ca.if_else(inside_c, -ncn * pc * A_ce / Vc, 0.0)
         F.append(pc * A_ce - ph * A_he)
         Ph.append(ph)
         Pc.append(pc)
-    return F, Ph, Pc
+        S.append(A_ce * dpc - A_he * dph)
+    return F, Ph, Pc, S
 
 
 def table_sx(theta, table: gf.GasTable, A_he, A_ce):
@@ -284,7 +298,7 @@ def table_sx(theta, table: gf.GasTable, A_he, A_ce):
         Ph.append(out[0])
         Pc.append(out[1])
         F.append(out[1] * A_ce[i] - out[0] * A_he[i])
-    return F, Ph, Pc
+    return F, Ph, Pc, [0.0] * N_CYL          # table mode: no slope (as the GasForce FMU)
 
 
 def motor_vector(p: mo.MotorParams) -> np.ndarray:
@@ -419,6 +433,7 @@ class MonolithicModel:
                 u += [Fb[j][k] for k in range(len(ct.BEARING_PORTS))] if Fb else [0.0] * len(ct.BEARING_PORTS)
             for j in range(ct.N_JOURNALS):
                 u += [xc[k] for k in ct.idx_journal(j)]
+            u += [0.0] * (2 * ct.N_THROWS)        # gas-force slopes: the force is exact here
             return ca.vertcat(*u)
 
         # 1) kinematic outputs (no dependence on the gas or film inputs)
@@ -426,9 +441,9 @@ class MonolithicModel:
         th = [y0[k] for k in _I_THETA]
         xp = [y0[k] for k in _I_X]
         if self.table is not None:
-            F_gas, p_he, p_ce = table_sx(th, self.table, self.A_he, self.A_ce)
+            F_gas, p_he, p_ce, slope = table_sx(th, self.table, self.A_he, self.A_ce)
         else:
-            F_gas, p_he, p_ce = indicator_sx(th, xp, G)
+            F_gas, p_he, p_ce, slope = indicator_sx(th, xp, G)
         Yb = []
         for j in range(len(self.B)):
             ix, iy, ivx, ivy = ct.idx_journal(j)
@@ -441,7 +456,7 @@ class MonolithicModel:
         y = g(xc, U, Pct)
         self.rhs = ca.Function("mono_rhs", [X, P], [xdot])
         Y = ca.vertcat(y[:len(ct.OUTPUT_NAMES) - 2], ym,
-                       *[v for i in range(N_CYL) for v in (F_gas[i], p_he[i], p_ce[i])], *Yb)
+                       *[v for i in range(N_CYL) for v in (F_gas[i], p_he[i], p_ce[i], slope[i])], *Yb)
         self.out = ca.Function("mono_out", [X, P], [Y, y[_I_PENMAX]])
         # 2) impact-velocity memory, as in the crank train's substep: ḣ⁻ = d(pen)/dt where
         #    a pin contact begins; d(pen)/dt along the state derivative (positions only)

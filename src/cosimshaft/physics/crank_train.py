@@ -76,7 +76,11 @@ JOURNAL_SUPPORTS = ("film", "rigid")
 SHAFT_MODELS = ("lumped", "fe")
 N_MODES = 6               # fixed-interface modes of the reduced shaft (states; inert when lumped)
 N_SHAFT = 1 + N_THROWS    # physical DOFs of the shaft block: hub_c, throws
-NU = 2 + N_THROWS + len(BEARING_PORTS) * N_JOURNALS + 4 * N_JOURNALS
+NU = 2 + N_THROWS + len(BEARING_PORTS) * N_JOURNALS + 4 * N_JOURNALS + 2 * N_THROWS
+# u layout: φ_m, ω_m, F_gas (4), bearing ports (4 × 10), journal reference states (4 × 4),
+# gas-force slopes dF/dx (4), piston reference positions x_k (4, the gas FMU's x input)
+_U_SLOPE = 2 + N_THROWS + len(BEARING_PORTS) * N_JOURNALS + 4 * N_JOURNALS
+_U_XREF = _U_SLOPE + N_THROWS
 
 
 def _four(v):
@@ -319,7 +323,7 @@ def idx_mode(m):           # (η, η̇) of fixed-interface mode m of the reduced
     return _MB + m, _MB + N_MODES + m
 
 
-_REF_U = np.arange(2 + N_THROWS + len(BEARING_PORTS) * N_JOURNALS, NU)
+_REF_U = np.arange(2 + N_THROWS + len(BEARING_PORTS) * N_JOURNALS, _U_SLOPE)
 _REF_X = np.array([i for j in range(N_JOURNALS) for i in idx_journal(j)])
 _FILM = slice(2 + N_THROWS, 2 + N_THROWS + len(BEARING_PORTS) * N_JOURNALS)
 IDX_TAU = _MB + 2 * N_MODES
@@ -333,6 +337,8 @@ def u_index():
         names += [f"{p}_{j + 1}" for p in BEARING_PORTS]
     for j in range(N_JOURNALS):
         names += [f"{p}_ref_{j + 1}" for p in ("x", "y", "vx", "vy")]
+    names += [f"dFdx_{i + 1}" for i in range(N_THROWS)]
+    names += [f"xp_ref_{i + 1}" for i in range(N_THROWS)]
     return names
 
 
@@ -343,6 +349,7 @@ OUTPUT_NAMES = (["T_motor_end", "T_crank_end"]
                 + [f"{q}_{i + 1}" for q in THROW_OUTPUTS for i in range(N_THROWS)]
                 + [f"{q}_{j + 1}" for q in JOURNAL_OUTPUTS for j in range(N_JOURNALS)]
                 + ["energy", "max_pen_ratio"])
+_OUT_X = np.array([OUTPUT_NAMES.index(f"x_{i + 1}") for i in range(N_THROWS)])
 
 
 def _rot(a):
@@ -379,8 +386,15 @@ def _model():
     tau = X[IDX_TAU]
     phi_m = U[0] + U[1] * tau                    # motor angle extrapolated within the step
     om_m = U[1]
-    F_gas = [U[2 + i] for i in range(N_THROWS)]
     r, l = q["r"], q["l"]
+    # gas force with its Jacobian (like the film): F ≈ F_k + (dF/dx)·(x − x_k) within the
+    # step, x_k the piston position the gas FMU saw; slope 0 ⇒ the held F_k
+    F_gas = []
+    for i in range(N_THROWS):
+        th_i = phi[2 + i] + q["crank_phase"][i] - q["cyl_angle"][i]
+        x_now = ca.if_else(q["clearance"][i] > 0.0, X[idx_clear(i)[1]] - (l - r),
+                           sc.displacement(th_i, r, l, ca))
+        F_gas.append(U[2 + i] + U[_U_SLOPE + i] * (x_now - U[_U_XREF + i]))
 
     T_me = q["k_motor_shaft"] * (phi_m - phi[0]) + q["c_motor_shaft"] * (om_m - om[0])
     T_cp = q["k_coupling"] * (phi[0] - phi[1]) + q["c_coupling"] * (om[0] - om[1])
@@ -767,8 +781,11 @@ class CrankTrain:
         return max(1, math.ceil(dt / self.p.max_substep * (1 - 1e-9)), math.ceil(dt * lam / 1.0))
 
     def set_reference(self, u: np.ndarray) -> None:
-        """Fill the journal reference state (q_k, q̇_k) of u from the current state."""
+        """Fill the references of u from the current state: journal states (q_k, q̇_k)
+        for the film Jacobian, piston positions x_k for the gas-force slope."""
         u[_REF_U] = self.x[_REF_X]
+        if np.any(u[_U_SLOPE:_U_XREF]):
+            u[_U_XREF:_U_XREF + N_THROWS] = self.outputs(u)[_OUT_X]
 
     def step(self, dt: float, u: np.ndarray) -> int:
         """Advance the state by dt with inputs u (held over the step); returns substeps."""

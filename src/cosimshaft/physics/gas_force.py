@@ -233,6 +233,42 @@ class IndicatorCycle:
             P_ce.append(pc)
         return F, P_he, P_ce
 
+    def force_slope_scalar(self, theta, x):
+        """:meth:`force_scalar` plus the slope dF_gas/dx [N/m] at fixed θ — the gas-spring
+        stiffness of the polytropic phases (dp/dV = −n·p/V), 0 on the constant-pressure
+        lines and outside the volume limits. Lets a crank train integrate
+        F ≈ F_k + (dF/dx)·(x − x_k) within a communication step."""
+        F, P_he, P_ce, S = [], [], [], []
+        for (stroke, A_he, A_ce, lo, hi, nc, ne, v0h, v1h, v0c, v1c), th, xi in zip(
+                self._scalar, theta, x):
+            head_compressing = th % TWO_PI > math.pi
+            Vh_raw = A_he * (stroke - xi) + v0h
+            Vh = min(max(Vh_raw, v0h), v1h)
+            inside_h = v0h < Vh_raw < v1h
+            if head_compressing:
+                ph_poly = lo * (v1h / Vh) ** nc
+                ph, nh = (ph_poly, nc) if ph_poly < hi else (hi, 0.0)
+            else:
+                ph_poly = hi * (v0h / Vh) ** ne
+                ph, nh = (ph_poly, ne) if ph_poly > lo else (lo, 0.0)
+            Vc_raw = A_ce * xi + v0c
+            Vc = min(max(Vc_raw, v0c), v1c)
+            inside_c = v0c < Vc_raw < v1c
+            if head_compressing:
+                pc_poly = hi * (v0c / Vc) ** ne
+                pc, ncn = (pc_poly, ne) if pc_poly > lo else (lo, 0.0)
+            else:
+                pc_poly = lo * (v1c / Vc) ** nc
+                pc, ncn = (pc_poly, nc) if pc_poly < hi else (hi, 0.0)
+            # dp_he/dx = −n p/V · dV_he/dx = n p A_he / V;  dp_ce/dx = −n p A_ce / V
+            dph = nh * ph * A_he / Vh if inside_h else 0.0
+            dpc = -ncn * pc * A_ce / Vc if inside_c else 0.0
+            F.append(pc * A_ce - ph * A_he)
+            P_he.append(ph)
+            P_ce.append(pc)
+            S.append(A_ce * dpc - A_he * dph)
+        return F, P_he, P_ce, S
+
     def volumes(self, x):
         """``(V_he, V_ce)`` [m³] at piston displacement ``x`` (unclipped)."""
         x = np.asarray(x, dtype=float)
