@@ -4,11 +4,10 @@ The default train (4 throws, crosshead-pin clearance 0.10 mm at every pin — se
 the scenario does not — main journals on the oil films). For each communication step
 (1e-4, 2e-4, 5e-4 s by default) the co-simulation is run twice:
 
-* ``scenario``: as the scenario says (the embedded scenarios now run Gauss–Seidel with
-  the gas force extrapolated, and the master starts consistently);
-* ``gs+extrap``: the same settings forced explicitly, plus the start values of
-  :func:`cosimshaft.cosim.monolithic.consistent_start` (identical results for the
-  embedded scenarios; differs for a user scenario on plain Jacobi);
+* ``scenario``: as the scenario says (Gauss–Seidel, crank train first; the gas force
+  coupled with its slope dF/dx; consistent start);
+* ``held F``: the same with the slope connections dropped (gas force held over the
+  step), to show what the slope coupling buys;
 
 and for each run printed: real-time factor (stepping wall time / simulated time;
 < 1 is faster than real time), the compiled stepper's cost per simulated second (time
@@ -66,13 +65,8 @@ def system(stop: float, h: float, tuned: bool):
     ex.stop_time, ex.step_size = stop, h
     k = max(1, round(2e-4 / h))
     ex.record_interval = h * k
-    if tuned:
-        for name, v in mono.consistent_start(s).items():
-            s.set(name, v)
-        ex.algorithm = "gauss-seidel"
-        for c in s.connections:
-            if c.src.split(".")[0] == "gas" and c.src.split(".")[1].startswith("F_gas"):
-                c.extrapolation = 1
+    if tuned:   # the comparison row: gas force held over the step (slope connections dropped)
+        s.connections = [c for c in s.connections if not c.src.startswith("gas.dFdx")]
     return s
 
 
@@ -134,7 +128,7 @@ def main():
     print(head)
     for h in steps:
         for tuned in (False, True):
-            label = "gs+extrap" if tuned else "scenario"
+            label = "held F" if tuned else "scenario"
             try:
                 res, wall, setup = cosim(system(T, h, tuned), Path(a.fmus), clock)
             except MasterError as exc:

@@ -184,7 +184,7 @@ class CrankTrain(CosimSlave):
         m = self._model
         m.x, m.u = self._x, self._u
         try:
-            m.step(dt, self._gather())
+            m.step(dt, self._gather(), self._y)
         except FloatingPointError as exc:
             m.x, m.u = self._x, self._u
             raise StepRejected(str(exc)) from None

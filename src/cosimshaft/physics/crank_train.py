@@ -780,17 +780,20 @@ class CrankTrain:
         # integer-nanosecond clock) must not add a substep
         return max(1, math.ceil(dt / self.p.max_substep * (1 - 1e-9)), math.ceil(dt * lam / 1.0))
 
-    def set_reference(self, u: np.ndarray) -> None:
+    def set_reference(self, u: np.ndarray, y_now: np.ndarray | None = None) -> None:
         """Fill the references of u from the current state: journal states (q_k, q̇_k)
-        for the film Jacobian, piston positions x_k for the gas-force slope."""
+        for the film Jacobian, piston positions x_k for the gas-force slope (from
+        ``y_now``, the outputs at the current state, when the caller has them)."""
         u[_REF_U] = self.x[_REF_X]
         if np.any(u[_U_SLOPE:_U_XREF]):
-            u[_U_XREF:_U_XREF + N_THROWS] = self.outputs(u)[_OUT_X]
+            y = self.outputs(u) if y_now is None else y_now
+            u[_U_XREF:_U_XREF + N_THROWS] = y[_OUT_X]
 
-    def step(self, dt: float, u: np.ndarray) -> int:
-        """Advance the state by dt with inputs u (held over the step); returns substeps."""
+    def step(self, dt: float, u: np.ndarray, y_now: np.ndarray | None = None) -> int:
+        """Advance the state by dt with inputs u (held over the step); returns substeps.
+        ``y_now``: the outputs at the current state, if known (saves one evaluation)."""
         u = np.asarray(u, dtype=float).copy()
-        self.set_reference(u)
+        self.set_reference(u, y_now)
         n = self.substeps(dt, u)
         x = self.x.copy()
         x[IDX_TAU] = 0.0
