@@ -5,20 +5,19 @@ test_bearing_short.py), the finite-bearing solver called directly (reynolds_sor,
 reynolds_perturbation), hand-computed linear responses ΔF = -K Δq - C v, and
 ``fmpy validate`` for the FMI side.
 """
-import ctypes
 import time
 
 import numpy as np
 import pytest
 from fmpy import extract, read_model_description, simulate_fmu
 from fmpy.fmi1 import FMICallException
-from fmpy.fmi2 import FMU2Slave, fmi2CallbackFunctions, fmi2CallbackLoggerTYPE
 from fmpy.validation import validate_fmu
 
 from cosimshaft.fmubuild.native import build_bearing_fmu
 from cosimshaft.physics import bearing_short as bs
 from cosimshaft.physics import reynolds_perturbation as rp
 from cosimshaft.physics import reynolds_sor as rs
+from fmuhost import logging_slave
 
 DEF = dict(L=0.0482, D=0.089, c=0.10e-3, mu=0.018, W_static=1344.0, omega_nominal=155.6)
 OUTS = ["Fx", "Fy", "Kxx", "Kxy", "Kyx", "Kyy", "Cxx", "Cxy", "Cyx", "Cyy", "eps", "attitude", "h_min", "rub"]
@@ -45,16 +44,7 @@ class Slave:
     def __init__(self, unzipped, name="bearing"):
         md, d = unzipped
         self.vr = {v.name: v.valueReference for v in md.modelVariables}
-        self.log = []
-        self._cb = fmi2CallbackFunctions()
-        self._cb.logger = fmi2CallbackLoggerTYPE(
-            lambda env, inst, st, cat, msg: self.log.append((st, msg.decode())))
-        self._cb.allocateMemory = ctypes.CFUNCTYPE(ctypes.c_void_p, ctypes.c_size_t, ctypes.c_size_t)(
-            lambda n, s: ctypes.cast(ctypes.create_string_buffer(n * s), ctypes.c_void_p).value)
-        self.s = FMU2Slave(guid=md.guid, unzipDirectory=d, modelIdentifier=md.coSimulation.modelIdentifier,
-                           instanceName=name)
-        self.s.instantiate(callbacks=self._cb)
-        self.s.setupExperiment(startTime=0.0)
+        self.s, self.log, self._cb = logging_slave(md, d, name)
 
     def init(self, mode="linear", method="fd", **params):
         self.s.enterInitializationMode()

@@ -3,7 +3,6 @@
 Reference: the FMI 2.0 status codes (3 = fmi2Error, 4 = fmi2Fatal) as returned
 through fmpy, the slave's own law y = gain * u, and ``fmpy validate``.
 """
-import ctypes
 import textwrap
 import zipfile
 
@@ -15,6 +14,7 @@ from fmpy.fmi2 import FMU2Slave, fmi2CallbackFunctions, fmi2CallbackLoggerTYPE
 from fmpy.validation import validate_fmu
 
 from cosimshaft.fmubuild.pyfmu import build_python_fmu
+from fmuhost import logging_slave
 
 # module name unique in the process: pythonfmu loads slaves by module name
 SCRIPT = textwrap.dedent('''
@@ -51,16 +51,7 @@ class Probe:
     def __init__(self, fmu, tmpdir):
         md = read_model_description(fmu)
         self.vr = {v.name: v.valueReference for v in md.modelVariables}
-        self.log = []
-        self._cb = fmi2CallbackFunctions()
-        self._cb.logger = fmi2CallbackLoggerTYPE(
-            lambda env, inst, st, cat, msg: self.log.append((st, msg.decode())))
-        self._cb.allocateMemory = ctypes.CFUNCTYPE(ctypes.c_void_p, ctypes.c_size_t, ctypes.c_size_t)(
-            lambda n, s: ctypes.cast(ctypes.create_string_buffer(n * s), ctypes.c_void_p).value)
-        self.s = FMU2Slave(guid=md.guid, unzipDirectory=extract(fmu, unzipdir=tmpdir),
-                           modelIdentifier=IDENT, instanceName="probe")
-        self.s.instantiate(callbacks=self._cb)
-        self.s.setupExperiment(startTime=0.0)
+        self.s, self.log, self._cb = logging_slave(md, extract(fmu, unzipdir=tmpdir), "probe", IDENT)
         self.s.enterInitializationMode()
 
 
