@@ -212,6 +212,10 @@ class CosimSlave(Fmi2Slave):
             why = f" failed: {self._failed}" if self._failed else " has not been completed"
             self.log(f"{type(self).__name__}: fmi2DoStep refused, initialisation{why}", Fmi2Status.error)
             return False
+        if not (step_size > 0 and math.isfinite(step_size) and math.isfinite(current_time)):
+            self.log(f"{type(self).__name__}: fmi2DoStep refused, step from t = {current_time!r} s "
+                     f"of size {step_size!r} s: both must be finite, the size positive", Fmi2Status.error)
+            return False
         try:
             if self._inputs is None:
                 self._inputs = [v.name for v in self.vars.values()
