@@ -1,0 +1,78 @@
+"""Fillet stress estimate against hand-computed section stresses."""
+import math
+
+import numpy as np
+import pytest
+
+from cosimshaft.analysis import stress
+from cosimshaft.cosim.results import Result
+from cosimshaft.physics.crank_train import CrankTrainParams
+
+
+def test_shaft_stresses_hand_computed():
+    # d = 89 mm journal, T = 3.58 kN·m, M = 650 N·m, Kt = 1.8, Kb = 2.6
+    d, T, M = 0.089, 3579.03, 650.0
+    tau0 = 16 * T / (math.pi * d ** 3)           # 25.88 MPa by hand
+    sig0 = 32 * M / (math.pi * d ** 3)           # 9.40 MPa by hand
+    assert tau0 == pytest.approx(25.88e6, rel=1e-3) and sig0 == pytest.approx(9.40e6, rel=1e-3)
+    tau, sig, eq = stress.shaft_stresses(T, M, d, kt_torsion=1.8, kt_bending=2.6)
+    assert float(tau) == pytest.approx(1.8 * tau0, rel=1e-12)
+    assert float(sig) == pytest.approx(2.6 * sig0, rel=1e-12)
+    assert float(eq) == pytest.approx(math.sqrt((2.6 * sig0) ** 2 + 3 * (1.8 * tau0) ** 2), rel=1e-12)
+    with pytest.raises(ValueError, match="diameter"):
+        stress.shaft_stresses(T, M, 0.0)
+
+
+def test_default_fillet_geometry_is_the_fe_crankshaft():
+    g = stress.FilletGeometry.default()
+    assert (g.d_journal, g.L_journal, g.d_pin, g.L_pin) == (0.089, 0.060, 0.095, 0.090)
+    assert g.pitch == pytest.approx(0.230)
+    assert g.z_pin_fillet == pytest.approx(0.070) and g.z_journal_fillet == pytest.approx(0.030)
+
+
+def _record(cols, t):
+    names = list(cols)
+    r = Result("synthetic", names, [""] * len(names), len(t))
+    for k in range(len(t)):
+        r.record(t[k], np.array([cols[n][k] for n in names]))
+    return r
+
+
+def test_stress_analysis_on_known_section_forces():
+    p = CrankTrainParams()
+    t = np.linspace(0, 0.1, 101)
+    T0, F1 = 3000.0, 40e3
+    cols = {"crank.T_crank_end": np.full_like(t, T0)}
+    # throw angles with a constant twist between throws 1 and 2 of T12/k: section torque T12
+    T12 = 1800.0
+    off = np.radians(np.array(p.crank_phase_deg) - np.array(p.cylinder_angle_deg))
+    tw = [T12 / p.k_crank[0], 0.0, 0.0]
+    phi0 = 155.6 * t
+    for i in range(4):
+        cols[f"crank.theta_{i + 1}"] = phi0 - sum(tw[:i]) + off[i]
+        cols[f"crank.omegaj_{i + 1}"] = np.full_like(t, 155.6)
+        cols[f"crank.F_contact_{i + 1}"] = np.full_like(t, F1 if i == 0 else 0.0)
+    out = stress.stress_analysis(_record(cols, t), p)
+    g = stress.FilletGeometry.default()
+    d3 = math.pi * g.d_journal ** 3
+    # journal 1: T0 and the bearing reaction F1/2 at the fillet z = L_j/2
+    tau = 1.8 * 16 * T0 / d3
+    sig = 2.6 * 32 * (F1 / 2 * 0.030) / d3
+    assert out["fillets"]["journal_1"]["peak_eq"] == pytest.approx(math.sqrt(sig ** 2 + 3 * tau ** 2), rel=1e-6)
+    # journal 2 (between throws 1 and 2): the reconstructed section torque T12, same reaction
+    tau2 = 1.8 * 16 * T12 / d3
+    assert out["fillets"]["journal_2"]["peak_tau"] == pytest.approx(tau2, rel=1e-6)
+    assert out["fillets"]["journal_2"]["peak_sigma"] == pytest.approx(sig, rel=1e-9)
+    # pin 1: torque entering throw 1 (T0), moment F1/2 at z = pitch/2 − L_pin/2 = 70 mm
+    dp3 = math.pi * g.d_pin ** 3
+    eq_pin = math.sqrt((2.6 * 32 * F1 / 2 * 0.070 / dp3) ** 2 + 3 * (1.8 * 16 * T0 / dp3) ** 2)
+    assert out["fillets"]["pin_1"]["peak_eq"] == pytest.approx(eq_pin, rel=1e-6)
+    assert out["peak_stress"] == max(f["peak_eq"] for f in out["fillets"].values())
+    # journal 3 carries no torque (no twist) and no bending (throws 2, 3 unloaded)
+    assert out["fillets"]["journal_3"]["peak_eq"] == pytest.approx(0.0, abs=1e-3)
+
+
+def test_stress_analysis_missing_outputs_gives_zero_with_reason():
+    t = np.linspace(0, 0.1, 11)
+    out = stress.stress_analysis(_record({"crank.T_crank_end": 0 * t}, t), CrankTrainParams())
+    assert out["peak_stress"] == 0.0 and "crank.theta_1" in out["reason"]
