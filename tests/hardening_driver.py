@@ -43,9 +43,9 @@ RECORD = WORK / "record.csv"
 RECORD.write_text("time,T_meas,omega_meas\n" + "".join(
     f"{k * 1e-3:.3f},{1000 + 50 * math.sin(k / 5)},{155.6 + math.cos(k / 5)}\n" for k in range(60)))
 TABLE = WORK / "table.csv"
-TABLE.write_text("theta_deg,p_he,p_ce\n" + "".join(
-    f"{d},{1.5e6 + 1e6 * math.cos(math.radians(d))},{1.5e6 - 1e6 * math.cos(math.radians(d))}\n"
-    for d in range(0, 360, 10)))
+TABLE.write_text("theta_deg," + ",".join(f"p_he_{i},p_ce_{i}" for i in range(1, 5)) + "\n" + "".join(
+    f"{d}," + ",".join(f"{1.5e6 + 1e6 * math.cos(math.radians(d))},{1.5e6 - 1e6 * math.cos(math.radians(d))}"
+                       for _ in range(4)) + "\n" for d in range(0, 360, 10)))
 
 # string parameters: the allowed values the README lists, plus wrong ones
 STRINGS = {
