@@ -23,8 +23,14 @@ Record file format (CSV, UTF-8)
   ``omega_meas`` no         measured shaft speed           ``rad/s``, ``rpm``
   ============== ========== ============================== ==================
 
-* Every data row has exactly as many cells as the header, each a finite number.
+  Unit spellings ``N·m``, ``Nm``, ``N*m`` (and the same with ``kN``) and ``r/min``,
+  ``1/min`` are accepted as aliases.
+* Every data row has exactly as many cells as the header, each a finite number; an
+  empty cell or ``NA`` / ``N/A`` / ``null`` / ``none`` is a missing value (an error,
+  named as such), ``nan`` / ``inf`` are not finite (an error).
 * At least two data rows.
+* The comment lines are kept (:attr:`TorqueRecord.comments`): a record produced by a
+  model says so there (e.g. the shipped synthetic sample).
 
 A file breaking any rule raises :class:`ValueError` whose message starts with the
 file name and the (1-based) line number, e.g. ``rec.csv, line 7: time 0.25 s is not
@@ -63,9 +69,13 @@ END_BEHAVIOURS = ("hold", "repeat", "error")
 #: allowed units per column (first = SI default) with the factor converting to SI
 RECORD_UNITS: dict[str, dict[str, float]] = {
     "time": {"s": 1.0, "ms": 1e-3},
-    "T_meas": {"N.m": 1.0, "kN.m": 1e3},
-    "omega_meas": {"rad/s": 1.0, "rpm": 2.0 * math.pi / 60.0},
+    "T_meas": {"N.m": 1.0, "kN.m": 1e3, "N·m": 1.0, "Nm": 1.0, "N*m": 1.0,
+               "kN·m": 1e3, "kNm": 1e3, "kN*m": 1e3},
+    "omega_meas": {"rad/s": 1.0, "rpm": 2.0 * math.pi / 60.0, "r/min": 2.0 * math.pi / 60.0,
+                   "1/min": 2.0 * math.pi / 60.0},
 }
+#: cells read as a missing value (compared lower-case)
+MISSING_TOKENS = ("", "na", "n/a", "null", "none", "-")
 
 _HEADER_CELL = re.compile(r"^([A-Za-z_][A-Za-z0-9_]*)\s*(?:\[\s*([^\]]*?)\s*\])?$")
 
@@ -84,6 +94,7 @@ class CsvColumns:
     units: dict[str, str]
     data: dict[str, np.ndarray]
     lines: np.ndarray  # 1-based file line number of each data row
+    comments: tuple[str, ...] = ()  # comment lines, without the leading '#'
 
     def line_error(self, row: int, message: str) -> ValueError:
         return ValueError(f"{self.path}, line {int(self.lines[row])}: {message}")
@@ -116,11 +127,15 @@ def read_csv_columns(path, units: Mapping[str, Mapping[str, float]] | None = Non
     factors: list[float] = []
     rows: list[list[float]] = []
     lines: list[int] = []
+    comments: list[str] = []
     last_line = 0
     for lineno, raw in enumerate(text.splitlines(), start=1):
         last_line = lineno
         line = raw.strip()
-        if not line or line.startswith("#"):
+        if line.startswith("#"):
+            comments.append(line[1:].strip())
+            continue
+        if not line:
             continue
         cells = [c.strip() for c in line.split(",")]
         if not header_line:
@@ -153,8 +168,12 @@ def read_csv_columns(path, units: Mapping[str, Mapping[str, float]] | None = Non
                 names.append(cname)
             missing = [r for r in required if r not in col_units]
             if missing:
+                # a column differing only in case is the usual slip: name it
+                hints = [f"{c!r} for {r!r}" for r in missing for c in names
+                         if c.lower() == r.lower()]
+                hint = f"; names are case-sensitive: {', '.join(hints)}" if hints else ""
                 raise ValueError(f"{name}, line {lineno}: header lacks the required column(s) "
-                                 f"{', '.join(missing)} (found {', '.join(names)})")
+                                 f"{', '.join(missing)} (found {', '.join(names)}){hint}")
             continue
         if len(cells) < len(names):
             raise ValueError(f"{name}, line {lineno}: too few columns ({len(cells)}; "
@@ -164,6 +183,9 @@ def read_csv_columns(path, units: Mapping[str, Mapping[str, float]] | None = Non
                              f"the header has {len(names)})")
         values = []
         for cname, cell, factor in zip(names, cells, factors):
+            if cell.lower() in MISSING_TOKENS:
+                raise ValueError(f"{name}, line {lineno}: missing value "
+                                 f"{'(empty cell)' if not cell else repr(cell)} in column {cname!r}")
             try:
                 v = float(cell)
             except ValueError:
@@ -180,7 +202,7 @@ def read_csv_columns(path, units: Mapping[str, Mapping[str, float]] | None = Non
     arr = np.array(rows, dtype=float).reshape(len(rows), len(names))
     return CsvColumns(path=name, header_line=header_line, names=tuple(names), units=col_units,
                       data={n: arr[:, k].copy() for k, n in enumerate(names)},
-                      lines=np.array(lines, dtype=int))
+                      lines=np.array(lines, dtype=int), comments=tuple(comments))
 
 
 class TorqueRecord:
@@ -217,6 +239,11 @@ class TorqueRecord:
         self.interpolation = interpolation
         self.end = end
         self.time_offset = float(time_offset)
+        #: set by :meth:`from_csv`: comment lines, header line number, unit per column
+        self.comments: tuple[str, ...] = ()
+        self.header_line = 0
+        self.units: dict[str, str] = {}
+        self.lines: np.ndarray | None = None
         # tolerance for "at a sample" / "at the end" against round-off of t - offset
         self._tol = 1e-9 * float(np.min(np.diff(t)))
         self._splines = None
@@ -242,9 +269,14 @@ class TorqueRecord:
             k = int(bad[0]) + 1
             raise cols.line_error(k, f"time {t[k]:.9g} s is not greater than the previous "
                                      f"{t[k - 1]:.9g} s")
-        return cls(t, cols.data["T_meas"], cols.data.get("omega_meas"),
-                   interpolation=interpolation, end=end, time_offset=time_offset,
-                   source=cols.path)
+        rec = cls(t, cols.data["T_meas"], cols.data.get("omega_meas"),
+                  interpolation=interpolation, end=end, time_offset=time_offset,
+                  source=cols.path)
+        rec.comments = cols.comments
+        rec.header_line = cols.header_line
+        rec.units = dict(cols.units)
+        rec.lines = cols.lines
+        return rec
 
     # ---- properties -------------------------------------------------------------------
     @property

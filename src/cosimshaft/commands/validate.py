@@ -1,0 +1,163 @@
+"""``cosimshaft validate [--record FILE.csv] [--scenario S] [--fmus DIR] [--out DIR]
+[--align time|angle] [--stop-time S]``: the simulated motor-end coupling torque against a
+torque record, as the paper's field test compares them (§5.2).
+
+The scenario (default: the embedded default) runs with a TorqueReplay FMU added that plays
+the record next to the crank train, its end placed at the run's end; the played record is
+aligned with ``crank.T_motor_end`` by time or by crank angle and compared over the last
+whole revolutions (at most --revolutions). Prints and writes ``validation.json``
+(max-amplitude and mean-speed errors as the paper defines them, RMS error, per-order
+amplitude errors), ``validation_overlay.png``, ``validation_spectrum.png`` and the run's
+``results.csv``. Without --record the shipped *synthetic* sample is used (it is not a
+measurement: see its header). Record format: README, "Validation against a measured
+torque record".
+"""
+from __future__ import annotations
+
+import json
+import math
+import sys
+from pathlib import Path
+
+import numpy as np
+
+#: the sample record shipped with the package (synthetic: see its header)
+SAMPLE_RECORD = Path(__file__).resolve().parents[1] / "data" / "records" / "synthetic_torque_record.csv"
+T_SIM = "T_motor_end"       # the crank train's coupling torque at the motor end
+ANGLE_SIM = "theta_1"       # crank angle of throw 1 [rad]
+OMEGA_SIM = "omegaj_1"      # crankshaft speed at the coupling-side journal [rad/s]
+
+
+def register(subparsers) -> None:
+    p = subparsers.add_parser(
+        "validate", help="compare the simulated motor-end torque with a torque record (CSV)",
+        description=__doc__.split("\n\n", 1)[1])
+    p.add_argument("--record", help="torque record CSV (default: the shipped synthetic sample)")
+    p.add_argument("--scenario", help="scenario .toml/.ssp or embedded name (default: default)")
+    p.add_argument("--fmus", default=None, help="folder of built FMUs (default build/fmus)")
+    p.add_argument("--out", default="out/validation", help="output folder (default out/validation)")
+    p.add_argument("--align", choices=("time", "angle"), default="angle",
+                   help="align by time or by crank angle (default angle: immune to a speed offset)")
+    p.add_argument("--stop-time", type=float, default=None, help="override the run's stop time [s]")
+    p.add_argument("--revolutions", type=int, default=10, help="revolutions compared, at most (default 10)")
+    p.add_argument("--orders", type=int, default=12, help="highest order in the spectra (default 12)")
+    p.add_argument("--json", action="store_true", help="print validation.json instead of the text report")
+    p.set_defaults(fn=run)
+
+
+def _err(msg) -> int:
+    print(f"cosimshaft validate: error: {msg}", file=sys.stderr)
+    return 2
+
+
+def _component(system, fmu: str) -> str | None:
+    return next((n for n, c in system.components.items() if Path(str(c.fmu)).stem == fmu), None)
+
+
+def _nominal_speed(system) -> float:
+    """The scenario's set speed [rad/s] (MotorDrive rpm_set, its default 1486 rpm)."""
+    motor = _component(system, "MotorDrive")
+    rpm = 1486.0 if motor is None else float(system.components[motor].parameters.get("rpm_set", 1486.0))
+    return rpm * math.pi / 30.0
+
+
+def run(a) -> int:
+    from cosimshaft.analysis import validation as va
+    from cosimshaft.cli import DEFAULT_FMU_DIR, load_system
+    from cosimshaft.cosim.master import Master
+    from cosimshaft.physics.torque_record import TorqueRecord
+
+    if a.revolutions < 1:
+        return _err(f"--revolutions {a.revolutions}: must be >= 1")
+    if a.orders < 1:
+        return _err(f"--orders {a.orders}: must be >= 1")
+    if a.record is None:
+        path = SAMPLE_RECORD
+        print(f"no --record given: using the shipped SYNTHETIC sample {path.name} "
+              "(model-generated, not a measurement)")
+    else:
+        path = Path(a.record)
+    # the record is read and checked before anything runs
+    try:
+        record = TorqueRecord.from_csv(path)
+    except ValueError as exc:
+        return _err(exc)
+    synthetic = any("synthetic" in c.lower() for c in record.comments)
+
+    system = load_system(a.scenario)
+    if a.stop_time is not None:
+        system.experiment.stop_time = a.stop_time
+    crank = _component(system, "CrankTrain")
+    if crank is None:
+        return _err(f"scenario {system.name!r} has no CrankTrain component to compare with")
+    try:
+        va.check_units(record, _nominal_speed(system))
+    except ValueError as exc:
+        return _err(exc)
+    out = Path(a.out)
+    out.mkdir(parents=True, exist_ok=True)
+
+    # the record plays next to the crank train, its end at the run's end (coarse placement)
+    ex = system.experiment
+    offset0 = ex.stop_time - record.t_last
+    replay = "replay"
+    while replay in system.components:
+        replay += "_"
+    system.add(replay, "TorqueReplay", file=str(path.resolve()), interpolation="cubic",
+               end="hold", time_offset=offset0)
+    fmu_dir = Path(a.fmus) if a.fmus else DEFAULT_FMU_DIR
+    if getattr(system, "fmu_dir", None):
+        fmu_dir = system.fmu_dir
+    result = Master(system, fmu_dir).run(out / "results.csv")
+
+    t = result.time
+    sim = va.Trace(t, result[f"{crank}.{T_SIM}"], result[f"{crank}.{OMEGA_SIM}"],
+                   result[f"{crank}.{ANGLE_SIM}"])
+    try:
+        va.check_units(record, float(np.mean(sim.omega)), float(np.mean(sim.torque)))
+        played = (t >= record.t_first + offset0 - 1e-9) & (t <= record.t_last + offset0 + 1e-9)
+        if np.count_nonzero(played) < 2:
+            raise va.ValidationError(f"the record ({record.duration:.6g} s) plays for less than two "
+                                     "samples of the run")
+        T_p = result[f"{replay}.T_meas"][played]
+        if record.has_omega:
+            omega_p, speed_source = result[f"{replay}.omega_meas"][played], "omega_meas column"
+        else:
+            omega_p = va.estimate_speed(t[played], T_p, float(np.mean(sim.omega)))
+            speed_source = "torque periodicity (the record has no omega_meas column)"
+        rec = va.Trace(t[played], T_p, omega_p)
+        cmp = va.compare(rec=rec, sim=sim, align=a.align, n_rev=a.revolutions, max_order=a.orders)
+    except ValueError as exc:
+        return _err(f"{exc} (results of the run in {out / 'results.csv'})")
+
+    delay_s = cmp.delay if a.align == "time" else cmp.delay / cmp.omega_mean_sim
+    rep = {
+        "record": str(path),
+        "record_synthetic": synthetic,
+        "record_samples": int(record.time.size),
+        "record_span_s": [record.t_first, record.t_last],
+        "record_sample_rate_hz": float(1.0 / np.median(np.diff(record.time))),
+        "scenario": system.name,
+        "stop_time_s": ex.stop_time,
+        "compared": f"{crank}.{T_SIM} against {replay}.T_meas",
+        "mean_speed_source": speed_source,
+        # the TorqueReplay time_offset that overlays the record (time alignment; for
+        # angle alignment the equivalent at the mean simulated speed)
+        "time_offset_s": offset0 - delay_s,
+        **cmp.as_dict(),
+        "paper": {"max_amplitude_error_pct": va.PAPER["max_amplitude_error_pct"],
+                  "mean_speed_error_pct": va.PAPER["mean_speed_error_pct"],
+                  "definition": "max-amplitude error (max|T_sim| - max|T_meas|)/max|T_meas| "
+                                "(§5.2: 3674.22 vs 3971.81 N·m); mean-speed error "
+                                "(mean ω_sim - mean ω_meas)/mean ω_meas"},
+    }
+    label = "synthetic record" if synthetic else "record"
+    files = [va.plot_overlay(out / "validation_overlay.png", cmp, label),
+             va.plot_spectrum(out / "validation_spectrum.png", cmp, label)]
+    rep["files"] = [str(f) for f in files] + [str(out / "results.csv"), str(out / "validation.json")]
+    (out / "validation.json").write_text(json.dumps(rep, indent=2) + "\n")
+    if a.json:
+        print(json.dumps(rep, indent=2))
+    else:
+        print(va.format_text(rep))
+    return 0

@@ -1,0 +1,1 @@
+"""Scripts that make the shipped data files (run with ``python -m cosimshaft.tools.<name>``)."""
