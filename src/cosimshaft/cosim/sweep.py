@@ -59,7 +59,7 @@ NAMED_AXES = {
 #: (metric key of case_metrics, label, unit, scale from SI to the unit shown)
 CRITERIA = (
     ("peak_stress", "peak stress", "MPa", 1e-6),
-    ("angular_amplitude", "max angular displacement", "deg", 1.0),
+    ("angular_amplitude", "max angular displacement", "deg", 180.0 / math.pi),
     ("max_rub", "max rub", "um", 1e6),
     ("resonance_count", "resonance points", "", 1.0),
 )
@@ -79,14 +79,15 @@ class Axis:
     """One swept quantity: a named axis (``cpc`` …) or a raw parameter ``comp.param``."""
     name: str
     values: tuple[float, ...]
+    param_unit: str = ""      # a raw parameter's unit (from its modelDescription, filled by plan)
 
     @property
     def unit(self) -> str:
-        return NAMED_AXES[self.name][0] if self.name in NAMED_AXES else "SI"
+        return NAMED_AXES[self.name][0] if self.name in NAMED_AXES else self.param_unit
 
     @property
     def label(self) -> str:
-        return f"{self.name} [{self.unit}]"
+        return f"{self.name} [{self.unit}]" if self.unit else self.name
 
 
 def parse_values(text: str, what: str) -> tuple[float, ...]:
@@ -247,6 +248,11 @@ class _Catalogue:
         if var.type not in ("Real", "Integer"):
             raise SweepError(f"{source}: {dotted} is a {var.type} parameter; a sweep sets numbers only")
 
+    def unit(self, dotted: str) -> str:
+        comp, _, par = dotted.partition(".")
+        var = self.vars[comp][par]
+        return var.unit or (var.declaredType.unit if var.declaredType else "") or ""
+
     def start(self, dotted: str) -> Any:
         comp, _, par = dotted.partition(".")
         var = self.vars.get(comp, {}).get(par)
@@ -264,7 +270,8 @@ def case_key(system_dict: dict) -> str:
 def plan(system: System, axes: list[Axis], fmu_dir: str | Path | None,
          stop_time: float | None = None) -> list[Case]:
     """Every case of the grid, checked before any run: each axis maps to parameters the
-    scenario's FMUs have, no two axes set one parameter, Ps < Pd in every case."""
+    scenario's FMUs have, no two axes set one parameter, Ps < Pd in every case. A raw
+    parameter axis in ``axes`` is replaced by one carrying the parameter's unit."""
     if not axes:
         raise SweepError("empty grid: give at least one of --cpc, --sbc, --ps, --pd, --rpm, --set")
     names = [a.name for a in axes]
@@ -284,7 +291,7 @@ def plan(system: System, axes: list[Axis], fmu_dir: str | Path | None,
     system.experiment.validate()
     cat = _Catalogue(system, Path(fmu_dir) if fmu_dir else None)
     owner: dict[str, str] = {}
-    for a in axes:
+    for k, a in enumerate(axes):
         src = f"--set {a.name}" if a.name not in NAMED_AXES else f"--{a.name}"
         if a.name not in NAMED_AXES and "." not in a.name:
             raise SweepError(f"{a.name!r}: unknown axis; named axes: {', '.join(NAMED_AXES)}, "
@@ -295,6 +302,8 @@ def plan(system: System, axes: list[Axis], fmu_dir: str | Path | None,
             if dotted in owner:
                 raise SweepError(f"{dotted} is set by both {owner[dotted]} and {src}")
             owner[dotted] = src
+        if a.name not in NAMED_AXES:
+            axes[k] = Axis(a.name, a.values, cat.unit(a.name))
     base = system.to_dict()
     cases = []
     for combo in itertools.product(*(a.values for a in axes)):
