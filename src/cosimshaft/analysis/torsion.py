@@ -10,8 +10,8 @@ r"""Torsional metrics of the coupling and the coupling–crankshaft section (pap
   angle, i.e. the crank angle of throw 1 minus the uniform rotation at the window's
   mean speed, φ_v(t) = θ(t) − θ(t_a) − Ω·(t − t_a) with Ω = (θ(t_b) − θ(t_a))/(t_b − t_a)
   over whole revolutions [t_a, t_b] (exact for any perturbation periodic in the
-  revolution, unlike a least-squares line). Its **amplitude** is half its peak-to-peak
-  value over the window [rad].
+  revolution, unlike a least-squares line), taken about its window mean. Its
+  **amplitude** is half its peak-to-peak value over the window [rad].
 * **Phase trajectory** (Fig. 8): (φ_v, ω) over the window, ω the crankshaft speed.
 * **Closure test** (periodic vs quasi-periodic): the trajectory closes after k
   revolutions when the state one k-period later is the same state:
@@ -69,12 +69,14 @@ def lag_rate(t: np.ndarray, T_motor: np.ndarray, T_crank: np.ndarray) -> float:
 
 def vibration_angle(t_u: np.ndarray, time: np.ndarray, angle: np.ndarray) -> np.ndarray:
     """Torsional vibration angle [rad] on the uniform window ``t_u`` (whole revolutions,
-    as from :func:`metrics.steady_window`): the angle minus its mean-speed rotation."""
+    as from :func:`metrics.steady_window`): the angle minus its mean-speed rotation, about
+    its mean over the window."""
     dt = t_u[1] - t_u[0]
     t_a, t_b = t_u[0], t_u[-1] + dt          # the window spans n·T0 = len(t_u)·dt
     th_a, th_b = np.interp([t_a, t_b], time, angle)
     slope = (th_b - th_a) / (t_b - t_a)
-    return np.interp(t_u, time, angle) - th_a - slope * (t_u - t_a)
+    v = np.interp(t_u, time, angle) - th_a - slope * (t_u - t_a)
+    return v - np.mean(v)
 
 
 def amplitude(y: np.ndarray) -> float:
