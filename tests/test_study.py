@@ -20,7 +20,7 @@ def _metrics(**over):
 
 def test_report_writer_paper_column_and_disagreement(tmp_path):
     # cpc: ζ equal to the paper's 0.0144 (§3.2.3) → agrees; stress 120 MPa against 216.26 → disagrees
-    m = {"cpc": _metrics(zeta=0.0144, peak_stress=120e6, resonance_count=8.0),
+    m = {"cpc": _metrics(zeta=0.0144, peak_stress=120e6, resonance_count=8.0, lag_rate=0.50),
          "sbc": _metrics(peak_stress=130e6), "mc": _metrics(peak_stress=125e6)}
     path, rows, chk = report.write_report(tmp_path / "r.md", m)
     text = path.read_text()
@@ -28,6 +28,9 @@ def test_report_writer_paper_column_and_disagreement(tmp_path):
     assert by[("zeta", "cpc")]["agrees"] and by[("zeta", "cpc")]["paper"] == 0.0144
     assert not by[("peak_stress", "cpc")]["agrees"]
     assert by[("resonance_count", "cpc")]["agrees"]
+    # lag rate: 50 % (no lag) against the paper's 58.4 % is −14 % relative but 8.4 points off
+    # the ±2-point band of a share → flagged
+    assert not by[("lag_rate", "cpc")]["agrees"]
     line = next(ln for ln in text.splitlines() if ln.startswith("| peak stress | cpc |"))
     assert "| 216.3 | 120.0 |" in line and "DISAGREES" in line and "§4.3.2" in line
     zl = next(ln for ln in text.splitlines() if ln.startswith("| non-uniformity ζ | cpc |"))

@@ -4,7 +4,9 @@ The paper's numbers are taken from its text (section, figure or table cited per 
 Its §3 model (ADAMS, rigid-flexible, crosshead-pin clearance only, rigid supports) is our
 ``cpc`` case "with clearance" and ``ideal`` "without clearance"; its §4 FE model gives
 the CPC / SBC / MC comparison. A numeric row *agrees* when |ours − paper| ≤ ``tol``·|paper|
-(default 15 %); otherwise the report says DISAGREES with the ratio.
+(default 15 %) — for the lag rate, a share whose no-lag value is 50 %, within
+``TOL_ABS["lag_rate"]`` = 2 percentage points instead; otherwise the report says
+DISAGREES with the ratio.
 """
 from __future__ import annotations
 
@@ -12,6 +14,8 @@ import math
 from pathlib import Path
 
 TOL = 0.15
+#: absolute tolerances (SI) replacing the relative one for these metrics
+TOL_ABS = {"lag_rate": 0.02}
 
 #: display of each metric: label, unit, scale from SI, format
 DISPLAY = {
@@ -78,7 +82,7 @@ def compare(metrics_by_case: dict, tol: float = TOL) -> list[dict]:
             agrees, verdict = False, "not computed"
         else:
             rel = (ours - pv) / abs(pv)
-            agrees = abs(rel) <= tol
+            agrees = (abs(ours - pv) <= TOL_ABS[key]) if key in TOL_ABS else abs(rel) <= tol
             verdict = (f"agrees ({100 * rel:+.0f} %)" if agrees else
                        f"**DISAGREES**: ours {ours / pv:.2f}× the paper's ({100 * rel:+.0f} %)")
         rows.append({"metric": key, "label": label, "unit": unit, "case": case, "paper": pv, "ours": ours,
@@ -193,7 +197,8 @@ def write_report(path, metrics_by_case: dict, details: dict | None = None, figur
     if meta:
         L.append("")
         L.append(", ".join(f"{k}: {v}" for k, v in meta.items()))
-    L += ["", f"A value *agrees* when it is within ±{100 * tol:g} % of the paper's.", ""]
+    L += ["", f"A value *agrees* when it is within ±{100 * tol:g} % of the paper's (the lag rate: within "
+          f"±{100 * TOL_ABS['lag_rate']:g} percentage points).", ""]
     if errors:
         L += ["## Failed runs", ""] + [f"* `{c}`: {e}" for c, e in errors.items()] + [""]
     # ---- our metrics per case ----
@@ -202,6 +207,15 @@ def write_report(path, metrics_by_case: dict, details: dict | None = None, figur
     for key, (label, unit, _, _) in DISPLAY.items():
         L.append(f"| {label} (`{key}`) | {unit} | " +
                  " | ".join(fmt(key, metrics_by_case[c].get(key)) for c in cases) + " |")
+    if details:
+        L += ["", "| where | " + " | ".join(cases) + " |", "|---|" + "---|" * len(cases)]
+        L.append("| fillet of the peak stress | " + " | ".join(
+            details[c]["stress"]["fillet_of_peak"] or "—" if c in details else "—" for c in cases) + " |")
+        L.append("| journal of the max rub | " + " | ".join(
+            (str(details[c]["journal"]["journal_of_max_rub"]) if c in details and
+             details[c]["metrics"]["max_rub"] > 0 else "—") for c in cases) + " |")
+        L.append("| phase trajectory | " + " | ".join(
+            details[c]["section"]["closure"].verdict if c in details else "—" for c in cases) + " |")
     if reasons:
         notes = [f"* `{c}` {k} = 0: {why}" for c, r in reasons.items() for k, why in r.items()]
         if notes:
@@ -235,9 +249,11 @@ def write_report(path, metrics_by_case: dict, details: dict | None = None, figur
         "the uniform rotation at the mean speed), half peak-to-peak. The paper's two models give "
         "0.174° (§3, CPC) and 0.09° (§4, CPC) for the same case; we compare with both.",
         "* **Lag rate**: share of the area of T_motor_end − T_crank_end above zero over whole "
-        "revolutions. In a steady periodic state the difference is the hubs' inertia and the "
-        "coupling's damping torque, whose integral over a revolution is zero unless the coupling "
-        "dissipates a mean torque; a lossless coupling model gives 50 %.",
+        "revolutions. Between the two sections sit only the coupling hubs, so the difference is "
+        "their inertia torque (J_hub_motor + J_hub_crank)·α, whose integral over whole revolutions "
+        "is the change of their angular momentum — zero in a steady periodic state. A lag rate "
+        "above 50 % needs a mean torque lost between the sections (or a run not yet steady); our "
+        "coupling has no such loss, so it gives 50 %.",
         "* **Stress**: a section-force estimate at the fillets (torque through the section, bending "
         "of each throw simply supported at its bearing centres, stated stress-concentration factors "
         "K_b, K_t; `cosimshaft.analysis.stress`), not the paper's 3-D FE stress field.",
