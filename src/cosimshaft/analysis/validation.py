@@ -161,7 +161,10 @@ def estimate_speed(time, y, omega_guess: float, rel_range: float = 0.1, n_orders
     within ±rel_range of the guess that maximises the energy at orders 1..n_orders
     (for records without a speed column)."""
     t = np.asarray(time, dtype=float)
-    yc = np.asarray(y, dtype=float) - np.mean(y)
+    # a Hann taper: without it the leakage of the other orders (the span is not a whole
+    # number of revolutions) biases the peak by ~1e-4
+    taper = np.sin(math.pi * (t - t[0]) / (t[-1] - t[0])) ** 2
+    yc = (np.asarray(y, dtype=float) - np.mean(y)) * taper
     k = np.arange(1, n_orders + 1)[:, None]
 
     def energy(f):
@@ -260,10 +263,12 @@ class Comparison:
 
 
 def comparison_window(sim: Trace, rec: Trace, n_rev: int = 10) -> tuple[float, float, int]:
-    """The last ``n_rev`` whole simulated revolutions inside the record's span, kept half
-    a revolution clear of its ends so the fine shift has room. Returns (t0, t1, n)."""
-    T0 = 2 * math.pi / sim.mean_speed(sim.time[0] + 0.5 * (sim.time[-1] - sim.time[0]), sim.time[-1])
-    lo = max(sim.time[0], rec.time[0] + 0.5 * T0)
+    """The last ``n_rev`` whole simulated revolutions in the second half of the run (the
+    first is left to the start transient) and inside the record's span, kept half a
+    revolution clear of its ends so the fine shift has room. Returns (t0, t1, n)."""
+    half = sim.time[0] + 0.5 * (sim.time[-1] - sim.time[0])
+    T0 = 2 * math.pi / sim.mean_speed(half, sim.time[-1])
+    lo = max(half, rec.time[0] + 0.5 * T0)
     hi = min(sim.time[-1], rec.time[-1] - 0.5 * T0)
     if hi <= lo:
         raise ValidationError(f"the record ({rec.time[0]:.6g} … {rec.time[-1]:.6g} s as played) and "
