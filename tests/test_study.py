@@ -74,6 +74,7 @@ def test_study_end_to_end_short(tmp_path, fmu_dir):
             assert (out / c / name).stat().st_size > 1000
     assert (out / "cpc" / "piston.png").exists() and (out / "mc" / "orbits.png").exists()
     assert (out / "stress_bars.png").exists() and (out / "comparison.png").exists()
+    assert (out / "paper_vs_ours.png").stat().st_size > 1000 and "paper_vs_ours.png" in (out / "report.md").read_text()
     text = (out / "report.md").read_text()
     # the metrics table holds the four cases' numbers of study.json, in display units
     scale = {k: v[2] for k, v in report.DISPLAY.items()}

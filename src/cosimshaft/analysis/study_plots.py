@@ -170,7 +170,7 @@ def plot_comparison(rows: list[dict], path):
     if not rows:
         return None
     ratio = [r["ours"] / r["paper"] for r in rows]
-    labels = [f"{r['label']} ({r['case']})" for r in rows]
+    labels = [f"{r['label']} ({r['case']}, {r['where']})" for r in rows]
     fig, ax = plt.subplots(figsize=(8, 0.32 * len(rows) + 1.5))
     y = np.arange(len(rows))
     colours = ["tab:green" if r["agrees"] else "tab:red" for r in rows]
@@ -182,4 +182,31 @@ def plot_comparison(rows: list[dict], path):
     ax.invert_yaxis()
     ax.set_xlabel("ours / paper (green band: agreement tolerance)")
     ax.grid(alpha=0.3, axis="x")
+    return _save(fig, path)
+
+
+def plot_paper_vs_ours(rows: list[dict], display: dict, path):
+    """One panel per metric: the paper's value and ours side by side for each cited case."""
+    plt = _plt()
+    rows = [r for r in rows if r.get("ours") is not None]
+    keys = list(dict.fromkeys(r["metric"] for r in rows))
+    if not keys:
+        return None
+    nc = 3
+    nr = -(-len(keys) // nc)
+    fig, axs = plt.subplots(nr, nc, figsize=(4.2 * nc, 3.0 * nr), squeeze=False)
+    for ax, key in zip(axs.flat, keys):
+        rs = [r for r in rows if r["metric"] == key]
+        label, unit, sc, _ = display[key]
+        x = np.arange(len(rs))
+        ax.bar(x - 0.2, [sc * r["paper"] for r in rs], 0.4, label="paper", color="0.6")
+        ax.bar(x + 0.2, [sc * r["ours"] for r in rs], 0.4, label="ours",
+               color=["tab:green" if r["agrees"] else "tab:red" for r in rs])
+        ax.set_xticks(x, [f"{r['case']}\n{r['where'].split(',')[0]}" for r in rs], fontsize=7)
+        ax.set_title(f"{label} [{unit}]", fontsize=9)
+        ax.grid(alpha=0.3, axis="y")
+    for ax in list(axs.flat)[len(keys):]:
+        ax.axis("off")
+    axs[0][0].legend(fontsize=7)
+    fig.suptitle("The paper's values (grey) and ours (green: agrees, red: disagrees)", fontsize=10)
     return _save(fig, path)

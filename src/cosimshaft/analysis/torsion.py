@@ -93,6 +93,8 @@ class Closure:
 
     @property
     def verdict(self) -> str:
+        if not self.gaps:
+            return "undetermined (window shorter than 2 revolutions)"
         return (f"periodic ({self.period_revs} rev)" if self.periodic else "quasi-periodic")
 
 

@@ -134,9 +134,14 @@ def run(a) -> int:
     meta = {"simulated per case": f"{next(iter(summaries.values()))['sim_time_s']:.3g} s" if summaries else "—",
             "wall time": f"{total:.1f} s (" + ", ".join(f"{c} {w:.1f} s" for c, w in wall.items()) + ")"}
     rows = report.compare(metrics)
-    p = sp.plot_comparison(rows, out / "comparison.png")
-    if p:
-        study_figs = {"ours / paper": str(p.relative_to(out))} | study_figs
+    first = {}
+    for title, fn, name in (("paper and ours", lambda q: sp.plot_paper_vs_ours(rows, report.DISPLAY, q),
+                             "paper_vs_ours.png"),
+                            ("ours / paper", lambda q: sp.plot_comparison(rows, q), "comparison.png")):
+        p = fn(out / name)
+        if p:
+            first[title] = str(p.relative_to(out))
+    study_figs = first | study_figs
     if study_figs:
         figures = {"study": study_figs} | figures
     path, rows, chk = report.write_report(out / "report.md", metrics, details, figures, errors, meta, reasons)
