@@ -5,7 +5,7 @@ torque record, as the paper's field test compares them (§5.2).
 The scenario (default: the embedded default) runs with a TorqueReplay FMU added that plays
 the record next to the crank train, its end placed at the run's end; the played record is
 aligned with ``crank.T_motor_end`` by time or by crank angle and compared over the last
-whole revolutions (at most --revolutions). Prints and writes ``validation.json``
+whole revolutions of the run's second half (at most --revolutions). Prints and writes ``validation.json``
 (max-amplitude and mean-speed errors as the paper defines them, RMS error, per-order
 amplitude errors), ``validation_overlay.png``, ``validation_spectrum.png`` and the run's
 ``results.csv``. Without --record the shipped *synthetic* sample is used (it is not a
