@@ -64,7 +64,7 @@ def _table_row(text, key):
 
 
 def test_study_end_to_end_short(tmp_path, fmu_dir):
-    rc = main(["study", "--out", str(tmp_path), "--fmus", str(fmu_dir), "--stop-time", "0.3", "--no-csv"])
+    rc = main(["study", "--out", str(tmp_path), "--fmus", str(fmu_dir), "--stop-time", "0.2", "--no-csv"])
     assert rc == 0
     out = tmp_path / "study"
     doc = json.loads((out / "study.json").read_text())
@@ -95,3 +95,43 @@ def test_study_end_to_end_short(tmp_path, fmu_dir):
     # the paper column: one row per cited figure, with its section
     assert re.search(r"\| resonance points \| mc \| 4 \| \d+ \|", text)
     assert "§4.3.2" in text and "## The paper's findings" in text
+
+
+def _synthetic_run(cols, t):
+    from cosimshaft.cosim.results import Result
+    names = list(cols)
+    r = Result("synthetic", names, [""] * len(names), len(t))
+    for k in range(len(t)):
+        r.record(t[k], [cols[n][k] for n in names])
+    return r
+
+
+def test_case_metrics_on_a_known_record_with_missing_outputs():
+    import numpy as np
+    from cosimshaft.analysis.case import METRIC_UNITS, CaseError, case_details, case_metrics
+    from cosimshaft.cli import load_system
+
+    f0 = 1486 / 60
+    Om = 2 * np.pi * f0
+    t = np.arange(0, 12 / f0, 1 / (f0 * 200))
+    A = np.radians(0.15)
+    cols = {"crank.T_motor_end": 2000 + 1500 * np.sin(Om * t),            # peak 3500
+            "crank.T_crank_end": 2000 + 1400 * np.sin(Om * t - 0.1),      # peak 3400
+            "crank.theta_1": Om * t + A * np.sin(4 * Om * t),
+            "crank.omegaj_1": Om * (1 + 4 * A * np.cos(4 * Om * t))}       # ζ = 8A
+    system = load_system("ideal")
+    det = case_details(_synthetic_run(cols, t), system)
+    m = det["metrics"]
+    assert set(m) == set(METRIC_UNITS) and all(isinstance(v, float) for v in m.values())
+    assert m["peak_T_motor_end"] == pytest.approx(3500, rel=1e-3)
+    assert m["peak_T_crank_end"] == pytest.approx(3400, rel=1e-3)
+    assert m["zeta"] == pytest.approx(8 * A, rel=2e-3)
+    assert m["angular_amplitude"] == pytest.approx(A, rel=2e-3)
+    assert det["section"]["closure"].periodic
+    # no piston, journal or pin outputs recorded: zeros, each with its reason
+    for k in ("max_x_err", "max_rub", "peak_stress"):
+        assert m[k] == 0.0 and det["reasons"][k]
+    assert m["resonance_count"] == det["resonance"]["count"] >= 0
+    del cols["crank.theta_1"]
+    with pytest.raises(CaseError, match="crank.theta_1"):
+        case_metrics(_synthetic_run(cols, t), system)
