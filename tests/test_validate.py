@@ -224,6 +224,11 @@ def test_validate_command_on_the_shipped_sample(fmu_dir, tmp_path, capsys):
     assert "replay.T_meas" in r and np.ptp(r["replay.T_meas"]) > 1000.0
     assert set(rep["orders"]) == {str(k) for k in range(13)}
     assert rep["correlation"] > 0.9
+    # the aligned traces: the simulated one is the run's torque on the window's crank angle
+    al = np.genfromtxt(out / "validation_aligned.csv", delimiter=",", names=True)
+    assert al.size == 4 * 256 and al.dtype.names[0] == "crank_angle_deg"
+    assert np.max(np.abs(al["T_sim_Nm"])) == pytest.approx(rep["peak_T_sim"], rel=1e-9)
+    assert np.max(np.abs(al["T_meas_Nm"])) == pytest.approx(rep["peak_T_meas"], rel=1e-9)
     for name in ("validation_overlay.png", "validation_spectrum.png"):
         data = (out / name).read_bytes()
         assert data[:8] == b"\x89PNG\r\n\x1a\n" and len(data) > 20_000, name

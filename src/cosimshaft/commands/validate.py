@@ -7,8 +7,8 @@ the record next to the crank train, its end placed at the run's end; the played 
 aligned with ``crank.T_motor_end`` by time or by crank angle and compared over the last
 whole revolutions of the run's second half (at most --revolutions). Prints and writes ``validation.json``
 (max-amplitude and mean-speed errors as the paper defines them, RMS error, per-order
-amplitude errors), ``validation_overlay.png``, ``validation_spectrum.png`` and the run's
-``results.csv``. Without --record the shipped *synthetic* sample is used (it is not a
+amplitude errors), ``validation_overlay.png``, ``validation_spectrum.png``,
+``validation_aligned.csv`` (the two traces on the common axis) and the run's ``results.csv``. Without --record the shipped *synthetic* sample is used (it is not a
 measurement: see its header). Record format: README, "Validation against a measured
 torque record".
 """
@@ -154,7 +154,13 @@ def run(a) -> int:
     label = "synthetic record" if synthetic else "record"
     files = [va.plot_overlay(out / "validation_overlay.png", cmp, label),
              va.plot_spectrum(out / "validation_spectrum.png", cmp, label)]
-    rep["files"] = [str(f) for f in files] + [str(out / "results.csv"), str(out / "validation.json")]
+    aligned = out / "validation_aligned.csv"
+    axis = "time [s]" if a.align == "time" else "crank_angle [deg]"
+    x = cmp.x if a.align == "time" else np.degrees(cmp.x)
+    np.savetxt(aligned, np.column_stack([x, cmp.T_sim, cmp.T_meas]), delimiter=",", fmt="%.9g",
+               header=f"{axis},T_sim [N.m],T_meas [N.m]", comments="")
+    rep["files"] = [str(f) for f in files] + [str(aligned), str(out / "results.csv"),
+                                              str(out / "validation.json")]
     (out / "validation.json").write_text(json.dumps(rep, indent=2) + "\n")
     if a.json:
         print(json.dumps(rep, indent=2))
