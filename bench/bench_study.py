@@ -31,7 +31,7 @@ def main():
     out = Path(a.out) / "study"
     doc = json.loads((out / "study.json").read_text())
     print(f"\nstudy wall time: {wall:.1f} s (exit {rc}), {len(doc['cases'])} cases")
-    print(f"{'case':6s} {'simulated [s]':>13s} {"run + analysis [s]":>23s} {'analysis alone [s]':>19s} "
+    print(f"{'case':6s} {'simulated [s]':>13s} {'run + analysis [s]':>23s} {'analysis alone [s]':>19s} "
           f"{'analysis share':>15s}")
     for c, s in doc["cases"].items():
         r = Result.from_csv(out / c / "results.csv")
