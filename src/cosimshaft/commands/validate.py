@@ -157,7 +157,7 @@ def run(a) -> int:
     aligned = out / "validation_aligned.csv"
     axis = "time [s]" if a.align == "time" else "crank_angle [deg]"
     x = cmp.x if a.align == "time" else np.degrees(cmp.x)
-    np.savetxt(aligned, np.column_stack([x, cmp.T_sim, cmp.T_meas]), delimiter=",", fmt="%.9g",
+    np.savetxt(aligned, np.column_stack([x, cmp.T_sim, cmp.T_meas]), delimiter=",", fmt="%.12g",
                header=f"{axis},T_sim [N.m],T_meas [N.m]", comments="")
     rep["files"] = [str(f) for f in files] + [str(aligned), str(out / "results.csv"),
                                               str(out / "validation.json")]
