@@ -89,6 +89,24 @@ def test_case_key_follows_the_resolved_system(fmu_dir):
     assert ideal.experiment.stop_time == 1.0                   # plan leaves the caller's system alone
 
 
+def test_interrupted_sweep_resumes_where_it_stopped(fmu_dir, tmp_path):
+    """In this process, before the LocalCluster below starts: its workers must still import
+    the installed package although the FMUs run here put their bundled copy on sys.path."""
+    axes = [sw.Axis("pd", (1.6, 2.4, 3.2))]
+    cases = sw.plan(load_system("ideal"), axes, fmu_dir, 0.2)
+    store = sw.CaseStore(tmp_path / "cases")
+
+    def stop_after_first(rec):
+        raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        sw.run_sweep(cases, axes, store, fmu_dir, progress=False, on_record=stop_after_first)
+    assert len(list(store.dir.glob("*.json"))) == 1
+    res = sw.run_sweep(cases, axes, store, fmu_dir, progress=False)
+    assert (res.reused, res.ran, res.failed) == (1, 2, 0)
+    assert len(list(store.dir.glob("*.json"))) == 3
+
+
 # ---- on a LocalCluster -----------------------------------------------------------------------
 @pytest.fixture(scope="module")
 def client():
@@ -108,6 +126,13 @@ def pd_sweep(fmu_dir, client, tmp_path_factory):
     store = sw.CaseStore(out / "sweep" / "cases")
     res = sw.run_sweep(cases, axes, store, fmu_dir, client=client, progress=False)
     return out, axes, cases, res
+
+
+def test_workers_import_the_installed_package(client):
+    """Not the copy bundled in an FMU that the in-process test above put on sys.path."""
+    import cosimshaft
+    where = client.run(lambda: __import__("cosimshaft").__file__)
+    assert len(where) == 2 and set(where.values()) == {cosimshaft.__file__}
 
 
 def test_two_by_two_on_two_workers_ranks_by_discharge_pressure(pd_sweep):
@@ -157,22 +182,6 @@ def test_resume_runs_only_the_missing_cases(pd_sweep, tmp_path, capsys, fmu_dir)
     assert "2 already in" in out and "2 case(s) run, 2 reused, 0 failed" in out
     for k in (0, 3):
         assert store.load(cases[k].key)["metrics"] == res.records[k]["metrics"]
-
-
-def test_interrupted_sweep_resumes_where_it_stopped(fmu_dir, tmp_path):
-    axes = [sw.Axis("pd", (1.6, 2.4, 3.2))]
-    cases = sw.plan(load_system("ideal"), axes, fmu_dir, 0.2)
-    store = sw.CaseStore(tmp_path / "cases")
-
-    def stop_after_first(rec):
-        raise KeyboardInterrupt
-
-    with pytest.raises(KeyboardInterrupt):
-        sw.run_sweep(cases, axes, store, fmu_dir, progress=False, on_record=stop_after_first)
-    assert len(list(store.dir.glob("*.json"))) == 1
-    res = sw.run_sweep(cases, axes, store, fmu_dir, progress=False)
-    assert (res.reused, res.ran, res.failed) == (1, 2, 0)
-    assert len(list(store.dir.glob("*.json"))) == 3
 
 
 def test_failed_case_is_recorded_and_the_rest_runs(fmu_dir, client, tmp_path):

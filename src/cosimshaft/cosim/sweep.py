@@ -344,7 +344,7 @@ def run_case(system_dict: dict, fmu_dir: str | None, key: str, params: dict,
     import socket
 
     from .master import Master
-    t0 = time.perf_counter()
+    t0, cpu0 = time.perf_counter(), time.process_time()
     rec = {"key": key, "params": params, "status": "ok", "error": "", "metrics": {},
            "worker": f"{socket.gethostname()}:{os.getpid()}"}
     try:
@@ -358,6 +358,7 @@ def run_case(system_dict: dict, fmu_dir: str | None, key: str, params: dict,
         rec["status"] = "failed"
         rec["error"] = f"{type(exc).__name__}: {' '.join(str(exc).split())}"
     rec["wall_time_s"] = time.perf_counter() - t0
+    rec["cpu_s"] = time.process_time() - cpu0     # this process's CPU (one case at a time)
     return rec
 
 
@@ -481,12 +482,26 @@ def _bar(n: int, progress: bool | None):
     return tqdm(total=n, unit="case", desc="sweep", disable=None if progress is None else not progress)
 
 
+def _installed_package_first() -> None:
+    """Worker processes are spawned with this process's sys.path. A pythonfmu FMU run here
+    puts its resources/ folder (holding the FMU's bundled copy of cosimshaft) in front of
+    it, so without this a worker started after an in-process run would import that copy
+    instead of the installed package (measured: ImportError of this module in the worker)."""
+    import sys
+
+    import cosimshaft
+    root = str(Path(cosimshaft.__file__).resolve().parents[1])
+    if sys.path[:1] != [root]:
+        sys.path.insert(0, root)
+
+
 def local_client(workers: int):
     """A LocalCluster of ``workers`` processes with one thread each (FMUs are not
     thread-safe; one process per worker keeps each pythonfmu interpreter to itself)."""
     from dask.distributed import Client, LocalCluster
     if workers < 1:
         raise SweepError(f"--workers {workers}: must be >= 1 (0 runs in this process)")
+    _installed_package_first()
     cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
                            dashboard_address=None, silence_logs=40)
     return Client(cluster)
