@@ -250,7 +250,7 @@ def write_report(path, metrics_by_case: dict, details: dict | None = None, figur
         "0.174° (§3, CPC) and 0.09° (§4, CPC) for the same case; we compare with both.",
         "* **Lag rate**: share of the area of T_motor_end − T_crank_end above zero over whole "
         "revolutions. Between the two sections sit only the coupling hubs, so the difference is "
-        "their inertia torque (J_hub_motor + J_hub_crank)·α, whose integral over whole revolutions "
+        "their inertia torque J_hub_motor·α_m + J_hub_crank·α_c, whose integral over whole revolutions "
         "is the change of their angular momentum — zero in a steady periodic state. A lag rate "
         "above 50 % needs a mean torque lost between the sections (or a run not yet steady); our "
         "coupling has no such loss, so it gives 50 %.",
