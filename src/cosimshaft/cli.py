@@ -142,8 +142,8 @@ def main(argv=None) -> int:
     except (ScenarioError, MasterError) as exc:
         print(f"cosimshaft: error: {exc}", file=sys.stderr)
         return 2
-    except KeyboardInterrupt:
-        print("cosimshaft: interrupted", file=sys.stderr)
+    except KeyboardInterrupt as exc:   # the master's RunInterrupted says when and where
+        print(f"cosimshaft: {exc or 'interrupted'}", file=sys.stderr)
         return 130
 
 

@@ -19,8 +19,11 @@ from __future__ import annotations
 
 import atexit
 import ctypes
+import os
 import shutil
+import signal
 import tempfile
+import threading
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -38,6 +41,24 @@ from .system import ScenarioError, System
 
 class MasterError(RuntimeError):
     """The run stopped; the message names component, variable and time."""
+
+    def __init__(self, message: str, result: Result | None = None):
+        super().__init__(message)
+        self.result = result
+
+
+class StepDiscarded(MasterError):
+    """An FMU answered fmi2Discard: it rejected the step at this size (its state is the
+    step start's); a master may roll back and retry smaller."""
+
+    def __init__(self, message: str, component: str, time: float):
+        super().__init__(message)
+        self.component, self.time = component, time
+
+
+class RunInterrupted(KeyboardInterrupt):
+    """Ctrl-C (SIGINT) during a run: a KeyboardInterrupt whose message says when, and
+    ``result`` holds what was recorded up to then (also written to the results file)."""
 
     def __init__(self, message: str, result: Result | None = None):
         super().__init__(message)
@@ -134,13 +155,21 @@ class Master:
         return super().__new__(cls)
 
     def __init__(self, system: System, fmu_dir: str | Path | None = None, progress: bool | None = None,
-                 init_propagation: bool = True):
+                 init_propagation: bool = True, discard_retries: int = 0):
+        """``discard_retries`` = n > 0: a macro step an FMU discards (fmi2Discard) is rolled
+        back (every FMU to the step start, through FMU state) and redone as 2, 4 … 2^n
+        equal substeps; still discarded after n halvings, the run stops. 0: stop at the
+        first discard (the variable-step algorithm retries by its own step control)."""
         system.validate()
+        if isinstance(discard_retries, bool) or not isinstance(discard_retries, int) or discard_retries < 0:
+            raise ScenarioError(f"discard_retries = {discard_retries!r}; must be an integer >= 0")
+        self.discard_retries = discard_retries
         self.system = system
         self.fmu_dir = Path(fmu_dir) if fmu_dir else None
         self.progress = progress
         self.init_propagation = init_propagation
         self.instances: dict[str, _Instance] = {}
+        self._sigint, self._t_interrupt, self._states = False, None, None
         #: run statistics (accepted/rejected steps, iterations …), copied into the Result
         self.stats: dict = {}
 
@@ -309,6 +338,12 @@ class Master:
             inst.in_buf[:] = y
 
     def _push_and_step(self, inst: _Instance, t: float, h: float):
+        if self._sigint:
+            # Ctrl-C is taken here, between FMU calls: raised inside a pythonfmu slave's
+            # Python code it would reach pythonfmu as an exception (fmi2Fatal, and a
+            # corrupted interpreter, measured for exceptions in slaves)
+            self._t_interrupt = t
+            raise KeyboardInterrupt
         t0 = time.perf_counter()
         fmu = inst.fmu
         if inst.n_in:
@@ -381,39 +416,120 @@ class Master:
                 self._gather(inst)
             try:
                 self._push_and_step(inst, t, h)
-            except FMICallException:
-                raise MasterError(f"{inst.name} failed at t = {t:.6g} s: {self._fmu_message(inst)}") from None
+            except FMICallException as exc:
+                raise self._step_error(inst, t, h, exc) from None
         if not np.isfinite(self.Y).all():
             bad = self.out_names[int(np.flatnonzero(~np.isfinite(self.Y))[0])]
             raise MasterError(f"{bad} is not finite at t = {t + h:.6g} s")
         self.Y_prev[:] = self._Y_start
         self._have_prev = True
 
+    def _step_error(self, inst: _Instance, t: float, h: float, exc: FMICallException) -> MasterError:
+        """The exception for a failed doStep: fmi2Discard (retryable) or a failure."""
+        if getattr(exc, "status", None) == 2:
+            hint = (f"still discarded after {self.discard_retries} halvings of the step"
+                    if self.discard_retries else
+                    "Master(..., discard_retries=n) retries with halved steps, algorithm = "
+                    "'variable-step' with smaller ones")
+            return StepDiscarded(f"{inst.name} discarded the step at t = {t:.6g} s (step {h:.3g} s, "
+                                 f"fmi2Discard): {self._fmu_message(inst)}; {hint}", inst.name, t)
+        return MasterError(f"{inst.name} failed at t = {t:.6g} s: {self._fmu_message(inst)}")
+
+    def _step_with_retries(self, t: float, h: float) -> None:
+        """``do_step`` from t to t + h; a discarded step is rolled back and redone as 2^k
+        equal substeps, k = 1 … discard_retries (see ``__init__``)."""
+        if not self.discard_retries:
+            self.do_step(t, h)
+            return
+        from .iterative import _States
+        if self._states is None:
+            self.check_state_support(required=True)
+            self._states = _States(list(self.instances.values()))
+        self._states.save()
+        Y0, Yp, have_prev = self.Y.copy(), self.Y_prev.copy(), self._have_prev
+        for level in range(self.discard_retries + 1):
+            n = 2 ** level
+            try:
+                for j in range(n):
+                    self.do_step(t + j * h / n, h / n)
+                break
+            except StepDiscarded as exc:
+                if level == self.discard_retries:
+                    raise
+                self._states.restore()
+                self.Y[:], self.Y_prev[:], self._have_prev = Y0, Yp, have_prev
+                self.stats.setdefault("discard_retries", []).append((t, exc.component, 2 * n))
+        # the next macro step extrapolates from the outputs at t, not at the last substep
+        self.Y_prev[:] = Y0
+
     def run(self, out_csv: str | Path | None = None) -> Result:
         """Run the experiment; on an error or Ctrl-C the results recorded so far are
-        written to ``out_csv`` before the exception propagates."""
+        written to ``out_csv`` before the exception propagates, and its message says
+        what happened, at which time and where the results are."""
         wall0 = time.perf_counter()
         result = None
+        self._states = None
+        self._sigint, self._t_interrupt = False, None
+        previous = None
+        if threading.current_thread() is threading.main_thread():
+            previous = signal.signal(signal.SIGINT, self._on_sigint)
         try:
             self.initialize()
             result = self._new_result()
             self._loop(result)
             self._finish(result, wall0)
         except (MasterError, KeyboardInterrupt) as exc:
+            written = None
             if result is not None:
                 self._finish(result, wall0)
                 if out_csv:
-                    result.to_csv(out_csv)
+                    written = self._write(result, out_csv, keep_going=True)
             if isinstance(exc, MasterError):
                 exc.result = result
-                if out_csv and result is not None:
-                    exc.args = (f"{exc.args[0]} (results up to the failure written to {out_csv})",)
-            raise
+                if written:
+                    exc.args = (f"{exc.args[0]} (results up to the failure written to {written})",)
+                raise
+            raise RunInterrupted(self._interrupted_message(result, written), result) from None
         finally:
+            if previous is not None:
+                signal.signal(signal.SIGINT, previous)
+            if self._states is not None:
+                self._states.free()
+                self._states = None
             self._terminate()
         if out_csv:
-            result.to_csv(out_csv)
+            self._write(result, out_csv)
         return result
+
+    def _on_sigint(self, signum, frame):
+        """First Ctrl-C: stop at the next FMU call boundary; a second one: at once."""
+        if self._sigint:
+            raise KeyboardInterrupt
+        self._sigint = True
+
+    def _interrupted_message(self, result: Result | None, written) -> str:
+        if result is None or result.n == 0:
+            return f"interrupted during initialisation of {self.system.name!r}; nothing computed yet"
+        at = f" at t = {self._t_interrupt:.6g} s" if self._t_interrupt is not None else ""
+        where = f"written to {written}" if written else "kept in the exception's result"
+        return (f"interrupted{at} after {result.macro_steps} macro steps of {self.system.name!r}; "
+                f"results up to t = {result.time[-1]:.6g} s {where}")
+
+    @staticmethod
+    def _write(result: Result, out_csv, keep_going: bool = False):
+        """Write the results; if ``out_csv`` cannot be written (a folder, no permission,
+        disk full) they go to a temporary file instead, named in the error, so a long
+        run is never lost to its output path."""
+        try:
+            return result.to_csv(out_csv)
+        except OSError as exc:
+            fd, alt = tempfile.mkstemp(prefix="cosimshaft_results_", suffix=".csv")
+            os.close(fd)
+            result.to_csv(alt)
+            if keep_going:
+                return f"{alt} ({out_csv} could not be written: {exc.strerror or exc})"
+            raise MasterError(f"cannot write results to {out_csv}: {exc.strerror or exc}; "
+                              f"written to {alt} instead", result) from None
 
     def _new_result(self) -> Result:
         ex = self.system.experiment
@@ -432,7 +548,7 @@ class Master:
         rec_every = 1 if ex.record_interval is None else max(1, int(round(ex.record_interval / h)))
         bar = self._progress(n_steps)
         for k in range(n_steps):
-            self.do_step(ex.start_time + k * h, h)
+            self._step_with_retries(ex.start_time + k * h, h)
             result.macro_steps = k + 1
             if (k + 1) % rec_every == 0:
                 result.record(ex.start_time + (k + 1) * h, self.Y)

@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import csv
+import os
 from pathlib import Path
 
 import numpy as np
@@ -56,16 +57,24 @@ class Result:
 
     # ---- CSV -----------------------------------------------------------------------------
     def to_csv(self, path: str | Path) -> Path:
-        """Write ``time [s],comp.var [unit],…``; rows flushed as written."""
+        """Write ``time [s],comp.var [unit],…``. Written to a temporary file beside
+        ``path`` and renamed over it when complete, so an interrupted or failed write
+        never leaves a truncated, unparseable results file (nor destroys the old one)."""
         path = Path(path)
         path.parent.mkdir(parents=True, exist_ok=True)
         header = ["time [s]"] + [f"{n} [{u}]" if u else n for n, u in zip(self.names, self.units)]
-        with open(path, "w", newline="") as fh:
-            w = csv.writer(fh)
-            w.writerow(header)
-            block = np.column_stack([self.time, self.data])
-            for row in block:
-                w.writerow([f"{v:.12g}" for v in row])
+        tmp = path.with_name(f".{path.name}.{os.getpid()}.part")
+        try:
+            with open(tmp, "w", newline="") as fh:
+                w = csv.writer(fh)
+                w.writerow(header)
+                block = np.column_stack([self.time, self.data])
+                for row in block:
+                    w.writerow([f"{v:.12g}" for v in row])
+            os.replace(tmp, path)
+        except BaseException:
+            tmp.unlink(missing_ok=True)
+            raise
         return path
 
     @classmethod
