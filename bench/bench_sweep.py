@@ -67,9 +67,11 @@ def main():
                 dask_s, par = run(cases, axes, a.fmus, Path(tmp) / f"dask{k}", client)
                 ratios.append(serial_s / dask_s)
                 same = all(s["metrics"] == p["metrics"] for s, p in zip(serial.records, par.records))
-                print(f"[{k + 1}] serial {serial_s:7.2f} s (CPU {cpu(serial):6.1f} s, {serial.failed} failed) | "
-                      f"dask {dask_s:7.2f} s (CPU {cpu(par):6.1f} s over the workers, {par.failed} failed) | "
-                      f"ratio {ratios[-1]:.2f}x | metrics identical: {same} | "
+                # cores used = CPU seconds / wall seconds: what each mode got of the machine
+                print(f"[{k + 1}] serial {serial_s:7.2f} s (CPU {cpu(serial):6.1f} s, cores used "
+                      f"{cpu(serial) / serial_s:.2f}, {serial.failed} failed) | dask {dask_s:7.2f} s (CPU "
+                      f"{cpu(par):6.1f} s over the workers, cores used {cpu(par) / dask_s:.2f}, "
+                      f"{par.failed} failed) | ratio {ratios[-1]:.2f}x | metrics identical: {same} | "
                       f"load {os.getloadavg()[0]:.2f}", flush=True)
     finally:
         cluster = client.cluster

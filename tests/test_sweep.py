@@ -203,6 +203,21 @@ def test_failed_case_is_recorded_and_the_rest_runs(fmu_dir, client, tmp_path):
     assert (again.ran, again.reused) == (0, 2)
 
 
+def test_cli_runs_on_an_existing_scheduler(client, fmu_dir, tmp_path, capsys):
+    """--scheduler ADDRESS: the case runs on that cluster's workers, the files are written."""
+    workers = {f"{w['host']}:{w['pid']}" for w in client.run(
+        lambda: {"host": __import__("socket").gethostname(), "pid": __import__("os").getpid()}).values()}
+    assert main(["sweep", "--scenario", "ideal", "--rpm", "1486", "--stop-time", "0.2",
+                 "--scheduler", client.scheduler.address, "--fmus", str(fmu_dir),
+                 "--out", str(tmp_path)]) == 0
+    out = capsys.readouterr().out
+    assert f"scheduler {client.scheduler.address}" in out and "1 case(s) run, 0 reused, 0 failed" in out
+    (rec_file,) = (tmp_path / "sweep" / "cases").glob("*.json")
+    assert json.loads(rec_file.read_text())["worker"] in workers
+    for f in ("table.csv", "table.md", "heatmap.png"):
+        assert (tmp_path / "sweep" / f).stat().st_size > 0
+
+
 # ---- bad input: one error before any run, exit 2 -------------------------------------------
 @pytest.mark.parametrize("args, message", [
     (["--cpc", "0.1", "--set", "crank.nonexistent=1,2"], "crank (CrankTrain) has no parameter 'nonexistent'"),

@@ -84,6 +84,11 @@ def run(a) -> int:
         elif a.workers > 0 and n_done < len(cases):
             client = sw.local_client(a.workers)
         res = sw.run_sweep(cases, axes, store, a.fmus, client=client, retry_failed=a.retry_failed)
+    except KeyboardInterrupt:
+        n = sum(store.load(c.key) is not None for c in cases)
+        print(f"sweep interrupted: {n} of {len(cases)} case(s) are in {store.dir}; the same command "
+              "resumes from there", file=sys.stderr)
+        raise
     finally:
         if client is not None:
             cluster = getattr(client, "cluster", None) if not a.scheduler else None

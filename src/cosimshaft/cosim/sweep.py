@@ -21,9 +21,9 @@ c.p    SI     any numeric parameter ``p`` of component ``c`` (``--set c.p=v1,v2`
 
 The grid is the Cartesian product of the axes. Every name is checked against the
 FMUs' modelDescription before any run starts (:func:`plan`); each case is keyed by a
-hash of its complete resolved system (scenario, experiment and every parameter), so a
-case already written under ``cases/`` is reused whichever grid it came from and a
-changed scenario or stop time never reuses a stale result.
+hash of its complete resolved system (scenario, experiment and every parameter) and of
+its FMUs' GUIDs, so a case already written under ``cases/`` is reused whichever grid it
+came from, and a changed scenario, stop time or rebuilt FMU never reuses a stale result.
 
 Execution is :func:`run_sweep`: in this process (``client=None``) or on a
 dask.distributed cluster. Each worker process runs its cases one after the other with
@@ -224,13 +224,14 @@ class _Catalogue:
         from fmpy import read_model_description
 
         from .master import resolve_fmu
-        self.system, self.vars = system, {}
+        self.system, self.vars, self.guids = system, {}, {}
         mds = {}
         for name, comp in system.components.items():
             path = resolve_fmu(comp.fmu, fmu_dir).resolve()
             if path not in mds:
-                mds[path] = {v.name: v for v in read_model_description(str(path)).modelVariables}
-            self.vars[name] = mds[path]
+                md = read_model_description(str(path))
+                mds[path] = ({v.name: v for v in md.modelVariables}, md.guid)
+            self.vars[name], self.guids[name] = mds[path]
 
     def check(self, dotted: str, source: str) -> None:
         comp, _, par = dotted.partition(".")
@@ -316,7 +317,8 @@ def plan(system: System, axes: list[Axis], fmu_dir: str | Path | None,
         for dotted, v in over.items():
             comp, par = dotted.split(".", 1)
             sd["components"][comp]["parameters"][par] = v
-        cases.append(Case(params, over, case_key(sd), sd))
+        # the FMUs' GUIDs are part of the key: a rebuilt FMU may hold another model
+        cases.append(Case(params, over, case_key({"system": sd, "fmu_guids": cat.guids}), sd))
     return cases
 
 
