@@ -74,11 +74,11 @@ def run(a) -> int:
     where = (f"scheduler {a.scheduler}" if a.scheduler else
              "this process" if a.workers == 0 else f"LocalCluster of {a.workers} worker(s)")
     print(f"sweep: {len(cases)} case(s) over {' × '.join(f'{x.label} {len(x.values)}' for x in axes)}, "
-          f"scenario {system.name}; {n_done} already in {store.dir}, running the rest on {where}",
-          flush=True)
+          f"scenario {system.name}; {n_done} already in {store.dir}"
+          + (f", running the rest on {where}" if n_done < len(cases) else ", nothing to run"), flush=True)
     client = None
     try:
-        if a.scheduler:
+        if a.scheduler and n_done < len(cases):
             from dask.distributed import Client
             client = Client(a.scheduler)
         elif a.workers > 0 and n_done < len(cases):
