@@ -459,9 +459,14 @@ def run_sweep(cases: list[Case], axes: list[Axis], store: CaseStore, fmu_dir: st
             for c in todo:
                 finish(run_case(c.system, fmu, c.key, c.params, metrics))
         else:
+            import uuid
+
             from dask.distributed import as_completed
+            # a fresh task key per submission: the scheduler may still hold an earlier
+            # sweep's result under the case key and would hand it back without running
+            token = uuid.uuid4().hex[:8]
             futs = {client.submit(run_case, c.system, fmu, c.key, c.params, metrics,
-                                  key=f"sweep-case-{c.key}", pure=False): c for c in todo}
+                                  key=f"sweep-case-{c.key}-{token}", pure=False): c for c in todo}
             for fut in as_completed(futs):
                 c = futs[fut]
                 try:
