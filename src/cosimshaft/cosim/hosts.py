@@ -208,3 +208,96 @@ def run_ecos(ssp: str | Path, step_size: float, stop_time: float, signals: list[
     finally:
         sim.free()
     return _result("ecos", signals, rows, times, time.perf_counter() - wall0, n)
+
+
+# ---- the `ecos` command-line host --------------------------------------------------------
+def c_host_python_env(base: dict | None = None) -> dict[str, str]:
+    """The environment a C/C++ host needs to run our pythonfmu FMUs with this interpreter:
+    libpython preloaded (pythonfmu's library does not link it), PYTHONHOME the base
+    interpreter (not the venv; the embedded Python otherwise finds no standard library)
+    and PYTHONPATH the venv's site-packages (numpy, scipy, casadi, cosimshaft). Without
+    them ecos segfaults on the first pythonfmu FMU (measured)."""
+    import os
+    import site
+    import sys
+    import sysconfig
+
+    lib = Path(sysconfig.get_config_var("LIBDIR")) / sysconfig.get_config_var("LDLIBRARY")
+    env = dict(os.environ if base is None else base)
+    env.update(LD_PRELOAD=str(lib), PYTHONHOME=sys.base_prefix, PYTHONPATH=site.getsitepackages()[0])
+    return env
+
+
+def ecos_cli_executable(dest_dir: str | Path) -> Path:
+    """The `ecos` program shipped inside the ecospy wheel, copied to ``dest_dir`` with the
+    executable bit (the wheel ships it without). Raises FileNotFoundError if absent."""
+    import shutil
+
+    import ecospy
+
+    src = Path(ecospy.__file__).parent / "binaries" / "ecos"
+    if not src.is_file():
+        raise FileNotFoundError(f"this ecospy wheel ships no ecos executable ({src})")
+    exe = Path(dest_dir) / "ecos"
+    shutil.copy(src, exe)
+    exe.chmod(0o755)
+    return exe
+
+
+class EcosCliError(RuntimeError):
+    """The ecos command-line host failed; the message carries the end of its log."""
+
+
+def run_ecos_cli(ssp: str | Path, step_size: float, stop_time: float, signals: list[str],
+                 workdir: str | Path | None = None, timeout: float = 600.0) -> Result:
+    """Run an SSP (or a single FMU) in the `ecos` command-line host with the parameter set
+    applied, and read its CSV back as a :class:`Result` of ``signals``.
+
+    Ecos writes one row per communication point from t = 0 up to the stop time (the last
+    one included or not, as its accumulated time rounds), with 6 decimals (fixed point: values below 5e-7 in magnitude are 0). ``stats``
+    holds the host's exit code and whether it crashed only *after* writing a complete
+    CSV: pythonfmu's Py_Finalize at process exit can crash in libcasadi (SIGSEGV) once the
+    results are on disk; that is reported, not treated as a failed run."""
+    import subprocess
+    import tempfile
+
+    ssp = Path(ssp).resolve()
+    workdir = Path(workdir) if workdir else Path(tempfile.mkdtemp(prefix="cosimshaft_ecos_"))
+    workdir.mkdir(parents=True, exist_ok=True)
+    exe = ecos_cli_executable(workdir)
+    cmd = [str(exe), "simulate", "--path", str(ssp), "--stepSize", repr(step_size),
+           "--stopTime", repr(stop_time), "--logLevel", "warn"]
+    if ssp.suffix == ".ssp":
+        cmd += ["--parameterSet", PARAMETER_SET]
+    wall0 = time.perf_counter()
+    p = subprocess.run(cmd, capture_output=True, text=True, cwd=workdir, env=c_host_python_env(),
+                       timeout=timeout)
+    wall = time.perf_counter() - wall0
+    log = (p.stdout + p.stderr)[-3000:]
+    csv_path = workdir / f"{ssp.stem}.csv"
+    n_steps = int(round(stop_time / step_size))
+    if not csv_path.is_file():
+        raise EcosCliError(f"ecos wrote no {csv_path.name} (exit code {p.returncode}): {log}")
+    lines = csv_path.read_text().splitlines()
+    head = [h.strip() for h in lines[0].split(",")]
+    try:
+        cols = [head.index(s.replace(".", "::", 1) + "[REAL]") for s in signals]
+    except ValueError:
+        missing = [s for s in signals if s.replace(".", "::", 1) + "[REAL]" not in head]
+        raise EcosCliError(f"{csv_path.name}: no column for {', '.join(missing)}") from None
+    t_col = head.index("time")
+    rows, times = [], []
+    for line in lines[1:]:
+        cells = line.split(",")
+        times.append(float(cells[t_col]))
+        rows.append([float(cells[c]) for c in cols])
+    # Ecos stops when its accumulated time reaches stop_time: with round-off that is
+    # after the last step (n rows from t = 0) or one row later
+    if len(rows) not in (n_steps, n_steps + 1):
+        raise EcosCliError(f"{csv_path.name}: {len(rows)} rows, expected {n_steps} "
+                           f"(exit code {p.returncode}): {log}")
+    if p.returncode not in (0, -11):
+        raise EcosCliError(f"ecos exit code {p.returncode}: {log}")
+    r = _result("ecos-cli", signals, rows, times, wall, n_steps)
+    r.stats = {"returncode": p.returncode, "crashed_at_exit": p.returncode == -11, "log": log}
+    return r
