@@ -201,6 +201,38 @@ def test_failed_case_is_recorded_and_the_rest_runs(fmu_dir, client, tmp_path):
     assert rows[1][1] == "failed" and "restitution_1" in rows[1][-2]
     again = sw.run_sweep(cases, axes, store, fmu_dir, client=client, progress=False)
     assert (again.ran, again.reused) == (0, 2)
+    # a blow-up mid-run: pin penetration beyond blowup_factor × clearance discards the step
+    axes = [sw.Axis("crank.blowup_factor", (0.01,))]
+    cases = sw.plan(load_system("cpc"), axes, fmu_dir, 0.2)
+    (rec,) = sw.run_sweep(cases, axes, store, fmu_dir, client=client, progress=False).records
+    assert rec["status"] == "failed" and "blowup_factor" in rec["error"] and "discard" in rec["error"]
+
+
+def _exit_at_high_speed(result, system):
+    """Metrics stand-in that kills its worker process for one case (as a crashing FMU would)."""
+    if system.components["motor"].parameters["rpm_set"] > 1450:
+        os._exit(3)
+    return {"peak_stress": 1.0}
+
+
+def test_a_dying_worker_fails_its_case_only(fmu_dir, tmp_path):
+    """The scheduler gives up on a case whose worker died (allowed-failures 0 here, 3 by
+    default); the case is recorded as failed, the other one finishes."""
+    import dask
+    with dask.config.set({"distributed.scheduler.allowed-failures": 0}):
+        c = sw.local_client(1)
+    try:
+        axes = [sw.Axis("rpm", (1400.0, 1486.0))]
+        cases = sw.plan(load_system("ideal"), axes, fmu_dir, 0.05)
+        res = sw.run_sweep(cases, axes, sw.CaseStore(tmp_path), fmu_dir, client=c, progress=False,
+                           metrics=_exit_at_high_speed)
+    finally:
+        cluster = c.cluster
+        c.close()
+        cluster.close()
+    ok, dead = res.records
+    assert ok["status"] == "ok" and ok["metrics"] == {"peak_stress": 1.0}
+    assert dead["status"] == "failed" and "KilledWorker" in dead["error"]
 
 
 def test_cli_runs_on_an_existing_scheduler(client, fmu_dir, tmp_path, capsys):

@@ -509,8 +509,10 @@ def local_client(workers: int):
     if workers < 1:
         raise SweepError(f"--workers {workers}: must be >= 1 (0 runs in this process)")
     _installed_package_first()
+    # no dashboard; the scheduler's HTTP endpoints on a free port (8787 may be taken)
     cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
-                           dashboard_address=None, silence_logs=40)
+                           dashboard_address=None, scheduler_kwargs={"dashboard_address": ":0"},
+                           silence_logs=40)
     return Client(cluster)
 
 
