@@ -263,6 +263,7 @@ def test_cli_runs_on_an_existing_scheduler(client, fmu_dir, tmp_path, capsys):
     (["--pd", "0.9"], "discharge pressure 0.9 MPa is not above its suction pressure 1 MPa"),
     (["--sbc", "0.1", "--set", "bearing2.c=1e-4"], "bearing2.c is set by both --sbc and --set bearing2.c"),
     (["--set", "crank.journal_support=1,2"], "is a String parameter"),
+    (["--set", "motor.poles=4,5.5"], "motor.poles is an Integer parameter; 5.5 is not an integer"),
 ])
 def test_bad_input_stops_before_any_run(args, message, fmu_dir, tmp_path, capsys):
     assert main(["sweep", *args, "--fmus", str(fmu_dir), "--out", str(tmp_path)]) == 2

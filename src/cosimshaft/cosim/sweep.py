@@ -249,6 +249,13 @@ class _Catalogue:
         if var.type not in ("Real", "Integer"):
             raise SweepError(f"{source}: {dotted} is a {var.type} parameter; a sweep sets numbers only")
 
+    def check_values(self, dotted: str, values: Iterable[float], source: str) -> None:
+        comp, _, par = dotted.partition(".")
+        if self.vars[comp][par].type == "Integer":
+            bad = next((v for v in values if v != int(v)), None)
+            if bad is not None:
+                raise SweepError(f"{source}: {dotted} is an Integer parameter; {bad!r} is not an integer")
+
     def unit(self, dotted: str) -> str:
         comp, _, par = dotted.partition(".")
         var = self.vars[comp][par]
@@ -304,6 +311,7 @@ def plan(system: System, axes: list[Axis], fmu_dir: str | Path | None,
                 raise SweepError(f"{dotted} is set by both {owner[dotted]} and {src}")
             owner[dotted] = src
         if a.name not in NAMED_AXES:
+            cat.check_values(a.name, a.values, src)
             axes[k] = Axis(a.name, a.values, cat.unit(a.name))
     base = system.to_dict()
     cases = []
