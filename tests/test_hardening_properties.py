@@ -38,3 +38,51 @@ def test_random_calls_never_crash_and_always_explain(fmu_dir, tmp_path, model):
     # the sequences reached both outcomes of the interesting calls (the test can fail)
     for call in ("exit_init:0", "exit_init:3", "doStep:0", "doStep:3", "getReal:0"):
         assert f'"{call}"' in verdict, f"{model}: no call {call} in {verdict}"
+
+
+@pytest.mark.parametrize("model", ["MotorDrive", "OilFilmBearing"])
+def test_calls_in_the_wrong_state_are_errors_with_a_message(fmu_dir, tmp_path, model):
+    """The FMI 2.0 co-simulation state machine, for a pythonfmu FMU (kept by its status
+    shim; pythonfmu itself accepts any order) and the native bearing (its wrapper):
+    every call outside its states answers fmi2Error, logs why, and changes nothing."""
+    from fmpy import extract, read_model_description
+    from fmpy.fmi1 import FMICallException
+    from fmuhost import logging_slave
+
+    path = str(fmu_dir / f"{model}.fmu")
+    md = read_model_description(path)
+    out = [v.valueReference for v in md.modelVariables if v.causality == "output"]
+    param = next(v for v in md.modelVariables if v.causality == "parameter" and v.type == "Real")
+    s, log, cb = logging_slave(md, extract(path, unzipdir=tmp_path / "unz"), "states")
+    c = s.component
+
+    def refused(fn, *args):
+        n = len(log)
+        with pytest.raises(FMICallException) as exc:
+            fn(*args)
+        assert exc.value.status == 3, exc.value
+        assert len(log) > n and all(st == 3 for st, _ in log[n:]), log[n:]
+        return log[-1][1]
+
+    assert "fmi2DoStep" in refused(s.fmi2DoStep, c, 0.0, 1e-4, 1)                 # before initialisation
+    refused(s.fmi2ExitInitializationMode, c)                                     # without entering it
+    s.enterInitializationMode()
+    refused(s.fmi2EnterInitializationMode, c)                                    # twice
+    refused(s.fmi2DoStep, c, 0.0, 1e-4, 1)                                       # in initialisation mode
+    s.exitInitializationMode()
+    refused(s.fmi2EnterInitializationMode, c)                                    # after initialisation
+    s.doStep(0.0, 1e-4)
+    y = s.getReal(out)
+    s.terminate()
+    refused(s.fmi2DoStep, c, 1e-4, 1e-4, 1)                                      # after terminate
+    refused(s.setReal, [param.valueReference], [1.0])
+    assert s.getReal(out) == y                                                   # refused calls changed nothing
+    s.reset()                                                                    # back to instantiated
+    s.setupExperiment(startTime=0.0)
+    s.enterInitializationMode()
+    s.exitInitializationMode()
+    s.doStep(0.0, 1e-4)
+    assert s.getReal(out) == y                                                   # the same first step again
+    s.terminate()
+    s.fmi2FreeInstance(c)
+    del cb

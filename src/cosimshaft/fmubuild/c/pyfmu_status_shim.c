@@ -16,6 +16,13 @@
  *   the status pythonfmu returned otherwise.
  * fmi2Instantiate and fmi2FreeInstance return no status and keep their semantics: a
  * failed instantiation stays NULL (no instance exists to recover), free just frees.
+ * It also keeps the FMI 2.0 co-simulation state machine, which pythonfmu does not: a
+ * call not allowed in the instance's state (doStep before initialisation or after
+ * fmi2Terminate, fmi2EnterInitializationMode twice, a setter after fmi2Terminate …) is
+ * answered with fmi2Error and a log message naming call and state, and is not forwarded.
+ * A failed fmi2ExitInitializationMode keeps the instance in initialisation mode, so a host
+ * may correct the parameter and call it again. Getters and FMU-state calls are allowed in
+ * every state.
  * pythonfmu calls the logger synchronously before returning from each call, which is
  * what makes the per-call error detection exact. pythonfmu drops every message (errors
  * too) when logging is off, so the shim keeps pythonfmu's logging on and filters
@@ -62,9 +69,15 @@ static void *resolve(const char *name) {
 /* Our instance: pythonfmu's component, the host callbacks, our copy of them whose
  * logger notes errors (componentEnvironment points back to this struct). */
 #define MAX_CATS 16
+enum { PH_INSTANTIATED, PH_INIT, PH_STEP, PH_TERMINATED };
+static const char *phase_name[] = {"instantiated (before initialisation)", "initialisation mode",
+                                   "step mode", "terminated"};
 typedef struct {
     fmi2Component inner;
     fmi2CallbackFunctions host, mine;
+    fmi2String name;             /* instance name as given to fmi2Instantiate (copied) */
+    char name_buf[128];
+    int phase;
     int error_logged;
     int logging, ncats;          /* host's debug-logging switch; ncats 0 = all categories */
     char cats[MAX_CATS][64];
@@ -99,27 +112,45 @@ fmi2Status fmi2SetDebugLogging(fmi2Component c, fmi2Boolean on, size_t n, const 
     return fmi2OK;
 }
 
+/* 0 if the call is allowed in the current phase (mask of allowed phases), else logs */
+static int refused(Shim *sh, const char *call, unsigned allowed) {
+    char msg[256];
+    if (allowed & (1u << sh->phase)) return 0;
+    snprintf(msg, sizeof msg, "%s is not allowed when the instance is %s", call, phase_name[sh->phase]);
+    if (sh->host.logger) sh->host.logger(sh->host.componentEnvironment, sh->name, fmi2Error, "logStatusError", msg);
+    return 1;
+}
+
+#define IN(p) (1u << (p))
+#define ANY (IN(PH_INSTANTIATED) | IN(PH_INIT) | IN(PH_STEP) | IN(PH_TERMINATED))
+#define LIVE (IN(PH_INSTANTIATED) | IN(PH_INIT) | IN(PH_STEP))
+
 static fmi2Status finish(Shim *sh, fmi2Status st) {
     if (st == fmi2Fatal) return fmi2Error;
     if (sh->error_logged && st != fmi2Error) return fmi2Error;
     return st;
 }
 
-/* one forwarder per status-returning function: resolve once, call pythonfmu with its
- * own component (the inner c shadows ours), map the status */
-#define FORWARD(name, params, args)                                          \
+/* one forwarder per status-returning function: check the phase, resolve once, call
+ * pythonfmu with its own component (the inner c shadows ours), map the status, then move
+ * to phase `next` if the call succeeded (-1: stay) */
+#define FORWARD_IN(name, allowed, next, params, args)                        \
     fmi2Status name params {                                                 \
         static name##TYPE *fn;                                               \
         Shim *sh = (Shim *)c;                                                \
         fmi2Status st;                                                       \
         if (!sh || (!fn && !(fn = (name##TYPE *)resolve(#name)))) return fmi2Error; \
+        if (refused(sh, #name, (allowed))) return fmi2Error;                 \
         sh->error_logged = 0;                                                \
         {                                                                    \
             fmi2Component c = sh->inner;                                     \
             st = fn args;                                                    \
         }                                                                    \
-        return finish(sh, st);                                               \
+        st = finish(sh, st);                                                 \
+        if ((next) >= 0 && st <= fmi2Warning) sh->phase = (next);            \
+        return st;                                                           \
     }
+#define FORWARD(name, params, args) FORWARD_IN(name, ANY, -1, params, args)
 
 typedef fmi2Component C;
 typedef const fmi2ValueReference VR;
@@ -152,6 +183,9 @@ fmi2Component fmi2Instantiate(fmi2String name, fmi2Type type, fmi2String guid, f
         memcpy(&sh->mine, &mine, sizeof mine);
     }
     sh->logging = logging ? 1 : 0;
+    snprintf(sh->name_buf, sizeof sh->name_buf, "%s", name ? name : "");
+    sh->name = sh->name_buf;
+    sh->phase = PH_INSTANTIATED;
     sh->inner = fn(name, type, guid, resources, &sh->mine, visible, fmi2True);
     if (!sh->inner) {
         free(sh);
@@ -167,20 +201,21 @@ void fmi2FreeInstance(C c) {
     free(c);
 }
 
-FORWARD(fmi2SetupExperiment, (C c, fmi2Boolean td, fmi2Real tol, fmi2Real t0, fmi2Boolean sd, fmi2Real t1),
-        (c, td, tol, t0, sd, t1))
-FORWARD(fmi2EnterInitializationMode, (C c), (c))
-FORWARD(fmi2ExitInitializationMode, (C c), (c))
-FORWARD(fmi2Terminate, (C c), (c))
-FORWARD(fmi2Reset, (C c), (c))
+FORWARD_IN(fmi2SetupExperiment, IN(PH_INSTANTIATED), -1,
+           (C c, fmi2Boolean td, fmi2Real tol, fmi2Real t0, fmi2Boolean sd, fmi2Real t1), (c, td, tol, t0, sd, t1))
+FORWARD_IN(fmi2EnterInitializationMode, IN(PH_INSTANTIATED), PH_INIT, (C c), (c))
+FORWARD_IN(fmi2ExitInitializationMode, IN(PH_INIT), PH_STEP, (C c), (c))
+/* also from initialisation mode: a host cleaning up after a failed initialisation */
+FORWARD_IN(fmi2Terminate, IN(PH_INIT) | IN(PH_STEP), PH_TERMINATED, (C c), (c))
+FORWARD_IN(fmi2Reset, ANY, PH_INSTANTIATED, (C c), (c))
 FORWARD(fmi2GetReal, (C c, VR vr[], size_t n, fmi2Real v[]), (c, vr, n, v))
 FORWARD(fmi2GetInteger, (C c, VR vr[], size_t n, fmi2Integer v[]), (c, vr, n, v))
 FORWARD(fmi2GetBoolean, (C c, VR vr[], size_t n, fmi2Boolean v[]), (c, vr, n, v))
 FORWARD(fmi2GetString, (C c, VR vr[], size_t n, fmi2String v[]), (c, vr, n, v))
-FORWARD(fmi2SetReal, (C c, VR vr[], size_t n, const fmi2Real v[]), (c, vr, n, v))
-FORWARD(fmi2SetInteger, (C c, VR vr[], size_t n, const fmi2Integer v[]), (c, vr, n, v))
-FORWARD(fmi2SetBoolean, (C c, VR vr[], size_t n, const fmi2Boolean v[]), (c, vr, n, v))
-FORWARD(fmi2SetString, (C c, VR vr[], size_t n, const fmi2String v[]), (c, vr, n, v))
+FORWARD_IN(fmi2SetReal, LIVE, -1, (C c, VR vr[], size_t n, const fmi2Real v[]), (c, vr, n, v))
+FORWARD_IN(fmi2SetInteger, LIVE, -1, (C c, VR vr[], size_t n, const fmi2Integer v[]), (c, vr, n, v))
+FORWARD_IN(fmi2SetBoolean, LIVE, -1, (C c, VR vr[], size_t n, const fmi2Boolean v[]), (c, vr, n, v))
+FORWARD_IN(fmi2SetString, LIVE, -1, (C c, VR vr[], size_t n, const fmi2String v[]), (c, vr, n, v))
 FORWARD(fmi2GetFMUstate, (C c, fmi2FMUstate *s), (c, s))
 FORWARD(fmi2SetFMUstate, (C c, fmi2FMUstate s), (c, s))
 FORWARD(fmi2FreeFMUstate, (C c, fmi2FMUstate *s), (c, s))
@@ -189,11 +224,11 @@ FORWARD(fmi2SerializeFMUstate, (C c, fmi2FMUstate s, fmi2Byte b[], size_t n), (c
 FORWARD(fmi2DeSerializeFMUstate, (C c, const fmi2Byte b[], size_t n, fmi2FMUstate *s), (c, b, n, s))
 FORWARD(fmi2GetDirectionalDerivative, (C c, VR u[], size_t nu, VR z[], size_t nz, const fmi2Real dz[],
         fmi2Real du[]), (c, u, nu, z, nz, dz, du))
-FORWARD(fmi2SetRealInputDerivatives, (C c, VR vr[], size_t n, const fmi2Integer o[], const fmi2Real v[]),
+FORWARD_IN(fmi2SetRealInputDerivatives, IN(PH_INIT) | IN(PH_STEP), -1, (C c, VR vr[], size_t n, const fmi2Integer o[], const fmi2Real v[]),
         (c, vr, n, o, v))
 FORWARD(fmi2GetRealOutputDerivatives, (C c, VR vr[], size_t n, const fmi2Integer o[], fmi2Real v[]),
         (c, vr, n, o, v))
-FORWARD(fmi2DoStep, (C c, fmi2Real t, fmi2Real h, fmi2Boolean noPrior), (c, t, h, noPrior))
+FORWARD_IN(fmi2DoStep, IN(PH_STEP), -1, (C c, fmi2Real t, fmi2Real h, fmi2Boolean noPrior), (c, t, h, noPrior))
 FORWARD(fmi2CancelStep, (C c), (c))
 FORWARD(fmi2GetStatus, (C c, const fmi2StatusKind k, fmi2Status *v), (c, k, v))
 FORWARD(fmi2GetRealStatus, (C c, const fmi2StatusKind k, fmi2Real *v), (c, k, v))
