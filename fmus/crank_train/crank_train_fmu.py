@@ -109,31 +109,35 @@ class CrankTrain(CosimSlave):
             self.parameter(f"contact_model_{i + 1}", d.contact_model[i],
                            f"Pin contact law of throw {i + 1}: {' | '.join(MODELS)} "
                            "(Lankarani-Nikravesh, improved elastic foundation, paper's hybrid)")
-        self.input("phi_motor", 0.0, "Motor rotor angle", "rad", "deg")
-        self.input("omega_motor", d.omega0, "Motor rotor speed", "rad/s", "rpm")
-        for i in range(ct.N_THROWS):
-            self.input(f"F_gas_{i + 1}", 0.0, f"Gas force on piston {i + 1}, + toward the head end", "N", "kN")
-        for i in range(ct.N_THROWS):
-            self.input(f"dFdx_{i + 1}", 0.0, f"Gas-force slope dF_gas_{i + 1}/dx_{i + 1} from the gas model "
-                       "(0: the force is held over the step)", "N/m")
-        for j in range(ct.N_JOURNALS):
-            for port in ct.BEARING_PORTS:
-                unit, disp, desc = _BEARING_UNITS[port[0]]
-                self.input(f"{port}_{j + 1}", 0.0, desc.format(j=j + 1, a=port[1:] or port), unit, disp)
-        # outputs read straight from the stepper's output vector (no per-name attributes)
-        self._y = np.zeros(len(ct.OUTPUT_NAMES))
-        get = lambda k: (lambda: float(self._y[k]))
-        self.output("T_motor_end", 0.0, "Coupling torque at the motor end (motor shaft section)",
-                    "N.m", "kN.m", getter=get(0))
-        self.output("T_crank_end", 0.0, "Coupling torque at the crankshaft end", "N.m", "kN.m", getter=get(1))
-        for k, name in enumerate(ct.OUTPUT_NAMES[2:-2], start=2):   # energy, max_pen_ratio stay internal
-            q, i = name.rsplit("_", 1)
-            unit, disp, desc = _OUT_META[q]
-            self.output(name, 0.0, desc.format(i=i), unit, disp, getter=get(k))
-        # inputs are every u entry but the references the stepper fills itself
+        # inputs live in self._uin (the u entries but the references the stepper fills itself)
         names = ct.u_index()
         self._u_pos = np.array([k for k, n in enumerate(names) if "_ref_" not in n])
         self._u_names = [names[k] for k in self._u_pos]
+        self._uin = np.zeros(len(self._u_names))
+        at = {n: k for k, n in enumerate(self._u_names)}
+        self.input("phi_motor", 0.0, "Motor rotor angle", "rad", "deg", index=at["phi_motor"])
+        self.input("omega_motor", d.omega0, "Motor rotor speed", "rad/s", "rpm", index=at["omega_motor"])
+        for i in range(ct.N_THROWS):
+            self.input(f"F_gas_{i + 1}", 0.0, f"Gas force on piston {i + 1}, + toward the head end", "N", "kN",
+                       index=at[f"F_gas_{i + 1}"])
+        for i in range(ct.N_THROWS):
+            self.input(f"dFdx_{i + 1}", 0.0, f"Gas-force slope dF_gas_{i + 1}/dx_{i + 1} from the gas model "
+                       "(0: the force is held over the step)", "N/m", index=at[f"dFdx_{i + 1}"])
+        for j in range(ct.N_JOURNALS):
+            for port in ct.BEARING_PORTS:
+                unit, disp, desc = _BEARING_UNITS[port[0]]
+                self.input(f"{port}_{j + 1}", 0.0, desc.format(j=j + 1, a=port[1:] or port), unit, disp,
+                           index=at[f"{port}_{j + 1}"])
+        assert len(self._vec_in) == len(self._uin), "every u entry is an input"
+        # outputs read straight from the stepper's output vector (no per-name attributes)
+        self._y = np.zeros(len(ct.OUTPUT_NAMES))
+        self.output("T_motor_end", 0.0, "Coupling torque at the motor end (motor shaft section)",
+                    "N.m", "kN.m", index=0)
+        self.output("T_crank_end", 0.0, "Coupling torque at the crankshaft end", "N.m", "kN.m", index=1)
+        for k, name in enumerate(ct.OUTPUT_NAMES[2:-2], start=2):   # energy, max_pen_ratio stay internal
+            q, i = name.rsplit("_", 1)
+            unit, disp, desc = _OUT_META[q]
+            self.output(name, 0.0, desc.format(i=i), unit, disp, index=k)
         self._x = np.zeros(ct.NX)
         self._u = np.zeros(ct.NU)
         self._model = None
@@ -171,11 +175,8 @@ class CrankTrain(CosimSlave):
 
     def _gather(self) -> np.ndarray:
         u = np.zeros(ct.NU)
-        u[self._u_pos] = [getattr(self, n) for n in self._u_names]
+        u[self._u_pos] = self._uin
         return u
-
-    def outputs_finite(self) -> bool:
-        return bool(np.isfinite(self._y).all())
 
     def _publish(self, y=None):
         self._y = self._model.outputs() if y is None else y

@@ -23,10 +23,15 @@ class GasForce(CosimSlave):
                    "indicator cycle with valve losses or a measured p(theta) table "
                    "(periodic cubic spline)")
     default_experiment = default_experiment(stop_time=0.5, step_size=1e-4)
+    # outputs live in _y (F_gas_i, p_he_i, p_ce_i, dFdx_i per cylinder), inputs in _uin
+    # (theta_1..4, x_1..4): one numpy take/assign per fmi2Get/SetReal
+    state_attrs = ("_y",)
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
         d = CylinderGas()
+        self._y = np.zeros(4 * N_CYL)
+        self._uin = np.zeros(2 * N_CYL)
         self.parameter("mode", "indicator", f"Pressure model: {' | '.join(GAS_MODES)}")
         self.parameter("table_file", "",
                        "Table mode: CSV of theta_deg, p_he_i, p_ce_i (i = 1..4) over one "
@@ -58,21 +63,22 @@ class GasForce(CosimSlave):
                        max=1.0)
         for i in range(1, N_CYL + 1):
             self.input(f"theta_{i}", 0.0, f"Crank angle of throw {i} from its head-end dead "
-                       "centre, + in the direction of rotation, unwrapped", "rad", "deg")
+                       "centre, + in the direction of rotation, unwrapped", "rad", "deg", index=i - 1)
             self.input(f"x_{i}", d.stroke, f"Piston {i} displacement from the crank-end dead "
-                       "centre, + toward the head end (stroke at theta = 0; unused in table mode)", "m", "mm")
+                       "centre, + toward the head end (stroke at theta = 0; unused in table mode)", "m", "mm",
+                       index=N_CYL + i - 1)
         for i in range(1, N_CYL + 1):
+            k = 4 * (i - 1)
+            self._y[k + 1:k + 3] = d.Ps
             self.output(f"F_gas_{i}", 0.0, f"Gas force on piston {i}, p_ce*A_ce - p_he*A_he, "
-                        "+ toward the head end (cylinder axis)", "N", "kN")
+                        "+ toward the head end (cylinder axis)", "N", "kN", index=k)
             self.output(f"p_he_{i}", d.Ps, f"Cylinder {i} head-end pressure (absolute)",
-                        "Pa", "bar")
+                        "Pa", "bar", index=k + 1)
             self.output(f"p_ce_{i}", d.Ps, f"Cylinder {i} crank-end pressure (absolute)",
-                        "Pa", "bar")
+                        "Pa", "bar", index=k + 2)
             self.output(f"dFdx_{i}", 0.0, f"Slope dF_gas_{i}/dx_{i} at fixed crank angle: the gas-spring "
                         "stiffness of the polytropic phases (0 on the valve lines and in table mode)",
-                        "N/m")
-        self._theta_names = [f"theta_{i}" for i in range(1, N_CYL + 1)]
-        self._x_names = [f"x_{i}" for i in range(1, N_CYL + 1)]
+                        "N/m", index=k + 3)
         self._model = None
         self._table = None
         self._key = None
@@ -128,18 +134,14 @@ class GasForce(CosimSlave):
 
     # ---- stepping --------------------------------------------------------------------
     def _evaluate(self):
-        theta = [getattr(self, n) for n in self._theta_names]
+        theta = self._uin[:N_CYL].tolist()
         if self.mode == "indicator":
-            F, p_he, p_ce, slope = self._model.force_slope_scalar(theta, [getattr(self, n) for n in self._x_names])
+            F, p_he, p_ce, slope = self._model.force_slope_scalar(theta, self._uin[N_CYL:].tolist())
         else:
             F, p_he, p_ce = self._table.force(np.array(theta), self._A_he, self._A_ce)
             slope = [0.0] * N_CYL
-        for k in range(N_CYL):
-            i = k + 1
-            setattr(self, f"F_gas_{i}", float(F[k]))
-            setattr(self, f"p_he_{i}", float(p_he[k]))
-            setattr(self, f"p_ce_{i}", float(p_ce[k]))
-            setattr(self, f"dFdx_{i}", float(slope[k]))
+        y = self._y
+        y[0::4], y[1::4], y[2::4], y[3::4] = F, p_he, p_ce, slope
 
     def step(self, t, dt):
         if self.mode == "indicator" and self._tunables() != self._key:

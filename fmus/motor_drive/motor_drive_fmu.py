@@ -1,4 +1,6 @@
 """MotorDrive FMU: thin adapter over cosimshaft.physics.motor."""
+import numpy as np
+
 from cosimshaft.fmubuild.slave import CosimSlave, default_experiment
 from cosimshaft.physics.motor import MODES, MotorDrive as MotorModel, MotorParams
 
@@ -7,11 +9,12 @@ class MotorDrive(CosimSlave):
     description = ("Motor drive of a reciprocating-compressor train: prescribed speed, "
                    "induction motor (Kloss + first-order lag) or VFD speed loop")
     default_experiment = default_experiment(stop_time=0.5, step_size=1e-4)
-    state_attrs = ("_state",)
+    state_attrs = ("_state", "_y")
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
         d = MotorParams()
+        self._y = np.array([d.phi0, d.omega_rated, 0.0, 0.0, 0.0])   # phi, omega, T_em, slip, P_el
         self.parameter("mode", d.mode, f"Drive model: {' | '.join(MODES)}")
         self.parameter("P_rated", d.P_rated, "Rated shaft power", "W", "kW", min=0.0)
         self.parameter("rpm_rated", d.rpm_rated, "Rated speed (slip at rated load from it)", "rpm", min=0.0)
@@ -28,11 +31,11 @@ class MotorDrive(CosimSlave):
         self.parameter("T_max", d.T_max, "VFD torque limit", "N.m", "kN.m", min=0.0)
         self.parameter("phi0", d.phi0, "Initial rotor angle", "rad", "deg")
         self.input("T_load", 0.0, "Shaft torque demanded by the train at the motor end", "N.m", "kN.m")
-        self.output("phi", d.phi0, "Rotor angle (positive in the direction of rotation)", "rad", "deg")
-        self.output("omega", d.omega_rated, "Rotor speed", "rad/s", "rpm")
-        self.output("T_em", 0.0, "Electromagnetic torque on the rotor", "N.m", "kN.m")
-        self.output("slip", 0.0, "Slip 1 - omega/omega_sync")
-        self.output("P_el", 0.0, "Electrical input power", "W", "kW")
+        self.output("phi", d.phi0, "Rotor angle (positive in the direction of rotation)", "rad", "deg", index=0)
+        self.output("omega", d.omega_rated, "Rotor speed", "rad/s", "rpm", index=1)
+        self.output("T_em", 0.0, "Electromagnetic torque on the rotor", "N.m", "kN.m", index=2)
+        self.output("slip", 0.0, "Slip 1 - omega/omega_sync", index=3)
+        self.output("P_el", 0.0, "Electrical input power", "W", "kW", index=4)
         self._model = None
         self._state = [0.0, 0.0, 0.0, 0.0]
 
@@ -52,8 +55,7 @@ class MotorDrive(CosimSlave):
 
     def _publish(self):
         m = self._model
-        self.phi, self.omega, self.T_em = m.phi, m.omega, m.T_em
-        self.slip, self.P_el = m.slip, m.P_el
+        self._y[:] = (m.phi, m.omega, m.T_em, m.slip, m.P_el)
 
     def step(self, t, dt):
         m = self._model

@@ -15,7 +15,11 @@ checks parameters. ``CosimSlave`` adds, once for all FMUs:
 * a guarded ``do_step``: an exception or a non-finite output is logged with the
   variable name and the time, and the step returns fmi2Discard/fmi2Error instead of
   crashing the host or handing NaN to the master;
-* FMU state get/set including internal state (``state_attrs``).
+* FMU state get/set including internal state (``state_attrs``);
+* fast value access: ``fmi2GetReal``/``fmi2SetReal`` resolve each distinct list of value
+  references once into a plan (a numpy index into the slave's output/input vector, or a
+  list of getters / attribute names) — pythonfmu's own loop looked every variable up and
+  type-checked it on every call, which was most of a small FMU's cost per step.
 """
 from __future__ import annotations
 
@@ -56,6 +60,10 @@ class CosimSlave(Fmi2Slave):
     version = "0.1.0"
     #: names of attributes (floats or numpy arrays) that hold internal state
     state_attrs: tuple[str, ...] = ()
+    #: attribute holding the numpy vector behind ``output(..., index=k)`` outputs
+    output_vector = "_y"
+    #: attribute holding the numpy vector behind ``input(..., index=k)`` inputs
+    input_vector = "_uin"
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
@@ -65,10 +73,15 @@ class CosimSlave(Fmi2Slave):
         self._failed = ""
         self._outputs: list = []
         self._inputs: list[str] | None = None
+        self._get_plans: dict[tuple, tuple] = {}
+        self._set_plans: dict[tuple, tuple] = {}
+        self._vec_out: dict[int, int] = {}    # value reference -> index in output_vector
+        self._vec_in: dict[int, int] = {}     # value reference -> index in input_vector
+        self._bad_input = False               # a non-finite value was set since the last step
 
     # ---- declarations -------------------------------------------------------------
     def _declare(self, name, value, causality, variability, description, unit,
-                 display_unit, min, max, initial=None, getter=None):
+                 display_unit, min, max, initial=None, getter=None, setter=None):
         if unit is not None and unit not in UNITS:
             raise KeyError(f"{type(self).__name__}.{name}: unknown unit {unit!r}")
         if display_unit is not None and display_unit not in UNITS[unit][1]:
@@ -77,7 +90,7 @@ class CosimSlave(Fmi2Slave):
             setattr(self, name, value)
         kind = _KINDS[type(value)]
         var = kind(name, causality=causality, variability=variability,
-                   description=description, initial=initial, getter=getter)
+                   description=description, initial=initial, getter=getter, setter=setter)
         self.register_variable(var, nested=False)
         self._meta[name] = {"unit": unit, "displayUnit": display_unit, "min": min, "max": max}
         if variability in (Fmi2Variability.fixed, Fmi2Variability.constant):
@@ -92,16 +105,34 @@ class CosimSlave(Fmi2Slave):
                              description, unit, display_unit, min, max)
 
     def input(self, name: str, value: float, description: str, unit: str | None = None,
-              display_unit: str | None = None, min=None, max=None):
-        return self._declare(name, float(value), Fmi2Causality.input, Fmi2Variability.continuous,
-                             description, unit, display_unit, min, max)
+              display_unit: str | None = None, min=None, max=None, index: int | None = None):
+        """An input; with ``index`` it lives in element ``index`` of the numpy vector
+        named by ``input_vector`` (which the subclass creates first) instead of an attribute."""
+        getter = setter = None
+        if index is not None:
+            vec = self.input_vector
+            getattr(self, vec)[index] = value
+            getter = lambda: float(getattr(self, vec)[index])
+            setter = lambda v: getattr(self, vec).__setitem__(index, v)
+        var = self._declare(name, float(value), Fmi2Causality.input, Fmi2Variability.continuous,
+                            description, unit, display_unit, min, max, getter=getter, setter=setter)
+        if index is not None:
+            self._vec_in[var.value_reference] = index
+        return var
 
     def output(self, name: str, value: float, description: str, unit: str | None = None,
-               display_unit: str | None = None, min=None, max=None, getter=None):
-        """An output; ``getter`` (a callable) reads it from the model instead of an attribute."""
+               display_unit: str | None = None, min=None, max=None, getter=None,
+               index: int | None = None):
+        """An output; ``getter`` (a callable) reads it from the model instead of an
+        attribute; ``index``: element ``index`` of the numpy vector named by ``output_vector``."""
+        if index is not None:
+            vec = self.output_vector
+            getter = lambda: float(getattr(self, vec)[index])
         var = self._declare(name, float(value), Fmi2Causality.output, Fmi2Variability.continuous,
                             description, unit, display_unit, min, max, initial=Fmi2Initial.exact,
                             getter=getter)
+        if index is not None:
+            self._vec_out[var.value_reference] = index
         self._outputs.append(var)
         return var
 
@@ -172,7 +203,7 @@ class CosimSlave(Fmi2Slave):
     def _check_finite_params(self):
         for var in self.vars.values():
             if var.causality in (Fmi2Causality.parameter, Fmi2Causality.input) and isinstance(var, Real):
-                v = getattr(self, var.name)
+                v = var.getter()
                 if not math.isfinite(v):
                     raise ParameterError(f"{type(self).__name__}: {var.name} = {v!r} is not finite")
                 meta = self._meta[var.name]
@@ -194,8 +225,10 @@ class CosimSlave(Fmi2Slave):
         self._initialized = True
 
     def outputs_finite(self) -> bool:
-        """Fast check that every output is finite (subclasses holding an output vector
-        override it); on False the slow path names the variable."""
+        """Fast check that every output is finite; on False the slow path names the
+        variable. Exact when every output lives in the output vector."""
+        if self._outputs and len(self._vec_out) == len(self._outputs):
+            return bool(np.isfinite(getattr(self, self.output_vector)).all())
         return False
 
     def _refresh_outputs_checked(self, t):
@@ -213,14 +246,8 @@ class CosimSlave(Fmi2Slave):
             self.log(f"{type(self).__name__}: fmi2DoStep refused, initialisation{why}", Fmi2Status.error)
             return False
         try:
-            if self._inputs is None:
-                self._inputs = [v.name for v in self.vars.values()
-                                if v.causality == Fmi2Causality.input and isinstance(v, Real)]
-            for name in self._inputs:
-                v = getattr(self, name)
-                if not math.isfinite(v):
-                    raise FloatingPointError(
-                        f"{type(self).__name__}: input {name} = {v!r} at t = {current_time:.6g} s is not finite")
+            if self._bad_input:
+                self._check_inputs(current_time)
             self.step(current_time, step_size)
             self._refresh_outputs_checked(current_time + step_size)
         except StepRejected as exc:
@@ -232,6 +259,71 @@ class CosimSlave(Fmi2Slave):
             return False
         return True
 
+    def _check_inputs(self, t):
+        """Name the non-finite input (set_real flagged one) and raise."""
+        for var in self.vars.values():
+            if var.causality == Fmi2Causality.input and isinstance(var, Real):
+                v = var.getter()
+                if not math.isfinite(v):
+                    raise FloatingPointError(
+                        f"{type(self).__name__}: input {var.name} = {v!r} at t = {t:.6g} s is not finite")
+        self._bad_input = False      # e.g. an overflowing sum of finite values
+
+    # ---- fast value access (see module docstring) -----------------------------------
+    def _get_plan(self, key: tuple):
+        plan = self._get_plans.get(key)
+        if plan is None:
+            for vr in key:
+                if not isinstance(self.vars[vr], Real):
+                    raise TypeError(f"Variable with valueReference={vr} is not of type Real!")
+            if key and all(vr in self._vec_out for vr in key):
+                plan = (np.array([self._vec_out[vr] for vr in key], dtype=np.intp), None)
+            else:
+                plan = (None, [self.vars[vr].getter for vr in key])
+            self._get_plans[key] = plan
+        return plan
+
+    def get_real(self, vrs):
+        idx, getters = self._get_plan(tuple(vrs))
+        if idx is not None:
+            return getattr(self, self.output_vector).take(idx).tolist()
+        return [float(g()) for g in getters]
+
+    def _set_plan(self, key: tuple):
+        plan = self._set_plans.get(key)
+        if plan is None:
+            for vr in key:
+                if not isinstance(self.vars[vr], Real):
+                    raise TypeError(f"Variable with valueReference={vr} is not of type Real!")
+            fixed = any(vr in self._fixed for vr in key)
+            if key and all(vr in self._vec_in for vr in key):
+                plan = (fixed, np.array([self._vec_in[vr] for vr in key], dtype=np.intp), None)
+            else:
+                plan = (fixed, None, [self.vars[vr].setter for vr in key])
+                ro = [self.vars[vr].name for vr, f in zip(key, plan[2]) if f is None]
+                if ro:
+                    plan = ("read-only", ro, None)
+            self._set_plans[key] = plan
+        return plan
+
+    def set_real(self, vrs, values):
+        key = tuple(vrs)
+        fixed, idx, setters = self._set_plan(key)
+        if fixed == "read-only":
+            self.log(f"{type(self).__name__}: cannot set {', '.join(idx)}: not an input or "
+                     "parameter", Fmi2Status.error)
+            return
+        if fixed and not self._allowed(key):
+            return
+        s = sum(values)
+        if s - s != 0.0:             # NaN or inf among the values: named at the next step
+            self._bad_input = True
+        if idx is not None:
+            getattr(self, self.input_vector)[idx] = values
+        else:
+            for f, v in zip(setters, values):
+                f(v)
+
     # Reject changes of fixed parameters once initialised (FMI 2.0 §2.2.7): logged as
     # an error (→ fmi2Error through the status shim), the values are not applied.
     def _allowed(self, vrs: Iterable[int]) -> bool:
@@ -242,10 +334,6 @@ class CosimSlave(Fmi2Slave):
                          "after initialisation", Fmi2Status.error)
                 return False
         return True
-
-    def set_real(self, vrs, values):
-        if self._allowed(vrs):
-            super().set_real(vrs, values)
 
     def set_integer(self, vrs, values):
         if self._allowed(vrs):

@@ -326,6 +326,9 @@ def idx_mode(m):           # (η, η̇) of fixed-interface mode m of the reduced
 _REF_U = np.arange(2 + N_THROWS + len(BEARING_PORTS) * N_JOURNALS, _U_SLOPE)
 _REF_X = np.array([i for j in range(N_JOURNALS) for i in idx_journal(j)])
 _FILM = slice(2 + N_THROWS, 2 + N_THROWS + len(BEARING_PORTS) * N_JOURNALS)
+# the film's K and C entries of u (the substep count depends on them, not on Fx, Fy)
+_FILM_KC = np.array([2 + N_THROWS + len(BEARING_PORTS) * j + k
+                     for j in range(N_JOURNALS) for k in range(2, len(BEARING_PORTS))])
 IDX_TAU = _MB + 2 * N_MODES
 NX = IDX_TAU + 1
 
@@ -755,7 +758,7 @@ class CrankTrain:
 
     def substeps(self, dt: float, u: np.ndarray) -> int:
         # the film K, C inputs rarely change (linear mode: never): reuse the last count
-        key = (dt, u[_FILM].tobytes()) if self.p.journal_support == "film" else dt
+        key = (dt, u[_FILM_KC].tobytes()) if self.p.journal_support == "film" else dt
         if key != self._sub_key:
             self._sub_key, self._sub_n = key, self._substeps(dt, u)
         return self._sub_n
