@@ -65,6 +65,10 @@ class _Instance:
     n_out: int = 0
     seconds: float = 0.0
     variables: dict = field(default_factory=dict)
+    any_extrap: bool = False
+    raw_set: object = None           # the library's fmi2SetReal / fmi2DoStep / fmi2GetReal
+    raw_step: object = None
+    raw_get: object = None
 
 
 _EXTRACTED: dict[tuple[Path, float], tuple[str, object]] = {}
@@ -264,9 +268,12 @@ class Master:
             inst.in_vr = np.array(vrs, dtype=np.uint32)
             inst.in_src = np.array(srcs, dtype=np.intp)
             inst.in_extrap = np.array(ext, dtype=bool)
+            inst.any_extrap = bool(inst.in_extrap.any())
             inst.in_buf = np.zeros(len(vrs))
             inst.in_c = np.ctypeslib.as_ctypes(inst.in_buf) if vrs else None
             inst.in_vr_c = (ctypes.c_uint * len(vrs))(*vrs)
+            fn = inst.fmu._functions
+            inst.raw_set, inst.raw_step, inst.raw_get = fn["fmi2SetReal"], fn["fmi2DoStep"], fn["fmi2GetReal"]
         self.order = self._order()
 
     def _order(self) -> list[str]:
@@ -294,7 +301,7 @@ class Master:
     def _gather(self, inst: _Instance):
         if inst.n_in:
             y = self.Y[inst.in_src]
-            if inst.in_extrap.any():
+            if inst.any_extrap:
                 if self._gs and inst.in_fresh.any():
                     # Gauss–Seidel: a source already stepped holds y(t + h); its mid-step
                     # value is the interpolant's, the others' the extrapolant's
@@ -309,13 +316,16 @@ class Master:
             inst.in_buf[:] = y
 
     def _push_and_step(self, inst: _Instance, t: float, h: float):
+        # the library's ctypes functions directly (fmpy's call wrapper costs ≈ 1 µs a
+        # call); a status above warning raises what fmpy would
         t0 = time.perf_counter()
-        fmu = inst.fmu
-        if inst.n_in:
-            fmu.fmi2SetReal(fmu.component, inst.in_vr_c, inst.n_in, inst.in_c)
-        fmu.fmi2DoStep(fmu.component, t, h, 1)
-        if inst.n_out:
-            fmu.fmi2GetReal(fmu.component, inst.out_vr_c, inst.n_out, inst.out_c)
+        c = inst.fmu.component
+        if inst.n_in and (st := inst.raw_set(c, inst.in_vr_c, inst.n_in, inst.in_c)) > 1:
+            raise FMICallException(function="fmi2SetReal", status=st)
+        if (st := inst.raw_step(c, t, h, 1)) > 1:
+            raise FMICallException(function="fmi2DoStep", status=st)
+        if inst.n_out and (st := inst.raw_get(c, inst.out_vr_c, inst.n_out, inst.out_c)) > 1:
+            raise FMICallException(function="fmi2GetReal", status=st)
         inst.seconds += time.perf_counter() - t0
 
     def initialize(self) -> None:
