@@ -9,9 +9,16 @@ seven-FMU train does not — reported as n/a), Ecos fixed step. Each master runs
 of settings from cheap to expensive (communication step, or tolerance for the variable
 step); its time to accuracy is the wall time of the cheapest setting that meets both 1 %
 criteria (the ladder stops there). Every run is sampled onto one common time grid before
-the summary metrics (last ``--revs`` revolutions, as ``cosimshaft run``) are computed.
+the metrics are computed.
 
-Reference: ``cosimshaft.cosim.monolithic.run_monolithic`` (the whole train as one ODE);
+Metrics: with crosshead-pin clearance the motion is chaotic — one window's extremes move
+by several % under a 1e-9 N·m change of the initial torque — so the peak torque and ζ
+are per-revolution statistics: the mean over the last ``--revs`` (16) revolutions of each
+revolution's peak |T_motor_end| and each revolution's ζ (reproducible to < 0.1 % under
+the same perturbation; the co-simulation-vs-monolithic test uses the same statistics).
+
+Reference: ``cosimshaft.cosim.monolithic.run_monolithic`` (the whole train as one ODE) at
+``--ref-step`` (5 µs: at 10 µs its ζ statistic is still 1.4 % from converged);
 ``--reference fine`` uses our fixed-step master at ``--fine-step`` instead.
 
 Usage: python bench/bench_time_to_accuracy.py [--fmus build/fmus] [--stop 1.0]
@@ -42,12 +49,18 @@ TOLERANCES = (3e-2, 1e-2, 3e-3, 1e-3, 3e-4)
 
 
 def measures(r: Result, stop: float, revs: int) -> dict:
+    """Per-revolution statistics on the common grid (see the module docstring)."""
     t = np.arange(0.0, stop + 0.5 * GRID, GRID)
     t = t[t <= r.time[-1] + 1e-12]
     om = np.interp(t, r.time, r[OMEGA])
-    T = np.interp(t, r.time, r[T_MOTOR])
-    _, _, mask = metrics.steady_window(t, om, revs)
-    return {"peak_T": float(np.max(np.abs(T[mask]))), "zeta": metrics.nonuniformity(om[mask])}
+    T = np.abs(np.interp(t, r.time, r[T_MOTOR]))
+    T0 = 2 * np.pi / float(np.mean(om[t > t[-1] / 2]))
+    peaks, zetas = [], []
+    for k in range(revs):
+        m = (t > t[-1] - (k + 1) * T0) & (t <= t[-1] - k * T0)
+        peaks.append(T[m].max())
+        zetas.append(metrics.nonuniformity(om[m]))
+    return {"peak_T": float(np.mean(peaks)), "zeta": float(np.mean(zetas))}
 
 
 def rel_errors(m: dict, ref: dict) -> tuple[float, float]:
@@ -107,7 +120,8 @@ def main():
     ap.add_argument("--fmus", default="build/fmus")
     ap.add_argument("--scenario", default="default")
     ap.add_argument("--stop", type=float, default=1.0, help="simulated time [s]")
-    ap.add_argument("--revs", type=int, default=10, help="revolutions in the metric window")
+    ap.add_argument("--revs", type=int, default=16, help="revolutions of the per-revolution statistics")
+    ap.add_argument("--ref-step", type=float, default=5e-6, help="monolithic reference step [s]")
     ap.add_argument("--reference", choices=("monolithic", "fine"), default="monolithic")
     ap.add_argument("--fine-step", type=float, default=2.5e-5)
     ap.add_argument("--max-run", type=float, default=60.0, help="stop a ladder after a run this long [s]")
@@ -125,8 +139,8 @@ def main():
         rs = copy.deepcopy(system)
         rs.experiment.record_interval = GRID
         rs.experiment.step_size = GRID
-        ref_r = run_monolithic(rs)
-        ref_name = "monolithic (run_monolithic)"
+        ref_r = run_monolithic(rs, step=a.ref_step)
+        ref_name = f"monolithic (run_monolithic, h = {a.ref_step:g} s)"
     else:
         ref_r = ours(system, fmu_dir, step_size=a.fine_step)
         ref_name = f"our fixed step at {a.fine_step:g} s"
