@@ -125,15 +125,8 @@ def test_serialised_state_restores_bit_exactly(fmu_dir, tmp_path, model):
     b.free()
 
 
-PYFMU_RESTORE_BUG = ("pythonfmu FMUs: fmi2SetFMUstate restores the variables (parameters too) but not "
-                     "the model CosimSlave.setup() built from the parameters, so an instance "
-                     "initialised with other parameters keeps stepping its own model "
-                     "(fmubuild/slave.py _set_fmu_state)")
 
-
-@pytest.mark.parametrize("model", [
-    pytest.param(m, marks=() if m == "OilFilmBearing" else pytest.mark.xfail(strict=True, reason=PYFMU_RESTORE_BUG))
-    for m in CASES])
+@pytest.mark.parametrize("model", list(CASES))
 def test_state_restored_into_an_instance_with_other_parameters(fmu_dir, tmp_path, model):
     """FMI 2.0: the FMU state is the complete state, parameters included. An instance
     initialised with the default parameters (the replay needs its file) and set to the

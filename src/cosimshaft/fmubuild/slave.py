@@ -223,6 +223,13 @@ class CosimSlave(Fmi2Slave):
             self.log(str(exc), Fmi2Status.error)
             return
         self._initialized = True
+        self._setup_params = self._parameter_values()
+
+    _setup_params: tuple = ()
+
+    def _parameter_values(self) -> tuple:
+        """Every parameter's value: what ``setup`` built the model from."""
+        return tuple(v.getter() for v in self.vars.values() if v.causality == Fmi2Causality.parameter)
 
     def outputs_finite(self) -> bool:
         """Fast check that every output is finite; on False the slow path names the
@@ -360,10 +367,25 @@ class CosimSlave(Fmi2Slave):
         return state
 
     def _set_fmu_state(self, state: dict[str, Any]):
-        for name in self.state_attrs:
-            if name in state and isinstance(getattr(self, name, None), np.ndarray):
-                state[name] = np.asarray(state[name], dtype=float)
-        super()._set_fmu_state(state)
+        """Restore variables and internal state; a state taken with other parameters
+        (FMI 2.0: the state includes them) rebuilds the model from those parameters
+        first, so the instance continues exactly like the one the state came from."""
+        self._apply_state(state)
+        if self._initialized and self._parameter_values() != self._setup_params:
+            try:
+                self.check_parameters()
+                self.setup()
+            except Exception as exc:   # never raise into pythonfmu
+                self._initialized, self._failed = False, str(exc)
+                self.log(f"{type(self).__name__}: restored state: {exc}", Fmi2Status.error)
+                return
+            self._setup_params = self._parameter_values()
+            self._apply_state(state)   # setup() reset what the state holds
+
+    def _apply_state(self, state: dict[str, Any]):
+        arrays = {n for n in self.state_attrs if isinstance(getattr(self, n, None), np.ndarray)}
+        # fresh arrays each time: the slave may update its arrays in place later
+        super()._set_fmu_state({k: (np.array(v, dtype=float) if k in arrays else v) for k, v in state.items()})
 
 
 def default_experiment(stop_time: float, step_size: float, start_time: float = 0.0) -> DefaultExperiment:
