@@ -74,16 +74,21 @@ def run(a) -> int:
     where = (f"scheduler {a.scheduler}" if a.scheduler else
              "this process" if a.workers == 0 else f"LocalCluster of {a.workers} worker(s)")
     print(f"sweep: {len(cases)} case(s) over {' × '.join(f'{x.label} {len(x.values)}' for x in axes)}, "
-          f"scenario {system.name}; {n_done} already in {store.dir}, running the rest on {where}",
-          flush=True)
+          f"scenario {system.name}; {n_done} already in {store.dir}"
+          + (f", running the rest on {where}" if n_done < len(cases) else ", nothing to run"), flush=True)
     client = None
     try:
-        if a.scheduler:
+        if a.scheduler and n_done < len(cases):
             from dask.distributed import Client
             client = Client(a.scheduler)
         elif a.workers > 0 and n_done < len(cases):
             client = sw.local_client(a.workers)
         res = sw.run_sweep(cases, axes, store, a.fmus, client=client, retry_failed=a.retry_failed)
+    except KeyboardInterrupt:
+        n = sum(store.load(c.key) is not None for c in cases)
+        print(f"sweep interrupted: {n} of {len(cases)} case(s) are in {store.dir}; the same command "
+              "resumes from there", file=sys.stderr)
+        raise
     finally:
         if client is not None:
             cluster = getattr(client, "cluster", None) if not a.scheduler else None

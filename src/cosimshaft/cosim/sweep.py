@@ -21,9 +21,9 @@ c.p    SI     any numeric parameter ``p`` of component ``c`` (``--set c.p=v1,v2`
 
 The grid is the Cartesian product of the axes. Every name is checked against the
 FMUs' modelDescription before any run starts (:func:`plan`); each case is keyed by a
-hash of its complete resolved system (scenario, experiment and every parameter), so a
-case already written under ``cases/`` is reused whichever grid it came from and a
-changed scenario or stop time never reuses a stale result.
+hash of its complete resolved system (scenario, experiment and every parameter) and of
+its FMUs' GUIDs, so a case already written under ``cases/`` is reused whichever grid it
+came from, and a changed scenario, stop time or rebuilt FMU never reuses a stale result.
 
 Execution is :func:`run_sweep`: in this process (``client=None``) or on a
 dask.distributed cluster. Each worker process runs its cases one after the other with
@@ -224,13 +224,14 @@ class _Catalogue:
         from fmpy import read_model_description
 
         from .master import resolve_fmu
-        self.system, self.vars = system, {}
+        self.system, self.vars, self.guids = system, {}, {}
         mds = {}
         for name, comp in system.components.items():
             path = resolve_fmu(comp.fmu, fmu_dir).resolve()
             if path not in mds:
-                mds[path] = {v.name: v for v in read_model_description(str(path)).modelVariables}
-            self.vars[name] = mds[path]
+                md = read_model_description(str(path))
+                mds[path] = ({v.name: v for v in md.modelVariables}, md.guid)
+            self.vars[name], self.guids[name] = mds[path]
 
     def check(self, dotted: str, source: str) -> None:
         comp, _, par = dotted.partition(".")
@@ -316,7 +317,8 @@ def plan(system: System, axes: list[Axis], fmu_dir: str | Path | None,
         for dotted, v in over.items():
             comp, par = dotted.split(".", 1)
             sd["components"][comp]["parameters"][par] = v
-        cases.append(Case(params, over, case_key(sd), sd))
+        # the FMUs' GUIDs are part of the key: a rebuilt FMU may hold another model
+        cases.append(Case(params, over, case_key({"system": sd, "fmu_guids": cat.guids}), sd))
     return cases
 
 
@@ -344,7 +346,7 @@ def run_case(system_dict: dict, fmu_dir: str | None, key: str, params: dict,
     import socket
 
     from .master import Master
-    t0 = time.perf_counter()
+    t0, cpu0 = time.perf_counter(), time.process_time()
     rec = {"key": key, "params": params, "status": "ok", "error": "", "metrics": {},
            "worker": f"{socket.gethostname()}:{os.getpid()}"}
     try:
@@ -358,6 +360,7 @@ def run_case(system_dict: dict, fmu_dir: str | None, key: str, params: dict,
         rec["status"] = "failed"
         rec["error"] = f"{type(exc).__name__}: {' '.join(str(exc).split())}"
     rec["wall_time_s"] = time.perf_counter() - t0
+    rec["cpu_s"] = time.process_time() - cpu0     # this process's CPU (one case at a time)
     return rec
 
 
@@ -456,9 +459,14 @@ def run_sweep(cases: list[Case], axes: list[Axis], store: CaseStore, fmu_dir: st
             for c in todo:
                 finish(run_case(c.system, fmu, c.key, c.params, metrics))
         else:
+            import uuid
+
             from dask.distributed import as_completed
+            # a fresh task key per submission: the scheduler may still hold an earlier
+            # sweep's result under the case key and would hand it back without running
+            token = uuid.uuid4().hex[:8]
             futs = {client.submit(run_case, c.system, fmu, c.key, c.params, metrics,
-                                  key=f"sweep-case-{c.key}", pure=False): c for c in todo}
+                                  key=f"sweep-case-{c.key}-{token}", pure=False): c for c in todo}
             for fut in as_completed(futs):
                 c = futs[fut]
                 try:
@@ -481,12 +489,26 @@ def _bar(n: int, progress: bool | None):
     return tqdm(total=n, unit="case", desc="sweep", disable=None if progress is None else not progress)
 
 
+def _installed_package_first() -> None:
+    """Worker processes are spawned with this process's sys.path. A pythonfmu FMU run here
+    puts its resources/ folder (holding the FMU's bundled copy of cosimshaft) in front of
+    it, so without this a worker started after an in-process run would import that copy
+    instead of the installed package (measured: ImportError of this module in the worker)."""
+    import sys
+
+    import cosimshaft
+    root = str(Path(cosimshaft.__file__).resolve().parents[1])
+    if sys.path[:1] != [root]:
+        sys.path.insert(0, root)
+
+
 def local_client(workers: int):
     """A LocalCluster of ``workers`` processes with one thread each (FMUs are not
     thread-safe; one process per worker keeps each pythonfmu interpreter to itself)."""
     from dask.distributed import Client, LocalCluster
     if workers < 1:
         raise SweepError(f"--workers {workers}: must be >= 1 (0 runs in this process)")
+    _installed_package_first()
     cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
                            dashboard_address=None, silence_logs=40)
     return Client(cluster)
