@@ -2,7 +2,8 @@
 motor-end coupling torque and ζ (speed non-uniformity, eq. 13) within 1 % of the
 monolithic reference, all on the same FMUs in one run, printed as ratios to ours.
 
-Masters: our fixed step (Jacobi), our variable step, our iterative (Gauss–Seidel
+Masters: our fixed step (the scenario's Gauss–Seidel, crank train first), our fixed step
+with Jacobi (the hosts' algorithm: shows the hosts' errors are the algorithm's), our variable step, our iterative (Gauss–Seidel
 sweeps), libcosim fixed step, libcosim ECCO (only where the system maps onto it: the
 installed libcosim's ECCO evaluates one bond between the first two simulators, so the
 seven-FMU train does not — reported as n/a), Ecos fixed step. Each master runs a ladder
@@ -43,8 +44,13 @@ from cosimshaft.cosim.results import Result
 from cosimshaft.cosim.system import System
 
 SIGNALS = [OMEGA, T_MOTOR, "crank.T_crank_end"]
-GRID = 1e-4           # s: common sampling grid of every result for the metrics
-STEPS = (4e-4, 2e-4, 1e-4, 5e-5)
+# s: common sampling grid of every result for the metrics — the default scenario's record
+# interval. ζ is a max − min of a speed with impact spikes, so it depends on where it is
+# sampled (measured: our 2e-4 s run against the reference is +0.07 % on this grid, 1.15 %
+# if the reference alone is sampled at 1e-4 s, 1.65 % on a 4e-4 s grid); every run is
+# therefore sampled at the same instants, and no step coarser than the grid is tried.
+GRID = 2e-4
+STEPS = (2e-4, 1e-4, 5e-5, 2.5e-5)
 TOLERANCES = (3e-2, 1e-2, 3e-3, 1e-3, 3e-4)
 
 
@@ -89,7 +95,10 @@ MAX_RUN = [60.0]      # s: a master's ladder stops after a run longer than this 
 
 
 def ladder(name, runs, ref, stop, revs, log):
-    """Run ``runs`` (label, callable) cheapest first until both errors are ≤ 1 %."""
+    """Run ``runs`` (label, callable) cheapest first until both errors are ≤ 1 %.
+    Returns (wall, label) of the first accurate setting, or (None, why, longest wall):
+    a master that never got there needs more than the longest run it made."""
+    longest = 0.0
     for label, fn in runs:
         t0 = time.perf_counter()
         try:
@@ -98,6 +107,7 @@ def ladder(name, runs, ref, stop, revs, log):
             log.append(f"  {name:22s} {label:22s} failed: {str(exc).splitlines()[0][:80]}")
             continue
         wall = time.perf_counter() - t0
+        longest = max(longest, wall)
         eT, ez = rel_errors(measures(r, stop, revs), ref)
         extra = ""
         st = getattr(r, "stats", {}) or {}
@@ -111,8 +121,8 @@ def ladder(name, runs, ref, stop, revs, log):
         if ok:
             return wall, label
         if wall > MAX_RUN[0]:
-            return None, f"not reached (stopped after a {wall:.0f} s run)"
-    return None, "not reached"
+            return None, f"not reached (stopped after a {wall:.0f} s run)", longest
+    return None, f"not reached down to {label}", longest
 
 
 def main():
@@ -125,7 +135,7 @@ def main():
     ap.add_argument("--reference", choices=("monolithic", "fine"), default="monolithic")
     ap.add_argument("--fine-step", type=float, default=2.5e-5)
     ap.add_argument("--max-run", type=float, default=60.0, help="stop a ladder after a run this long [s]")
-    ap.add_argument("--skip", default="", help="comma list of: fixed,variable,iterative,libcosim,ecco,ecos")
+    ap.add_argument("--skip", default="", help="comma list of: fixed,jacobi,variable,iterative,libcosim,ecco,ecos")
     a = ap.parse_args()
     skip = set(filter(None, a.skip.split(",")))
     MAX_RUN[0] = a.max_run
@@ -152,6 +162,10 @@ def main():
     if "fixed" not in skip:
         results["ours fixed step"] = ladder("ours fixed step", [
             (f"h = {h:g}", lambda h=h: ours(system, fmu_dir, step_size=h)) for h in STEPS], ref, a.stop, a.revs, log)
+    if "jacobi" not in skip:   # the hosts' algorithm, on our master: same accuracy as theirs
+        results["ours Jacobi"] = ladder("ours Jacobi", [
+            (f"h = {h:g}", lambda h=h: ours(system, fmu_dir, step_size=h, algorithm="jacobi"))
+            for h in STEPS], ref, a.stop, a.revs, log)
     if "variable" not in skip:
         results["ours variable step"] = ladder("ours variable step", [
             (f"tol = {tol:g}", lambda tol=tol: ours(system, fmu_dir, algorithm="variable-step", tolerance=tol,
@@ -193,9 +207,10 @@ def main():
     best = min((times[k] for k in ("ours fixed step", "ours variable step", "ours iterative") if k in times),
                default=None)
     print(f"\ntime to 1 % on peak motor-end torque and zeta ({a.scenario}, {a.stop:g} s simulated):")
-    for k, (wall, label) in results.items():
+    for k, (wall, label, *longest) in results.items():
         if wall is None:
-            print(f"  {k:22s}      —     {label}")
+            more = f" (> {longest[0]:.2f} s)" if longest and longest[0] else ""
+            print(f"  {k:22s}      —     {label}{more}")
         else:
             ratio = f"{wall / best:6.2f}× ours" if best else ""
             print(f"  {k:22s} {wall:7.2f} s  {label:14s} {ratio}")
@@ -203,6 +218,10 @@ def main():
         for k, target in (("libcosim fixed step", 0.5), ("Ecos fixed step", 1.0)):
             if k in times:
                 print(f"  ours / {k}: {best / times[k]:.2f}  (target <= {target})")
+            elif k in results and len(results[k]) > 2 and results[k][2]:
+                # never accurate: its time to accuracy exceeds its longest run
+                print(f"  ours / {k}: < {best / results[k][2]:.2f}  (target <= {target}; {k} "
+                      f"never reached 1 %, bound from its longest run)")
 
 
 if __name__ == "__main__":
