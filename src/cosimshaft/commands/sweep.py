@@ -108,4 +108,6 @@ def run(a) -> int:
     print()
     print(f"results in {out}/: {csv_path.name}, {md_path.name}" + (f", {png.name}" if png else "")
           + f", cases/ ({len(cases)} case files)")
+    if png is None and not a.no_plots:
+        print(f"no heat map: the grid has {len(axes)} axes (plots are drawn for 1 or 2)")
     return 0 if len(ranking.order) else 1
