@@ -10,12 +10,16 @@ the scenario does not — main journals on the oil films). For each communicatio
   step), to show what the slope coupling buys;
 
 and for each run printed: real-time factor (stepping wall time / simulated time;
-< 1 is faster than real time), the compiled stepper's cost per simulated second (time
+< 1 is faster than real time) and the same with the process's CPU time (what a quiet
+2-core machine's wall time would be; this machine is shared, so the wall-time RTF
+varies with the load), the compiled stepper's cost per simulated second (time
 inside ``CompiledStepper.step``, measured in this process: the pythonfmu CrankTrain runs
 in this interpreter), where the stepping time goes (per FMU from the master's timers,
 master overhead = the rest), the wall-time ratio co-simulation / monolithic (stepping
 only, set-up excluded on both sides) and the error of peak coupling torques and ζ
-against the monolithic reference.
+against the monolithic reference at h = 5 µs — per-revolution statistics (means over the
+last 16 revolutions of each revolution's peak and ζ, analysis.metrics.revolution_stats)
+on the 2e-4 s record grid: with pin clearance one window's extremes are chaotic.
 
 Usage: python bench/bench_cranktrain.py [--fmus build/fmus] [--stop-time 1.0]
                                         [--steps 1e-4,2e-4,5e-4]
@@ -24,14 +28,24 @@ import argparse
 import time
 from pathlib import Path
 
-from cosimshaft.analysis.summary import summarize
+import numpy as np
+
+from cosimshaft.analysis.metrics import revolution_stats
 from cosimshaft.cli import load_system
 from cosimshaft.cosim import monolithic as mono
 from cosimshaft.cosim.master import Master, MasterError
 from cosimshaft.cosim.results import Result
 from cosimshaft.fmubuild import cranktrain_c
 
-KEYS = (("peak_T_motor_end", "T_me"), ("peak_T_crank_end", "T_ce"), ("zeta", "zeta"))
+KEYS = (("crank.T_motor_end", "T_me"), ("crank.T_crank_end", "T_ce"), ("zeta", "zeta"))
+GRID = 2e-4      # s: common grid of the statistics (ζ depends on where a spiky speed is sampled)
+
+
+def stats(r, T: float) -> dict:
+    t = np.arange(0.0, T + 0.5 * GRID, GRID)
+    t = t[t <= r.time[-1] + 1e-12]
+    sig = {k: np.interp(t, r.time, r[k]) for k, _ in KEYS[:2]}
+    return revolution_stats(t, np.interp(t, r.time, r["crank.omegaj_1"]), sig, 16)
 
 
 class StepperClock:
@@ -82,12 +96,13 @@ def cosim(s, fmu_dir, clock: StepperClock):
     res = Result(s.name, m.out_names, m.out_units, n // every + 1)
     res.record(ex.start_time, m.Y)
     clock.reset()
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     for k in range(n):
         m.do_step(ex.start_time + k * ex.step_size, ex.step_size)
         if (k + 1) % every == 0:
             res.record(ex.start_time + (k + 1) * ex.step_size, m.Y)
     wall = time.perf_counter() - t0
+    res.cpu_s = time.process_time() - c0
     res.wall_time_s = wall
     res.macro_steps = n
     res.fmu_seconds = {name: i.seconds for name, i in m.instances.items()}
@@ -106,23 +121,23 @@ def main():
     T = a.stop_time
 
     ref_sys = system(T, steps[0], False)
-    ref_sys.experiment.record_interval = 2e-4
+    ref_sys.experiment.record_interval = GRID
     t0 = time.perf_counter()
-    ref = mono.run_monolithic(ref_sys)
+    ref = mono.run_monolithic(ref_sys, step=5e-6)
     mono_total = time.perf_counter() - t0
     mono_wall = ref.fmu_seconds["monolithic"]
-    ref_s = summarize(ref, "default")
+    ref_s = stats(ref, T)
     print(f"default train, 4 throws, pin clearance 0.10 mm, bearings "
           f"{'in' if 'bearing1.Fx' in ref else 'OUT'}; {T:g} s simulated")
     print(f"monolithic reference: RK4 h = {ref.step:.3g} s, {ref.macro_steps} steps, "
           f"integration {mono_wall:.2f} s (RTF {mono_wall / T:.3f}), set-up {mono_total - mono_wall:.2f} s; "
-          f"peaks {ref_s['peak_T_motor_end']:.1f} / {ref_s['peak_T_crank_end']:.1f} N·m, "
+          f"per-revolution peaks {ref_s['crank.T_motor_end']:.1f} / {ref_s['crank.T_crank_end']:.1f} N·m, "
           f"zeta {ref_s['zeta']:.5f}")
-    head = (f"{'step':>7} {'coupling':>10} {'RTF':>6} {'stepper/s':>9} {'co/mono':>7} "
+    head = (f"{'step':>7} {'coupling':>10} {'RTF':>6} {'CPU RTF':>7} {'stepper/s':>9} {'co/mono':>7} "
             + " ".join(f"{lab + ' err':>9}" for _, lab in KEYS) + "   where the stepping time goes")
     half_sys = system(T, steps[0], False)
-    half_sys.experiment.record_interval = 2e-4
-    half = summarize(mono.run_monolithic(half_sys, step=ref.step / 2), "default")
+    half_sys.experiment.record_interval = GRID
+    half = stats(mono.run_monolithic(half_sys, step=ref.step / 2), T)
     print(f"monolithic at h/2 = {ref.step / 2:.3g} s (the reference's own step sensitivity): "
           + ", ".join(f"{lab} {half[k] / ref_s[k] - 1:+.2%}" for k, lab in KEYS))
     print(head)
@@ -134,7 +149,7 @@ def main():
             except MasterError as exc:
                 print(f"{h:7.0e} {label:>10}   failed: {str(exc)[:150]}")
                 continue
-            s = summarize(res, "default")
+            s = stats(res, T)
             errs = " ".join(f"{s[k] / ref_s[k] - 1:+9.2%}" for k, _ in KEYS)
             fmu = dict(sorted(res.fmu_seconds.items(), key=lambda kv: -kv[1]))
             overhead = wall - sum(fmu.values())
@@ -142,10 +157,11 @@ def main():
             parts = [f"crank {fmu.get('crank', 0) / wall:.0%} (stepper {clock.seconds / wall:.0%})",
                      f"gas {fmu.get('gas', 0) / wall:.0%}", f"motor {fmu.get('motor', 0) / wall:.0%}",
                      f"bearings {br / wall:.0%}", f"master {overhead / wall:.0%}"]
-            print(f"{h:7.0e} {label:>10} {wall / T:6.3f} "
+            print(f"{h:7.0e} {label:>10} {wall / T:6.3f} {res.cpu_s / T:7.3f} "
                   f"{clock.seconds / T:8.3f}s {wall / mono_wall:7.2f} {errs}   " + ", ".join(parts)
                   + f"; {clock.substeps / max(clock.calls, 1):.1f} substeps/step, set-up {setup:.2f} s")
-    print("RTF = stepping wall / simulated time (< 1: faster than real time); stepper/s = "
+    print("RTF = stepping wall / simulated time (< 1: faster than real time); CPU RTF = the "
+          "same with the process's CPU time; stepper/s = "
           "seconds inside CompiledStepper.step per simulated second; co/mono = stepping wall "
           "time ratio; err = co-simulation vs monolithic reference")
 

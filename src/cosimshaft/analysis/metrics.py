@@ -55,3 +55,25 @@ def harmonics(time, y, f0, n_rev, max_order=10, samples_per_rev=256, t_u=None) -
 def nonuniformity(omega: np.ndarray) -> float:
     """Operating non-uniformity ζ = (ω_max − ω_min) / ω_mean (paper eq. 13)."""
     return float((np.max(omega) - np.min(omega)) / np.mean(omega))
+
+
+def revolution_stats(time: np.ndarray, omega: np.ndarray, signals: dict[str, np.ndarray],
+                     n_rev: int = 16) -> dict[str, float]:
+    """Means over the last ``n_rev`` revolutions of each revolution's peak |signal| and
+    of each revolution's ζ (key ``"zeta"``).
+
+    Why: with crosshead-pin clearance the motion is chaotic — one window's extremes move
+    by several % under a 1e-9 N·m change of the initial torque — while these per-
+    revolution means move by < 0.1 %; they are the statistics to compare runs by.
+    The revolution period is taken from the mean speed of the record's second half.
+    """
+    T0 = 2 * np.pi / float(np.mean(omega[time > time[0] + 0.5 * (time[-1] - time[0])]))
+    if (time[-1] - time[0]) < n_rev * T0 * (1 - 1e-9):
+        raise ValueError(f"record of {time[-1] - time[0]:.3g} s holds fewer than {n_rev} revolutions "
+                         f"of {T0:.4g} s")
+    rows = []
+    for k in range(n_rev):
+        m = (time > time[-1] - (k + 1) * T0) & (time <= time[-1] - k * T0)
+        rows.append([np.max(np.abs(y[m])) for y in signals.values()] + [nonuniformity(omega[m])])
+    means = np.mean(rows, axis=0)
+    return dict(zip(list(signals) + ["zeta"], map(float, means)))
