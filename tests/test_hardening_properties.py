@@ -86,3 +86,30 @@ def test_calls_in_the_wrong_state_are_errors_with_a_message(fmu_dir, tmp_path, m
     s.terminate()
     s.fmi2FreeInstance(c)
     del cb
+
+
+@pytest.mark.parametrize("model, status", [("OilFilmBearing", 2), ("MotorDrive", 3)])
+def test_status_queries_not_provided_say_so(fmu_dir, tmp_path, model, status):
+    """fmi2GetStatus (asynchronous steps are not supported): fmi2Discard from the native
+    wrapper, fmi2Error from pythonfmu — each with a message, like every non-OK status."""
+    import ctypes
+
+    from fmpy import extract, read_model_description
+    from fmpy.fmi1 import FMICallException
+    from fmpy.fmi2 import fmi2Status
+    from fmuhost import logging_slave
+
+    path = str(fmu_dir / f"{model}.fmu")
+    md = read_model_description(path)
+    s, log, cb = logging_slave(md, extract(path, unzipdir=tmp_path / "unz"), "status")
+    s.enterInitializationMode()
+    s.exitInitializationMode()
+    s.doStep(0.0, 1e-4)
+    value = fmi2Status()
+    with pytest.raises(FMICallException) as exc:
+        s.fmi2GetStatus(s.component, 0, ctypes.byref(value))
+    assert exc.value.status == status
+    assert log and log[-1][0] == status and "fmi2GetStatus" in log[-1][1], log
+    s.terminate()
+    s.fmi2FreeInstance(s.component)
+    del cb

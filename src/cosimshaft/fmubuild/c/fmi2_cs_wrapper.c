@@ -575,30 +575,38 @@ fmi2Status fmi2CancelStep(fmi2Component comp) {
     return fmi2Error;
 }
 
-fmi2Status fmi2GetStatus(fmi2Component comp, const fmi2StatusKind s, fmi2Status *value) {
-    (void)comp; (void)s; (void)value; /* fmi2DoStep never returns fmi2Pending */
+/* fmi2Discard for a status kind this FMU does not provide, with the reason logged
+ * (every status other than fmi2OK carries a message) */
+static fmi2Status no_status(fmi2Component comp, const char *call, int kind) {
+    if (comp) logmsg((Instance *)comp, fmi2Discard, "%s: %s: status kind %d is not provided "
+                     "(fmi2DoStep never runs asynchronously)", MODEL_IDENTIFIER, call, kind);
     return fmi2Discard;
+}
+
+fmi2Status fmi2GetStatus(fmi2Component comp, const fmi2StatusKind s, fmi2Status *value) {
+    (void)value; /* fmi2DoStep never returns fmi2Pending */
+    return no_status(comp, "fmi2GetStatus", (int)s);
 }
 
 fmi2Status fmi2GetRealStatus(fmi2Component comp, const fmi2StatusKind s, fmi2Real *value) {
     Instance *c = (Instance *)comp;
     if (!c || !value) return fmi2Error;
     if (s == fmi2LastSuccessfulTime) { *value = c->time; return fmi2OK; }
-    return fmi2Discard;
+    return no_status(comp, "fmi2GetRealStatus", (int)s);
 }
 
 fmi2Status fmi2GetIntegerStatus(fmi2Component comp, const fmi2StatusKind s, fmi2Integer *value) {
-    (void)comp; (void)s; (void)value;
-    return fmi2Discard;
+    (void)value;
+    return no_status(comp, "fmi2GetIntegerStatus", (int)s);
 }
 
 fmi2Status fmi2GetBooleanStatus(fmi2Component comp, const fmi2StatusKind s, fmi2Boolean *value) {
     if (!comp || !value) return fmi2Error;
     if (s == fmi2Terminated) { *value = fmi2False; return fmi2OK; }
-    return fmi2Discard;
+    return no_status(comp, "fmi2GetBooleanStatus", (int)s);
 }
 
 fmi2Status fmi2GetStringStatus(fmi2Component comp, const fmi2StatusKind s, fmi2String *value) {
-    (void)comp; (void)s; (void)value;
-    return fmi2Discard;
+    (void)value;
+    return no_status(comp, "fmi2GetStringStatus", (int)s);
 }
