@@ -142,7 +142,10 @@ def test_two_by_two_on_two_workers_ranks_by_discharge_pressure(pd_sweep):
     3.2 MPa ones. (This holds for ideal pins; with pin clearance a lighter gas load lets
     the pins cross the clearance harder and the stress can fall with Pd — README, Sweeps.)
     The second axis is a control: the rub law never acts on the ideal scenario's rigid
-    journals, so its two values must give identical metrics."""
+    journals, so its two values must give identical metrics. The angular amplitude need
+    not follow Pd (the reciprocating inertia torque dominates it; over 1 s it even falls
+    a little), so under rank sums the stress decides directly or through the documented
+    tie-break (equal sums ordered by peak stress first); resonance points and rub tie."""
     out, axes, cases, res = pd_sweep
     assert (res.ran, res.reused, res.failed) == (4, 0, 0)
     assert all(r["worker"].rsplit(":", 1)[1] != str(os.getpid()) for r in res.records)  # on workers
