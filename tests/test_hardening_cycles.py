@@ -7,9 +7,10 @@
   on this shared machine (load-dependent), so CI runs 150 cycles each and
   ``pytest -m slow`` the full 10 000. Their bound is 48 kB per cycle (the largest
   measured, 36 kB, plus a third): pythonfmu 0.7.0 compiles the slave module's source
-  again for every fmi2Instantiate (an audit hook sees one ``compile`` per instance) and
-  adds the resources folder to sys.path each time; the new module's class and code stay
-  alive. Measured: 6–7.5 kB per cycle for a bare pythonfmu Fmi2Slave, 6–36 kB for our
+  and evaluates it in a fresh namespace for every fmi2Instantiate (its library imports
+  Py_CompileString and PyEval_EvalCode; an audit hook sees one ``compile`` per instance)
+  and adds the resources folder to sys.path each time; that namespace, its class and
+  code stay alive after fmi2FreeInstance. Measured: 6–7.5 kB per cycle for a bare pythonfmu Fmi2Slave, 6–36 kB for our
   FMUs (TorqueReplay 6–16, MotorDrive 11–18, GasForce 28–35, CrankTrain 30–36). The
   strict xfail below documents the cause and turns into a failure once pythonfmu stops.
 * a 60 s simulated run (motor, crank train, gas force, bearing at 1 ms): between t = 10 s
