@@ -16,6 +16,7 @@ Usage: python bench/bench_sweep.py [--fmus build/fmus] [--stop-time 1.0] [--work
 """
 import argparse
 import os
+import statistics
 import tempfile
 import time
 from pathlib import Path
@@ -78,7 +79,7 @@ def main():
         client.close()
         cluster.close()
     ratios.sort()
-    print(f"ratio serial / dask ({a.workers} workers): {ratios[len(ratios) // 2]:.2f}x median of {len(ratios)} "
+    print(f"ratio serial / dask ({a.workers} workers): {statistics.median(ratios):.2f}x median of {len(ratios)} "
           f"(range {ratios[0]:.2f}-{ratios[-1]:.2f}); target >= 1.8x; cluster start {start_s:.2f} s not "
           "included (it runs before the first case)")
     ranking = sw.rank(serial.records)

@@ -224,6 +224,7 @@ def test_a_dying_worker_fails_its_case_only(fmu_dir, tmp_path):
     """The scheduler gives up on a case whose worker died (allowed-failures 0 here, 3 by
     default); the case is recorded as failed, the other one finishes."""
     import dask
+    import distributed  # noqa: F401  (its defaults must be in dask's config before the override)
     with dask.config.set({"distributed.scheduler.allowed-failures": 0}):
         c = sw.local_client(1)
     try:
