@@ -29,8 +29,9 @@ def register(subparsers) -> None:
     p.add_argument("--set", action="append", default=[], metavar="COMP.PARAM=V1,V2",
                    help="sweep any numeric FMU parameter (SI values); repeatable")
     p.add_argument("--scheduler", default=None, help="address of an existing dask scheduler")
-    p.add_argument("--workers", type=int, default=2,
-                   help="LocalCluster worker processes (default 2; 0: run in this process)")
+    p.add_argument("--workers", type=int, default=None,
+                   help="LocalCluster worker processes (default: the usable CPUs, at most one per "
+                        "case to run; 0: run in this process)")
     p.add_argument("--stop-time", type=float, default=None, help="simulated time per case [s]")
     p.add_argument("--rank", choices=("rank-sum", "lexicographic"), default="rank-sum",
                    help="how the criteria combine (default rank-sum)")
@@ -39,6 +40,11 @@ def register(subparsers) -> None:
     p.add_argument("--out", default="out", help="results go to OUT/sweep/ (default out)")
     p.add_argument("--no-plots", action="store_true", help="skip the heat map")
     p.set_defaults(fn=run)
+
+
+def _usable_cpus() -> int:
+    import os
+    return len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else (os.cpu_count() or 1)
 
 
 def axes_from_args(a) -> list:
@@ -64,13 +70,15 @@ def run(a) -> int:
         axes = axes_from_args(a)
         system = load_system(a.scenario)
         cases = sw.plan(system, axes, a.fmus, a.stop_time)
-        if a.scheduler is None and a.workers < 0:
+        if a.scheduler is None and a.workers is not None and a.workers < 0:
             raise sw.SweepError(f"--workers {a.workers}: must be >= 0")
     except ScenarioError as exc:     # SweepError, a bad scenario, FMUs not built
         print(f"cosimshaft sweep: error: {exc}", file=sys.stderr)
         return 2
     store = sw.CaseStore(out / "cases")
     n_done = sum(store.load(c.key) is not None for c in cases)
+    if a.workers is None:
+        a.workers = max(1, min(_usable_cpus(), len(cases) - n_done))
     where = (f"scheduler {a.scheduler}" if a.scheduler else
              "this process" if a.workers == 0 else f"LocalCluster of {a.workers} worker(s)")
     print(f"sweep: {len(cases)} case(s) over {' × '.join(f'{x.label} {len(x.values)}' for x in axes)}, "
