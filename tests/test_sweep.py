@@ -256,6 +256,28 @@ def test_cli_runs_on_an_existing_scheduler(client, fmu_dir, tmp_path, capsys):
         assert (tmp_path / "sweep" / f).stat().st_size > 0
 
 
+def _peak_only(result, system):
+    """Metrics stand-in: enough for the record, no modal analysis."""
+    return {"peak_T_crank_end": float(abs(result["crank.T_crank_end"]).max())}
+
+
+def test_a_multithreaded_worker_runs_one_case_at_a_time(fmu_dir, tmp_path):
+    """An existing cluster may run workers with several threads; FMUs are not thread-safe,
+    so the cases of one process must not overlap in time."""
+    from dask.distributed import Client, LocalCluster
+    with LocalCluster(n_workers=1, threads_per_worker=2, processes=True, dashboard_address=None,
+                      scheduler_kwargs={"dashboard_address": ":0"}, silence_logs=40) as cluster, \
+            Client(cluster) as c:
+        axes = [sw.Axis("pd", (2.0, 3.0))]
+        cases = sw.plan(load_system("ideal"), axes, fmu_dir, 0.1)
+        res = sw.run_sweep(cases, axes, sw.CaseStore(tmp_path), fmu_dir, client=c, progress=False,
+                           metrics=_peak_only)
+    a, b = sorted(res.records, key=lambda r: r["started"])
+    assert a["status"] == b["status"] == "ok" and a["worker"] == b["worker"]
+    assert b["started"] >= a["finished"]
+    assert b["metrics"]["peak_T_crank_end"] > a["metrics"]["peak_T_crank_end"]   # Pd 3.0 > 2.0
+
+
 # ---- bad input: one error before any run, exit 2 -------------------------------------------
 @pytest.mark.parametrize("args, message", [
     (["--cpc", "0.1", "--set", "crank.nonexistent=1,2"], "crank (CrankTrain) has no parameter 'nonexistent'"),

@@ -89,6 +89,10 @@ def run(a) -> int:
         if a.scheduler and n_done < len(cases):
             from dask.distributed import Client
             client = Client(a.scheduler)
+            multi = {w: n for w, n in client.nthreads().items() if n > 1}
+            if multi:
+                print(f"sweep: {len(multi)} worker(s) have more than one thread; each runs one case at "
+                      "a time (FMUs are not thread-safe): start workers with --nthreads 1", flush=True)
         elif a.workers > 0 and n_done < len(cases):
             client = sw.local_client(a.workers)
         res = sw.run_sweep(cases, axes, store, a.fmus, client=client, retry_failed=a.retry_failed)

@@ -38,6 +38,7 @@ import itertools
 import json
 import math
 import os
+import threading
 import time
 from dataclasses import dataclass, field
 from decimal import Decimal
@@ -353,10 +354,25 @@ def run_case(system_dict: dict, fmu_dir: str | None, key: str, params: dict,
     :func:`cosimshaft.analysis.case.case_metrics`."""
     import socket
 
-    from .master import Master
-    t0, cpu0 = time.perf_counter(), time.process_time()
     rec = {"key": key, "params": params, "status": "ok", "error": "", "metrics": {},
            "worker": f"{socket.gethostname()}:{os.getpid()}"}
+    with _ONE_CASE_PER_PROCESS:
+        rec["started"] = time.time()
+        t0, cpu0 = time.perf_counter(), time.process_time()
+        _run_into(rec, system_dict, fmu_dir, metrics)
+        rec["wall_time_s"] = time.perf_counter() - t0
+        rec["cpu_s"] = time.process_time() - cpu0     # this process's CPU (one case at a time)
+        rec["finished"] = time.time()
+    return rec
+
+
+#: FMUs are not thread-safe and pythonfmu shares one interpreter per process: a worker of
+#: an existing cluster started with several threads still runs one case at a time
+_ONE_CASE_PER_PROCESS = threading.Lock()
+
+
+def _run_into(rec: dict, system_dict: dict, fmu_dir: str | None, metrics: Callable | None) -> None:
+    from .master import Master
     try:
         if metrics is None:
             from cosimshaft.analysis.case import case_metrics as metrics
@@ -367,9 +383,6 @@ def run_case(system_dict: dict, fmu_dir: str | None, key: str, params: dict,
     except Exception as exc:   # recorded, not fatal: the sweep goes on
         rec["status"] = "failed"
         rec["error"] = f"{type(exc).__name__}: {' '.join(str(exc).split())}"
-    rec["wall_time_s"] = time.perf_counter() - t0
-    rec["cpu_s"] = time.process_time() - cpu0     # this process's CPU (one case at a time)
-    return rec
 
 
 def _plain(v):
