@@ -137,9 +137,9 @@ def test_workers_import_the_installed_package(client):
 
 def test_two_by_two_on_two_workers_ranks_by_discharge_pressure(pd_sweep):
     """Known order: the peak rod gas load of a double-acting cylinder grows by ΔPd × piston
-    area (1.6 MPa × 214 cm² ≈ 34 kN per cylinder here, bore 165 mm), and the crank-end torque and the
-    fillet stress with it, so both Pd = 1.6 MPa configurations must rank above both
-    3.2 MPa ones. (This holds for ideal pins; with pin clearance a lighter gas load lets
+    area (1.6 MPa × 214 cm² ≈ 34 kN per cylinder here, bore 165 mm), and the crank-end
+    torque and the fillet stress with it, so both Pd = 1.6 MPa configurations must rank
+    above both 3.2 MPa ones. (This holds for ideal pins; with pin clearance a lighter gas load lets
     the pins cross the clearance harder and the stress can fall with Pd — README, Sweeps.)
     The second axis is a control: the rub law never acts on the ideal scenario's rigid
     journals, so its two values must give identical metrics. The angular amplitude need
