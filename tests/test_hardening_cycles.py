@@ -26,7 +26,7 @@ import pytest
 from fmpy import extract, read_model_description
 from fmpy.fmi2 import FMU2Slave
 
-from cosimshaft.cosim.master import Master
+from cosimshaft.cosim.master import _LOADED, Master
 from cosimshaft.cosim.system import System
 
 PYTHON_FMUS = ["MotorDrive", "GasForce", "TorqueReplay", "CrankTrain"]
@@ -49,6 +49,7 @@ class Cycler:
         self.vr = {v.name: v.valueReference for v in self.md.modelVariables}
         self.s = FMU2Slave(guid=self.md.guid, unzipDirectory=extract(str(path), unzipdir=tmp_path / "unz"),
                            modelIdentifier=self.md.coSimulation.modelIdentifier, instanceName="cycle")
+        _LOADED.append(self.s.dll._handle)   # unloaded once at exit, as the master does
         self.strings = {}
         if "file" in self.vr:          # the replay needs a record
             rec = tmp_path / "rec.csv"

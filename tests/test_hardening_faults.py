@@ -97,6 +97,9 @@ def test_discard_still_failing_after_the_retries_names_them(flaky, tmp_path):
     assert Result.from_csv(out).time[-1] == pytest.approx(0.005)
     with pytest.raises(ScenarioError, match="discard_retries = -1"):
         Master(s, progress=False, discard_retries=-1)
+    s.experiment.algorithm = "multirate"
+    with pytest.raises(ScenarioError, match="discard_retries applies to .* not algorithm = 'multirate'"):
+        Master(s, progress=False, discard_retries=1)
 
 
 def test_crank_train_pin_blowup_is_a_discard_naming_the_joint(fmu_dir, tmp_path):

@@ -18,6 +18,8 @@ from pathlib import Path
 
 import pytest
 
+from cosimshaft.cosim.master import _LOADED
+
 pytest.importorskip("hypothesis")
 
 DRIVER = Path(__file__).with_name("hardening_driver.py")
@@ -54,6 +56,7 @@ def test_calls_in_the_wrong_state_are_errors_with_a_message(fmu_dir, tmp_path, m
     out = [v.valueReference for v in md.modelVariables if v.causality == "output"]
     param = next(v for v in md.modelVariables if v.causality == "parameter" and v.type == "Real")
     s, log, cb = logging_slave(md, extract(path, unzipdir=tmp_path / "unz"), "states")
+    _LOADED.append(s.dll._handle)            # unloaded once at exit, as the master does
     c = s.component
 
     def refused(fn, *args):
@@ -102,6 +105,7 @@ def test_status_queries_not_provided_say_so(fmu_dir, tmp_path, model, status):
     path = str(fmu_dir / f"{model}.fmu")
     md = read_model_description(path)
     s, log, cb = logging_slave(md, extract(path, unzipdir=tmp_path / "unz"), "status")
+    _LOADED.append(s.dll._handle)
     s.enterInitializationMode()
     s.exitInitializationMode()
     s.doStep(0.0, 1e-4)

@@ -13,6 +13,7 @@ import numpy as np
 import pytest
 from fmpy import extract, read_model_description
 
+from cosimshaft.cosim.master import _LOADED
 from fmuhost import logging_slave
 
 W = 1486 * math.pi / 30
@@ -65,6 +66,7 @@ class Run:
         self.vr = {v.name: v for v in md.modelVariables}
         self.out = [v.valueReference for v in md.modelVariables if v.causality == "output"]
         self.s, self.log, self._cb = logging_slave(md, unzip, name)
+        _LOADED.append(self.s.dll._handle)   # unloaded once at exit, as the master does
         self.s.enterInitializationMode()
         for k, v in params.items():
             var = self.vr[k]
@@ -83,7 +85,9 @@ class Run:
 
     def free(self):
         self.s.terminate()
-        self.s.freeInstance()
+        # fmi2FreeInstance only: fmpy's freeInstance() also unloads the library, and
+        # unloading a pythonfmu library mid-process corrupts the heap (master.py)
+        self.s.fmi2FreeInstance(self.s.component)
 
 
 @pytest.mark.parametrize("model", list(CASES))

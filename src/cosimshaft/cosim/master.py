@@ -167,6 +167,11 @@ class Master:
         system.validate()
         if isinstance(discard_retries, bool) or not isinstance(discard_retries, int) or discard_retries < 0:
             raise ScenarioError(f"discard_retries = {discard_retries!r}; must be an integer >= 0")
+        if discard_retries and system.experiment.algorithm in ("variable-step", "multirate"):
+            raise ScenarioError(f"discard_retries applies to jacobi, gauss-seidel and iterative, not "
+                                f"algorithm = {system.experiment.algorithm!r}"
+                                + (" (it retries discarded steps smaller by itself)"
+                                   if system.experiment.algorithm == "variable-step" else ""))
         self.discard_retries = discard_retries
         self.system = system
         self.fmu_dir = Path(fmu_dir) if fmu_dir else None
