@@ -133,5 +133,5 @@ def test_blow_up_is_discarded_and_state_kept(fmu_dir, tmp_path):
     out = tmp_path / "r.csv"
     with pytest.raises(MasterError) as exc:
         Master(s, fmu_dir, progress=False).run(out)
-    assert "crank failed" in str(exc.value) and "blowup_factor" in str(exc.value)
+    assert "crank discarded the step" in str(exc.value) and "blowup_factor" in str(exc.value)
     assert exc.value.result.macro_steps >= 1 and out.exists()
