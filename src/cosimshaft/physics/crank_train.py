@@ -76,6 +76,10 @@ JOURNAL_SUPPORTS = ("film", "rigid")
 SHAFT_MODELS = ("lumped", "fe")
 N_MODES = 6               # fixed-interface modes of the reduced shaft (states; inert when lumped)
 N_SHAFT = 1 + N_THROWS    # physical DOFs of the shaft block: hub_c, throws
+N_FE_JOURNALS = 5         # main journals of the FE shaft: 1…4 on the bearing ports, 5 on bearing 4's film
+N_LAT = 2 * N_FE_JOURNALS  # lateral (x, y) DOFs of the bending block
+N_BMODES = 4              # bending fixed-interface modes of the reduced shaft (states; inert when lumped)
+N_BEND = N_LAT + N_BMODES
 NU = 2 + N_THROWS + len(BEARING_PORTS) * N_JOURNALS + 4 * N_JOURNALS + 2 * N_THROWS
 # u layout: φ_m, ω_m, F_gas (4), bearing ports (4 × 10), journal reference states (4 × 4),
 # gas-force slopes dF/dx (4), piston reference positions x_k (4, the gas FMU's x input)
@@ -244,6 +248,68 @@ def shaft_matrices(p: CrankTrainParams) -> dict:
     return out
 
 
+def fe_lateral():
+    """(reduced shaft, pin-load matrix G) of the default FE crankshaft's bending
+    (:func:`cosimshaft.physics.craig_bampton.lateral_interface`, N_BMODES modes), built once."""
+    if "lat" not in _FE:
+        from . import craig_bampton
+        _FE["lat"] = craig_bampton.lateral_interface(n_modes=N_BMODES)
+    return _FE["lat"]
+
+
+def _ldl(A):
+    """Unit lower-triangular L and diagonal D with A = L·diag(D)·Lᵀ (A symmetric positive
+    definite, no pivoting); a diagonal A gives L = I, D = diag(A) exactly."""
+    n = len(A)
+    L, D = np.eye(n), np.zeros(n)
+    for j in range(n):
+        D[j] = A[j, j] - np.dot(L[j, :j] ** 2, D[:j])
+        if not D[j] > 0:
+            raise ValueError("reduced shaft: bending mass matrix is not positive definite")
+        for i in range(j + 1, n):
+            L[i, j] = (A[i, j] - np.dot(L[i, :j] * L[j, :j], D[:j])) / D[j]
+    return L, D
+
+
+def bending_matrices(p: CrankTrainParams) -> dict:
+    """The journals' lateral block as the stepper takes it (numpy), over the lateral DOFs
+    q_b = (x_1, y_1, …, x_5, y_5) of the journals (bearing frame, m) and ζ (N_BMODES):
+
+    ``L``, ``D``: LDLᵀ factors of A = M_bb − M_bm·M_mb (N_LAT²); ``Mbm``; ``K``, ``C`` (the
+    shaft's boundary stiffness and damping β·K); ``w2``, ``cm`` (modal stiffness, damping);
+    ``G`` (N_BEND × 8): generalised forces of the pin forces (pin_1 x, y, pin_2 x, …);
+    ``on`` (N_FE_JOURNALS): 1 where a journal exists.
+
+    lumped: journal j carries m_journal_j and throw j's force only (G = I on its rows), the
+    5th journal is absent; everything else zero — the stepper's arithmetic then reduces
+    exactly to m·q̈ = R_j + F_film + F_rub − m·g·ŷ."""
+    out = {"Mbm": np.zeros((N_LAT, N_BMODES)), "w2": np.zeros(N_BMODES), "cm": np.zeros(N_BMODES),
+           "K": np.zeros((N_LAT, N_LAT)), "C": np.zeros((N_LAT, N_LAT)), "G": np.zeros((N_BEND, 2 * N_THROWS))}
+    if p.shaft_model == "fe":
+        ls, G = fe_lateral()
+        M, K = ls.M, ls.K
+        nb = N_LAT
+        Mbm = M[:nb, nb:]
+        if not np.allclose(M[nb:, nb:], np.eye(N_BMODES), atol=1e-9):
+            raise ValueError("reduced shaft: bending fixed-interface modes are not mass-normalised")
+        if np.abs(K[:nb, nb:]).max() > 1e-9 * np.abs(K).max():
+            raise ValueError("reduced shaft: boundary-mode stiffness coupling is not zero")
+        beta = (p.c_crank_input + sum(p.c_crank)) / (p.k_crank_input + sum(p.k_crank))
+        Kb = 0.5 * (K[:nb, :nb] + K[:nb, :nb].T)
+        L, D = _ldl(M[:nb, :nb] - Mbm @ Mbm.T)
+        w2 = np.diag(K)[nb:].copy()
+        out.update(L=L, D=D, Mbm=Mbm.copy(), K=Kb, C=beta * Kb, w2=w2, cm=beta * w2, G=G.copy(),
+                   on=np.ones(N_FE_JOURNALS))
+    elif p.shaft_model == "lumped":
+        m = [*p.m_journal, 1.0]                      # the absent 5th journal: any mass, held
+        out.update(L=np.eye(N_LAT), D=np.repeat(np.asarray(m, float), 2),
+                   on=np.array([1.0] * N_JOURNALS + [0.0]))
+        out["G"][:2 * N_THROWS, :] = np.eye(2 * N_THROWS)
+    else:
+        raise ValueError(f"shaft_model = {p.shaft_model!r}: allowed: {', '.join(SHAFT_MODELS)}")
+    return out
+
+
 # ---- parameter vector: what the generated code takes at run time ---------------------------
 _PSCALARS = ["r", "l", "J_hub_motor", "J_hub_crank", "k_motor_shaft", "c_motor_shaft", "k_coupling",
              "c_coupling", "g", "R_pin", "L_pin", "C_max", "h_max",
@@ -252,7 +318,10 @@ _PARRAYS = [("m_rec", 4), ("m_rot", 4), ("crank_phase", 4), ("cyl_angle", 4),
             ("c_abs", 4), ("m_journal", 4), ("c_bearing", 4),
             ("clearance", 4), ("model", 4), ("restitution", 4), ("m_small_end", 4), ("K_ln", 4),
             ("shaft_S", N_SHAFT ** 2), ("shaft_Mbm", N_SHAFT * N_MODES), ("shaft_K", N_SHAFT ** 2),
-            ("shaft_C", N_SHAFT ** 2), ("shaft_w2", N_MODES), ("shaft_cm", N_MODES)]
+            ("shaft_C", N_SHAFT ** 2), ("shaft_w2", N_MODES), ("shaft_cm", N_MODES),
+            ("journal_on", N_FE_JOURNALS), ("bend_L", N_LAT ** 2), ("bend_D", N_LAT),
+            ("bend_Mbm", N_LAT * N_BMODES), ("bend_K", N_LAT ** 2), ("bend_C", N_LAT ** 2),
+            ("bend_w2", N_BMODES), ("bend_cm", N_BMODES), ("bend_G", N_BEND * 2 * N_THROWS)]
 NP = len(_PSCALARS) + sum(n for _, n in _PARRAYS)
 
 
@@ -276,6 +345,10 @@ def param_vector(p: CrankTrainParams) -> np.ndarray:
         "shaft_S": sm["S"].ravel(), "shaft_Mbm": sm["Mbm"].ravel(), "shaft_K": sm["K"].ravel(),
         "shaft_C": sm["C"].ravel(), "shaft_w2": sm["w2"], "shaft_cm": sm["cm"],
     }
+    bm = bending_matrices(p)
+    arr.update({"journal_on": bm["on"], "bend_L": bm["L"].ravel(), "bend_D": bm["D"],
+                "bend_Mbm": bm["Mbm"].ravel(), "bend_K": bm["K"].ravel(), "bend_C": bm["C"].ravel(),
+                "bend_w2": bm["w2"], "bend_cm": bm["cm"], "bend_G": bm["G"].ravel()})
     for name, n in _PARRAYS:
         out += [float(v) for v in arr[name]]
     return np.array(out)
@@ -304,7 +377,9 @@ def idx_speed(k):
 _JB = 2 * N_CHAIN
 
 
-def idx_journal(j):        # (x, y, vx, vy) of journal j
+def idx_journal(j):        # (x, y, vx, vy) of journal j (j = N_JOURNALS: the FE shaft's 5th journal)
+    if j == N_JOURNALS:
+        return _J5, _J5 + 1, _J5 + 2, _J5 + 3
     return _JB + 2 * j, _JB + 2 * j + 1, _JB + 2 * N_JOURNALS + 2 * j, _JB + 2 * N_JOURNALS + 2 * j + 1
 
 
@@ -323,10 +398,18 @@ def idx_mode(m):           # (η, η̇) of fixed-interface mode m of the reduced
     return _MB + m, _MB + N_MODES + m
 
 
+_J5 = _MB + 2 * N_MODES
+_BM = _J5 + 4
+
+
+def idx_bmode(m):          # (ζ, ζ̇) of bending fixed-interface mode m of the reduced shaft
+    return _BM + m, _BM + N_BMODES + m
+
+
 _REF_U = np.arange(2 + N_THROWS + len(BEARING_PORTS) * N_JOURNALS, _U_SLOPE)
 _REF_X = np.array([i for j in range(N_JOURNALS) for i in idx_journal(j)])
 _FILM = slice(2 + N_THROWS, 2 + N_THROWS + len(BEARING_PORTS) * N_JOURNALS)
-IDX_TAU = _MB + 2 * N_MODES
+IDX_TAU = _BM + 2 * N_BMODES
 NX = IDX_TAU + 1
 
 
@@ -561,11 +644,24 @@ def _model():
 
     outs_j = {n: [] for n in JOURNAL_OUTPUTS}
     free = q["film"]
-    for j in range(N_JOURNALS):
+    # -- journals' lateral block: A·a = Q_b − M_bm·f_ζ, q̈_b = a − g·ŷ, ζ̈ = f_ζ − M_mb·a
+    #    (lumped: A = diag(m_journal), G = I, the rest zero ⇒ q̈ = (R_j + F_film + F_rub)/m − g·ŷ)
+    nl, nbm = N_LAT, N_BMODES
+    Lb, Kbb, Cbb = mat("bend_L", nl), mat("bend_K", nl), mat("bend_C", nl)
+    Mbb_m = mat("bend_Mbm", nbm)
+    Gb = mat("bend_G", 2 * N_THROWS)
+    F_pin = [big_end[i][c] for i in range(N_THROWS) for c in range(2)]
+    qb, vb, Q_b, on = [], [], [], []
+    for j in range(N_FE_JOURNALS):
         ix, iy, ivx, ivy = idx_journal(j)
-        b0 = 2 + N_THROWS + nb * j
+        qb += [X[ix], X[iy]]
+        vb += [X[ivx], X[ivy]]
+    for j in range(N_FE_JOURNALS):
+        jb = min(j, N_JOURNALS - 1)                # the 5th journal runs on bearing 4's film
+        ix, iy, ivx, ivy = idx_journal(j)
+        b0 = 2 + N_THROWS + nb * jb
         Fx, Fy, Kxx, Kxy, Kyx, Kyy, Cxx, Cxy, Cyx, Cyy = [U[b0 + m] for m in range(nb)]
-        r0 = 2 + N_THROWS + nb * N_JOURNALS + 4 * j
+        r0 = 2 + N_THROWS + nb * N_JOURNALS + 4 * jb
         dxj, dyj = X[ix] - U[r0], X[iy] - U[r0 + 1]
         dvx, dvy = X[ivx] - U[r0 + 2], X[ivy] - U[r0 + 3]
         Fbx = Fx - Kxx * dxj - Kxy * dyj - Cxx * dvx - Cxy * dvy
@@ -575,21 +671,48 @@ def _model():
         ecc = ca.sqrt(ca.dot(qj, qj) + 1e-30)
         nj = qj / ecc
         tj = ca.vertcat(-nj[1], nj[0])
-        delta = ecc - q["c_bearing"][j]
+        delta = ecc - q["c_bearing"][jb]
         Fn_rub = ca.if_else(delta > 0, ca.fmax(q["K_rub"] * delta + q["C_rub"] * ca.dot(vj, nj), 0.0), 0.0)
         # journal surface slides with ω·R relative to the bush: friction opposes it
-        v_slide = om[2 + j] * 0.0445 + ca.dot(vj, tj)      # 0.0445 m: journal radius D/2
+        v_slide = om[2 + jb] * 0.0445 + ca.dot(vj, tj)      # 0.0445 m: journal radius D/2
         F_rub = -Fn_rub * nj - q["mu_rub"] * Fn_rub * ca.tanh(v_slide / 1e-2) * tj
-        m = q["m_journal"][j]
-        dX[ix], dX[iy] = free * X[ivx], free * X[ivy]
-        dX[ivx] = free * ((big_end[j][0] + Fbx + F_rub[0]) / m)
-        dX[ivy] = free * ((big_end[j][1] + Fby + F_rub[1]) / m - q["g"])
-        outs_j["xj"].append(X[ix])
-        outs_j["yj"].append(X[iy])
-        outs_j["vxj"].append(X[ivx])
-        outs_j["vyj"].append(X[ivy])
-        outs_j["omegaj"].append(om[2 + j])
-        outs_j["rub"].append(ca.fmax(0.0, delta))
+        for c, (Fb_c, Fr_c) in enumerate(((Fbx, F_rub[0]), (Fby, F_rub[1]))):
+            row = 2 * j + c
+            R_c = sum(Gb[row][k] * F_pin[k] for k in range(2 * N_THROWS))
+            Q_b.append(R_c + Fb_c + Fr_c
+                       - sum(Kbb[row][k] * qb[k] + Cbb[row][k] * vb[k] for k in range(nl)))
+        on.append(q["journal_on"][j])
+        if j < N_JOURNALS:
+            outs_j["xj"].append(X[ix])
+            outs_j["yj"].append(X[iy])
+            outs_j["vxj"].append(X[ivx])
+            outs_j["vyj"].append(X[ivy])
+            outs_j["omegaj"].append(om[2 + j])
+            outs_j["rub"].append(ca.fmax(0.0, delta))
+    zeta = [X[idx_bmode(m)[0]] for m in range(nbm)]
+    zetad = [X[idx_bmode(m)[1]] for m in range(nbm)]
+    f_z = [-q["bend_w2"][m] * zeta[m] - q["bend_cm"][m] * zetad[m]
+           + sum(Gb[nl + m][k] * F_pin[k] for k in range(2 * N_THROWS)) for m in range(nbm)]
+    Q_b = [Q_b[k] - sum(Mbb_m[k][m] * f_z[m] for m in range(nbm)) for k in range(nl)]
+    # A = L·diag(D)·Lᵀ factored at parameter time: two triangular solves
+    z = []
+    for i in range(nl):
+        z.append(Q_b[i] - sum(Lb[i][k] * z[k] for k in range(i)))
+    a_b = [None] * nl
+    for i in reversed(range(nl)):
+        a_b[i] = z[i] / q["bend_D"][i] - sum(Lb[k][i] * a_b[k] for k in range(i + 1, nl))
+    a_act = []                                      # a of the journals as they move (held: g·ŷ)
+    for j in range(N_FE_JOURNALS):
+        ix, iy, ivx, ivy = idx_journal(j)
+        act = free * on[j]
+        dX[ix], dX[iy] = act * X[ivx], act * X[ivy]
+        dX[ivx] = act * a_b[2 * j]
+        dX[ivy] = act * (a_b[2 * j + 1] - q["g"])
+        a_act += [dX[ivx], dX[ivy] + q["g"]]
+    for m in range(nbm):
+        iz, izd = idx_bmode(m)
+        dX[iz] = zetad[m]
+        dX[izd] = f_z[m] - sum(Mbb_m[k][m] * a_act[k] for k in range(nl))
     dX[IDX_TAU] = ca.SX(1.0)
     f = ca.Function("ct_rhs", [X, U, P], [ca.vertcat(*dX)], ["x", "u", "p"], ["xdot"])
     y = [T_me, T_ce]
@@ -679,11 +802,30 @@ class CrankTrain:
         self.omega_torsion_max = float(np.sqrt(np.max(np.linalg.eigvals(np.linalg.solve(M, K)).real)))
         self.omega_contact_max = self._contact_eigen_estimate()
         self._inv_mj = 1.0 / np.asarray(p.m_journal, dtype=float)
+        self._w2_bend = 0.0             # top eigenvalue ω² of the shaft's own bending block
+        self._c_bend = 0.0              # its damping rate β·ω²
+        if p.shaft_model == "fe":
+            self._fe_bending_bounds()
         self._sub_key, self._sub_n = None, 0
-        self._lam_rub = float(np.max(np.sqrt(p.K_rub * self._inv_mj) + p.C_rub * self._inv_mj))
+        self._lam_rub = float(np.max(np.sqrt(self._w2_bend + p.K_rub * self._inv_mj)
+                                     + p.C_rub * self._inv_mj + self._c_bend))
         self.x = self.initial_state()
         self.u = np.zeros(NU)
         self.n_sub = 0
+
+    def _fe_bending_bounds(self) -> None:
+        """Bounds for the FE shaft's bending block: ω² of M_r⁻¹K_r (journals free) and the
+        largest inverse mass seen by a force on the journals, λ_max((M_r⁻¹)_bb) = λ_max(A⁻¹):
+        a film or rub stiffness k on the journals then adds at most k·λ_max(A⁻¹) to ω²."""
+        import scipy.linalg as sl
+        ls, _ = fe_lateral()
+        bm = bending_matrices(self.p)
+        w2 = sl.eigh(ls.K, ls.M, eigvals_only=True)
+        self._w2_bend = float(max(w2.max(), 0.0))
+        beta = bm["C"].max() / bm["K"].max() if bm["K"].max() > 0 else 0.0
+        self._c_bend = beta * self._w2_bend
+        A = bm["L"] @ np.diag(bm["D"]) @ bm["L"].T
+        self._inv_mj = np.full(N_JOURNALS, float(1.0 / np.linalg.eigvalsh(A).min()))
 
     def _contact_eigen_estimate(self) -> float:
         """Fastest pin-contact mode √(k/m) + c/m at a penetration of 20 % of the
@@ -768,14 +910,23 @@ class CrankTrain:
         (2√(‖K‖/m) + 2‖C‖/m per journal, K, C from the bearing inputs), the rub contact
         (√(K_rub/m) + C_rub/m) and the pin contacts (√(k/m) + c/m at 20 % of the
         clearance). Accuracy: h ≤ max_substep.
+
+        FE shaft: the journals' lateral block couples the journals through the shaft, so m
+        above becomes the bound 1/λ_max(A⁻¹) of :meth:`_fe_bending_bounds` and the film and
+        rub terms are √(ω_b² + 4‖K‖/m) + 2‖C‖/m + β·ω_b² and √(ω_b² + K_rub/m) + C_rub/m +
+        β·ω_b², ω_b the bending block's top frequency; with rigid journals ω_b + β·ω_b² of
+        its modes alone.
         """
         lam = max(self.omega_torsion_max, self.omega_contact_max)
         if self.p.journal_support == "film":
             nb = len(BEARING_PORTS)
             b = np.abs(u[2 + N_THROWS:2 + N_THROWS + nb * N_JOURNALS].reshape(N_JOURNALS, nb))
             Kn, Cn = b[:, 2:6].max(axis=1), b[:, 6:10].max(axis=1)
-            lam = max(lam, float(np.max(2.0 * np.sqrt(Kn * self._inv_mj) + 2.0 * Cn * self._inv_mj)),
+            lam = max(lam, float(np.max(np.sqrt(self._w2_bend + 4.0 * Kn * self._inv_mj)
+                                        + 2.0 * Cn * self._inv_mj + self._c_bend)),
                       self._lam_rub)
+        elif self._w2_bend > 0:
+            lam = max(lam, math.sqrt(self._w2_bend) + self._c_bend)
         # (1 − 1e-9): a host's dt a few ulp above a multiple of max_substep (libcosim's
         # integer-nanosecond clock) must not add a substep
         return max(1, math.ceil(dt / self.p.max_substep * (1 - 1e-9)), math.ceil(dt * lam / 1.0))
