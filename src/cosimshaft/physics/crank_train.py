@@ -802,30 +802,43 @@ class CrankTrain:
         self.omega_torsion_max = float(np.sqrt(np.max(np.linalg.eigvals(np.linalg.solve(M, K)).real)))
         self.omega_contact_max = self._contact_eigen_estimate()
         self._inv_mj = 1.0 / np.asarray(p.m_journal, dtype=float)
-        self._w2_bend = 0.0             # top eigenvalue ω² of the shaft's own bending block
-        self._c_bend = 0.0              # its damping rate β·ω²
-        if p.shaft_model == "fe":
-            self._fe_bending_bounds()
+        if p.shaft_model == "fe":       # the lateral block's matrices for its exact |λ|_max
+            self._bend = bending_matrices(p)
+            self._bend_M = fe_lateral()[0].M
         self._sub_key, self._sub_n = None, 0
-        self._lam_rub = float(np.max(np.sqrt(self._w2_bend + p.K_rub * self._inv_mj)
-                                     + p.C_rub * self._inv_mj + self._c_bend))
+        self._lam_rub = float(np.max(np.sqrt(p.K_rub * self._inv_mj) + p.C_rub * self._inv_mj))
         self.x = self.initial_state()
         self.u = np.zeros(NU)
         self.n_sub = 0
 
-    def _fe_bending_bounds(self) -> None:
-        """Bounds for the FE shaft's bending block: ω² of M_r⁻¹K_r (journals free) and the
-        largest inverse mass seen by a force on the journals, λ_max((M_r⁻¹)_bb) = λ_max(A⁻¹):
-        a film or rub stiffness k on the journals then adds at most k·λ_max(A⁻¹) to ω²."""
-        import scipy.linalg as sl
-        ls, _ = fe_lateral()
-        bm = bending_matrices(self.p)
-        w2 = sl.eigh(ls.K, ls.M, eigvals_only=True)
-        self._w2_bend = float(max(w2.max(), 0.0))
-        beta = bm["C"].max() / bm["K"].max() if bm["K"].max() > 0 else 0.0
-        self._c_bend = beta * self._w2_bend
-        A = bm["L"] @ np.diag(bm["D"]) @ bm["L"].T
-        self._inv_mj = np.full(N_JOURNALS, float(1.0 / np.linalg.eigvalsh(A).min()))
+    def _fe_bending_lambda(self, u: np.ndarray | None) -> float:
+        """|λ|_max of the FE shaft's lateral block (journals + bending modes, shaft damping
+        β·K) on the films of u (journal 5 on bearing 4's K, C), computed exactly from the
+        2·N_BEND state matrix, and the same with the rub contact (K_rub, C_rub) engaged on
+        every journal; u None: rigid journals (the modes alone)."""
+        bm = self._bend
+        if u is None:
+            return float(np.max(np.sqrt(bm["w2"]) + bm["cm"]))
+        M = self._bend_M
+        K = np.zeros((N_BEND, N_BEND))
+        C = np.zeros((N_BEND, N_BEND))
+        K[:N_LAT, :N_LAT], C[:N_LAT, :N_LAT] = bm["K"], bm["C"]
+        K[N_LAT:, N_LAT:], C[N_LAT:, N_LAT:] = np.diag(bm["w2"]), np.diag(bm["cm"])
+        nb = len(BEARING_PORTS)
+        for j in range(N_FE_JOURNALS):
+            b0 = 2 + N_THROWS + nb * min(j, N_JOURNALS - 1)
+            s = slice(2 * j, 2 * j + 2)
+            K[s, s] += u[b0 + 2:b0 + 6].reshape(2, 2)
+            C[s, s] += u[b0 + 6:b0 + 10].reshape(2, 2)
+        lam = 0.0
+        Minv = np.linalg.inv(M)
+        for k_add, c_add in ((0.0, 0.0), (self.p.K_rub, self.p.C_rub)):
+            Kr, Cr = K.copy(), C.copy()
+            Kr[np.arange(N_LAT), np.arange(N_LAT)] += k_add
+            Cr[np.arange(N_LAT), np.arange(N_LAT)] += c_add
+            S = np.block([[np.zeros((N_BEND, N_BEND)), np.eye(N_BEND)], [-Minv @ Kr, -Minv @ Cr]])
+            lam = max(lam, float(np.max(np.abs(np.linalg.eigvals(S)))))
+        return lam
 
     def _contact_eigen_estimate(self) -> float:
         """Fastest pin-contact mode √(k/m) + c/m at a penetration of 20 % of the
@@ -911,22 +924,19 @@ class CrankTrain:
         (√(K_rub/m) + C_rub/m) and the pin contacts (√(k/m) + c/m at 20 % of the
         clearance). Accuracy: h ≤ max_substep.
 
-        FE shaft: the journals' lateral block couples the journals through the shaft, so m
-        above becomes the bound 1/λ_max(A⁻¹) of :meth:`_fe_bending_bounds` and the film and
-        rub terms are √(ω_b² + 4‖K‖/m) + 2‖C‖/m + β·ω_b² and √(ω_b² + K_rub/m) + C_rub/m +
-        β·ω_b², ω_b the bending block's top frequency; with rigid journals ω_b + β·ω_b² of
-        its modes alone.
+        FE shaft: the journals are coupled through the shaft, so the film and rub terms are
+        replaced by the exact |λ|_max of the lateral block (:meth:`_fe_bending_lambda`: shaft
+        bending + films, and with the rub engaged), recomputed only when the film K, C change.
         """
         lam = max(self.omega_torsion_max, self.omega_contact_max)
-        if self.p.journal_support == "film":
+        if self.p.shaft_model == "fe":
+            lam = max(lam, self._fe_bending_lambda(u if self.p.journal_support == "film" else None))
+        elif self.p.journal_support == "film":
             nb = len(BEARING_PORTS)
             b = np.abs(u[2 + N_THROWS:2 + N_THROWS + nb * N_JOURNALS].reshape(N_JOURNALS, nb))
             Kn, Cn = b[:, 2:6].max(axis=1), b[:, 6:10].max(axis=1)
-            lam = max(lam, float(np.max(np.sqrt(self._w2_bend + 4.0 * Kn * self._inv_mj)
-                                        + 2.0 * Cn * self._inv_mj + self._c_bend)),
+            lam = max(lam, float(np.max(2.0 * np.sqrt(Kn * self._inv_mj) + 2.0 * Cn * self._inv_mj)),
                       self._lam_rub)
-        elif self._w2_bend > 0:
-            lam = max(lam, math.sqrt(self._w2_bend) + self._c_bend)
         # (1 − 1e-9): a host's dt a few ulp above a multiple of max_substep (libcosim's
         # integer-nanosecond clock) must not add a substep
         return max(1, math.ceil(dt / self.p.max_substep * (1 - 1e-9)), math.ceil(dt * lam / 1.0))
