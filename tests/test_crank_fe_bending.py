@@ -172,4 +172,11 @@ def test_substeps_use_the_lateral_blocks_own_top_eigenvalue():
     n = model.substeps(dt, u)
     assert dt / n * lam_jac <= 1.0
     # and it is what decides here (torsion, contacts and max_substep would allow fewer)
-    assert n == int(np.ceil(dt * lam_jac))
+    assert n == int(np.ceil(dt * ct.FE_LAMBDA_MARGIN * lam_jac))
+    # recomputed when the film stiffness moves beyond FE_LAMBDA_RTOL, not for force changes
+    u2 = u.copy()
+    u2[2 + ct.N_THROWS:2 + ct.N_THROWS + NB * ct.N_JOURNALS:NB] = 5e3      # Fx only
+    assert model.substeps(dt, u2) == n
+    u3 = u.copy()
+    u3[2 + ct.N_THROWS + NB * np.arange(ct.N_JOURNALS) + 6] *= 4.0          # Cxx ×4
+    assert model.substeps(dt, u3) > n

@@ -21,8 +21,8 @@ travel in the parameter vector, so one generated stepper serves both models:
   (:func:`cosimshaft.physics.craig_bampton.torsional_interface`, ``N_MODES``
   fixed-interface modes): M_s = M_r + J_hub_crank at ``coupling.rz`` (= φ_hub_c),
   K_s = K_r, C_s = β·K_r with β = (c_crank_input + Σc_crank)/(k_crank_input + Σk_crank);
-  J_throw, k_crank_input and k_crank are not used. Torsion only: the journals' lateral
-  DOFs stay the lumped masses m_journal (the reduced shaft's bending is not coupled).
+  J_throw, k_crank_input and k_crank are not used. The journals' lateral DOFs are the
+  reduced shaft's bending block (below).
 
 The throws' slider-crank or clearance terms add to the throw rows (their effective
 inertia and generalised force, the clearance joint's conrod and crosshead DOFs
@@ -44,12 +44,41 @@ on the guide. Pin and bushing meet through the contact laws of
 conrod); Lagrange's equations are formed symbolically (CasADi: M = ∂²T/∂q̇², Coriolis
 terms from the Jacobians) and solved per throw. The conrod's small end carries gravity.
 
-Main journal j (bearing frame: x horizontal along the cylinder axis, y up) carries the
-big-end force of throw j and its share of the crankshaft weight:
-m_j·q̈ = R_j + F_film + F_rub − m_j·g·ŷ, the film force with the bearing's Jacobian
-(DESIGN §4): F_film ≈ F_k − K·(q − q_k) − C·(q̇ − q̇_k), q_k the state the bearing saw at
-the start of the step, and a stiff rub contact F_rub = −(K_rub·δ + C_rub·δ̇)·n − μ_rub·|F_n|·t
-when the eccentricity exceeds the bearing clearance by δ > 0.
+*Journals' lateral block* (bearing frame: x horizontal along the cylinder axis, y up),
+over q_b = (x_1, y_1, …, x_5, y_5) and ζ_1 … ζ_N_BMODES, one linear block
+M_b q̈ + C_b q̇ + K_b q = G·R + F_film + F_rub − g·M_b·ŷ (R the big-end forces on the four
+crank pins), whose matrices travel in the parameter vector like the shaft block's:
+
+* ``lumped``: M_b = diag(m_journal), K_b = C_b = 0, G sends throw j's force to journal j
+  alone (each throw's whole load on one journal); journal 5 and ζ are inert. The
+  arithmetic is the former m_j·q̈ = R_j + F_film + F_rub − m_j·g·ŷ bit for bit.
+* ``fe``: the bending of the same FE crankshaft,
+  :func:`cosimshaft.physics.craig_bampton.lateral_interface` (N_BMODES = 4
+  bending-dominated fixed-interface modes, 323–905 Hz): boundary DOFs the five main
+  journals' centres (x, y), coupling angle and journal 1 axially held (the torsional block
+  carries the torque; thrust bearing); M_b, K_b its reduced mass and stiffness (160.6 kg of
+  shaft: m_journal is not used), C_b = β·K_b with the shaft block's β; G = Tᵀ at the
+  crank-pin centres, so a pin force reaches the journals through the shaft's static
+  constraint modes — the statically indeterminate reactions of the full FE model, exactly
+  (journals held: R_journal = −Ψᵀf), shared by the neighbouring journals instead of one.
+  *Journals ↔ bearings*: the FE shaft has five main journals (one each side of every
+  throw; the modal / Campbell model keeps them), the FMU four bearing ports. FE journals
+  1–4 (coupling side of throws 1–4) are the bearing ports 1–4; journal 5 (free end, beyond
+  throw 4) runs in a bearing identical to bearing 4: bearing 4's film force linearised
+  about bearing 4's reference state, F_5 = F_4 − K_4·(q_5 − q_4,k) − C_4·(q̇_5 − q̇_4,k), and
+  bearing 4's clearance for its rub. Its state is internal (no outputs).
+  Not included: the bending–torsion coupling between the two blocks (they are reduced
+  from the same FE model with complementary supports and superposed), the rotation of
+  the shaft's bending matrices with the crank angle (they are the reference position's,
+  throw 1 on +x, as in :mod:`cosimshaft.physics.modal`), gyroscopic and centrifugal terms,
+  and any feedback of the journals' motion into the throws' kinematics (as lumped). The
+  ``energy`` output stays the torsional chain's.
+
+The film force uses the bearing's Jacobian (DESIGN §4): F_film ≈ F_k − K·(q − q_k) −
+C·(q̇ − q̇_k), q_k the state the bearing saw at the start of the step; the stiff rub contact
+F_rub = −(K_rub·δ + C_rub·δ̇)·n − μ_rub·|F_n|·t acts when the eccentricity exceeds the
+bearing clearance by δ > 0. The block is solved with A = M_bb − M_bm·M_mb factored (LDLᵀ)
+at parameter time: A·a = Q_b − M_bm·f_ζ, q̈_b = a − g·ŷ, ζ̈ = f_ζ − M_mb·a.
 
 Stepping: classical RK4 substeps of one CasADi function of (x, u, p, h) — parameters
 are an input vector, so the same function is code-generated to C once at build time
@@ -80,6 +109,8 @@ N_FE_JOURNALS = 5         # main journals of the FE shaft: 1…4 on the bearing 
 N_LAT = 2 * N_FE_JOURNALS  # lateral (x, y) DOFs of the bending block
 N_BMODES = 4              # bending fixed-interface modes of the reduced shaft (states; inert when lumped)
 N_BEND = N_LAT + N_BMODES
+FE_LAMBDA_RTOL = 0.02      # fe: film K, C drift that triggers a new eigen-solve for the substeps
+FE_LAMBDA_MARGIN = 1.05    # fe: margin on the lateral block's |λ|max for that drift
 NU = 2 + N_THROWS + len(BEARING_PORTS) * N_JOURNALS + 4 * N_JOURNALS + 2 * N_THROWS
 # u layout: φ_m, ω_m, F_gas (4), bearing ports (4 × 10), journal reference states (4 × 4),
 # gas-force slopes dF/dx (4), piston reference positions x_k (4, the gas FMU's x input)
@@ -909,6 +940,17 @@ class CrankTrain:
         return functions()[2]
 
     def substeps(self, dt: float, u: np.ndarray) -> int:
+        if self.p.shaft_model == "fe" and self.p.journal_support == "film":
+            # the lateral block's exact |λ|max costs an eigen-solve: redo it only when a film
+            # K (C) entry moved by more than FE_LAMBDA_RTOL of the largest K (C) since the last
+            # one (the λ used carries the margin FE_LAMBDA_MARGIN for that drift)
+            kc = u[_FILM].reshape(N_JOURNALS, len(BEARING_PORTS))[:, 2:]
+            last = self._sub_key
+            if (last is None or last[0] != dt
+                    or any(np.max(np.abs(kc[:, s] - last[1][:, s])) > FE_LAMBDA_RTOL * np.max(np.abs(last[1][:, s]))
+                           for s in (slice(0, 4), slice(4, 8)))):
+                self._sub_key, self._sub_n = (dt, kc.copy()), self._substeps(dt, u)
+            return self._sub_n
         # the film K, C inputs rarely change (linear mode: never): reuse the last count
         key = (dt, u[_FILM].tobytes()) if self.p.journal_support == "film" else dt
         if key != self._sub_key:
@@ -926,11 +968,13 @@ class CrankTrain:
 
         FE shaft: the journals are coupled through the shaft, so the film and rub terms are
         replaced by the exact |λ|_max of the lateral block (:meth:`_fe_bending_lambda`: shaft
-        bending + films, and with the rub engaged), recomputed only when the film K, C change.
+        bending + films, and with the rub engaged) times FE_LAMBDA_MARGIN, recomputed only
+        when a film K or C entry moves by more than FE_LAMBDA_RTOL (:meth:`substeps`).
         """
         lam = max(self.omega_torsion_max, self.omega_contact_max)
         if self.p.shaft_model == "fe":
-            lam = max(lam, self._fe_bending_lambda(u if self.p.journal_support == "film" else None))
+            lam = max(lam, FE_LAMBDA_MARGIN * self._fe_bending_lambda(
+                u if self.p.journal_support == "film" else None))
         elif self.p.journal_support == "film":
             nb = len(BEARING_PORTS)
             b = np.abs(u[2 + N_THROWS:2 + N_THROWS + nb * N_JOURNALS].reshape(N_JOURNALS, nb))
