@@ -307,7 +307,8 @@ def bending_matrices(p: CrankTrainParams) -> dict:
     q_b = (x_1, y_1, …, x_5, y_5) of the journals (bearing frame, m) and ζ (N_BMODES):
 
     ``L``, ``D``: LDLᵀ factors of A = M_bb − M_bm·M_mb (N_LAT²); ``Mbm``; ``K``, ``C`` (the
-    shaft's boundary stiffness and damping β·K); ``w2``, ``cm`` (modal stiffness, damping);
+    shaft's boundary stiffness and damping C = β·K, ``beta``: the stepper forms K·(q + β·q̇));
+    ``w2``, ``cm`` (modal stiffness, damping);
     ``G`` (N_BEND × 8): generalised forces of the pin forces (pin_1 x, y, pin_2 x, …);
     ``on`` (N_FE_JOURNALS): 1 where a journal exists.
 
@@ -315,7 +316,8 @@ def bending_matrices(p: CrankTrainParams) -> dict:
     5th journal is absent; everything else zero — the stepper's arithmetic then reduces
     exactly to m·q̈ = R_j + F_film + F_rub − m·g·ŷ."""
     out = {"Mbm": np.zeros((N_LAT, N_BMODES)), "w2": np.zeros(N_BMODES), "cm": np.zeros(N_BMODES),
-           "K": np.zeros((N_LAT, N_LAT)), "C": np.zeros((N_LAT, N_LAT)), "G": np.zeros((N_BEND, 2 * N_THROWS))}
+           "K": np.zeros((N_LAT, N_LAT)), "C": np.zeros((N_LAT, N_LAT)), "beta": 0.0,
+           "G": np.zeros((N_BEND, 2 * N_THROWS))}
     if p.shaft_model == "fe":
         ls, G = fe_lateral()
         M, K = ls.M, ls.K
@@ -329,7 +331,7 @@ def bending_matrices(p: CrankTrainParams) -> dict:
         Kb = 0.5 * (K[:nb, :nb] + K[:nb, :nb].T)
         L, D = _ldl(M[:nb, :nb] - Mbm @ Mbm.T)
         w2 = np.diag(K)[nb:].copy()
-        out.update(L=L, D=D, Mbm=Mbm.copy(), K=Kb, C=beta * Kb, w2=w2, cm=beta * w2, G=G.copy(),
+        out.update(L=L, D=D, Mbm=Mbm.copy(), K=Kb, C=beta * Kb, beta=beta, w2=w2, cm=beta * w2, G=G.copy(),
                    on=np.ones(N_FE_JOURNALS))
     elif p.shaft_model == "lumped":
         m = [*p.m_journal, 1.0]                      # the absent 5th journal: any mass, held
@@ -351,7 +353,7 @@ _PARRAYS = [("m_rec", 4), ("m_rot", 4), ("crank_phase", 4), ("cyl_angle", 4),
             ("shaft_S", N_SHAFT ** 2), ("shaft_Mbm", N_SHAFT * N_MODES), ("shaft_K", N_SHAFT ** 2),
             ("shaft_C", N_SHAFT ** 2), ("shaft_w2", N_MODES), ("shaft_cm", N_MODES),
             ("journal_on", N_FE_JOURNALS), ("bend_L", N_LAT ** 2), ("bend_D", N_LAT),
-            ("bend_Mbm", N_LAT * N_BMODES), ("bend_K", N_LAT ** 2), ("bend_C", N_LAT ** 2),
+            ("bend_Mbm", N_LAT * N_BMODES), ("bend_K", N_LAT ** 2), ("bend_beta", 1),
             ("bend_w2", N_BMODES), ("bend_cm", N_BMODES), ("bend_G", N_BEND * 2 * N_THROWS)]
 NP = len(_PSCALARS) + sum(n for _, n in _PARRAYS)
 
@@ -378,7 +380,7 @@ def param_vector(p: CrankTrainParams) -> np.ndarray:
     }
     bm = bending_matrices(p)
     arr.update({"journal_on": bm["on"], "bend_L": bm["L"].ravel(), "bend_D": bm["D"],
-                "bend_Mbm": bm["Mbm"].ravel(), "bend_K": bm["K"].ravel(), "bend_C": bm["C"].ravel(),
+                "bend_Mbm": bm["Mbm"].ravel(), "bend_K": bm["K"].ravel(), "bend_beta": [bm["beta"]],
                 "bend_w2": bm["w2"], "bend_cm": bm["cm"], "bend_G": bm["G"].ravel()})
     for name, n in _PARRAYS:
         out += [float(v) for v in arr[name]]
@@ -678,15 +680,14 @@ def _model():
     # -- journals' lateral block: A·a = Q_b − M_bm·f_ζ, q̈_b = a − g·ŷ, ζ̈ = f_ζ − M_mb·a
     #    (lumped: A = diag(m_journal), G = I, the rest zero ⇒ q̈ = (R_j + F_film + F_rub)/m − g·ŷ)
     nl, nbm = N_LAT, N_BMODES
-    Lb, Kbb, Cbb = mat("bend_L", nl), mat("bend_K", nl), mat("bend_C", nl)
+    Lb, Kbb = mat("bend_L", nl), mat("bend_K", nl)
     Mbb_m = mat("bend_Mbm", nbm)
     Gb = mat("bend_G", 2 * N_THROWS)
     F_pin = [big_end[i][c] for i in range(N_THROWS) for c in range(2)]
-    qb, vb, Q_b, on = [], [], [], []
+    qb, Q_b, on = [], [], []
     for j in range(N_FE_JOURNALS):
         ix, iy, ivx, ivy = idx_journal(j)
-        qb += [X[ix], X[iy]]
-        vb += [X[ivx], X[ivy]]
+        qb += [X[ix] + q["bend_beta"][0] * X[ivx], X[iy] + q["bend_beta"][0] * X[ivy]]   # K·(q + β·q̇)
     for j in range(N_FE_JOURNALS):
         jb = min(j, N_JOURNALS - 1)                # the 5th journal runs on bearing 4's film
         ix, iy, ivx, ivy = idx_journal(j)
@@ -711,7 +712,7 @@ def _model():
             row = 2 * j + c
             R_c = sum(Gb[row][k] * F_pin[k] for k in range(2 * N_THROWS))
             Q_b.append(R_c + Fb_c + Fr_c
-                       - sum(Kbb[row][k] * qb[k] + Cbb[row][k] * vb[k] for k in range(nl)))
+                       - sum(Kbb[row][k] * qb[k] for k in range(nl)))
         on.append(q["journal_on"][j])
         if j < N_JOURNALS:
             outs_j["xj"].append(X[ix])
@@ -946,10 +947,12 @@ class CrankTrain:
             # one (the λ used carries the margin FE_LAMBDA_MARGIN for that drift)
             kc = u[_FILM].reshape(N_JOURNALS, len(BEARING_PORTS))[:, 2:]
             last = self._sub_key
+            if last is not None and last[0] == dt and kc.tobytes() == last[2]:
+                return self._sub_n                        # unchanged K, C (linear films)
             if (last is None or last[0] != dt
                     or any(np.max(np.abs(kc[:, s] - last[1][:, s])) > FE_LAMBDA_RTOL * np.max(np.abs(last[1][:, s]))
                            for s in (slice(0, 4), slice(4, 8)))):
-                self._sub_key, self._sub_n = (dt, kc.copy()), self._substeps(dt, u)
+                self._sub_key, self._sub_n = (dt, kc.copy(), kc.tobytes()), self._substeps(dt, u)
             return self._sub_n
         # the film K, C inputs rarely change (linear mode: never): reuse the last count
         key = (dt, u[_FILM].tobytes()) if self.p.journal_support == "film" else dt
