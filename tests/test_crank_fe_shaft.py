@@ -99,11 +99,20 @@ def test_undamped_unforced_fe_train_conserves_energy(ct_lib, clearance):
 
 @pytest.fixture(scope="module")
 def fe_and_default(fmu_dir):
+    """Summaries (last 5 revolutions of 0.5 s) and, under "<name>_journals", per journal
+    j: x- and y-orbit peak-to-peak and max rub depth [m] over the same window."""
     runs = {}
     for name in ("default", "fe"):
         s = System.from_toml(DATA / f"{name}.toml")
         s.experiment.stop_time = 0.5
-        runs[name] = summarize(Master(s, fmu_dir, progress=False).run(), name, n_rev=5)
+        res = Master(s, fmu_dir, progress=False).run()
+        runs[name] = summarize(res, name, n_rev=5)
+        w = res.time >= res.time[-1] - 5 / runs[name]["f0_hz"]
+        runs[f"{name}_journals"] = [
+            {"ptp_x": float(np.ptp(res[f"crank.xj_{j}"][w])), "ptp_y": float(np.ptp(res[f"crank.yj_{j}"][w])),
+             "rub": float(np.max(res[f"crank.rub_{j}"][w])),
+             "finite": bool(np.all(np.isfinite(res[f"crank.xj_{j}"])) and np.all(np.isfinite(res[f"crank.yj_{j}"])))}
+            for j in range(1, ct.N_JOURNALS + 1)]
     return runs
 
 
@@ -120,6 +129,24 @@ def test_fe_scenario_runs_with_torques_near_the_lumped_default(fe_and_default):
     # the FMU really ran the FE shaft (not the lumped chain under another name)
     assert abs(f["peak_T_crank_end"] / d["peak_T_crank_end"] - 1) > 0.03
     assert f["f0_hz"] == pytest.approx(24.77, abs=0.02)
+
+
+def test_fe_scenario_journal_orbits_follow_the_shafts_load_sharing(fe_and_default):
+    """Lumped, each throw's whole load goes to one journal: four alike orbits (x peak-to-peak
+    252–260 µm) rubbing 32–38 µm beyond the 0.1 mm clearance. On the FE shaft a throw's
+    load is shared through the shaft, and journals 2 and 4 sit between throws with opposed
+    cylinders (1–2, 3–4), whose loads partly cancel there. Bands around the measured
+    values (0.5 s, last 5 revolutions): fe journals 2, 4 x orbit 129, 152 µm (≤ 0.75 ×
+    lumped) and no rub at them (≤ 0.5 × lumped); deepest fe rub 24.1 µm (journal 3)
+    ≤ 0.8 × lumped's 38.1 µm."""
+    d, f = fe_and_default["default_journals"], fe_and_default["fe_journals"]
+    assert all(j["finite"] for j in d + f)
+    for j in (1, 3):                                   # journals 2, 4 (0-based)
+        assert f[j]["ptp_x"] <= 0.75 * d[j]["ptp_x"], (j + 1, f[j], d[j])
+        assert f[j]["rub"] <= 0.5 * d[j]["rub"], (j + 1, f[j], d[j])
+    assert max(x["rub"] for x in f) <= 0.8 * max(x["rub"] for x in d)
+    assert max(x["rub"] for x in f) > 0                # still rubbing somewhere: the films are the same
+    assert all(20e-6 < x["ptp_x"] < 0.5e-3 for x in f)  # orbits of the clearance's size, not collapsed
 
 
 def test_fe_scenario_extends_default():
