@@ -8,9 +8,9 @@ Cyy 6e5 N·s/m, no force offset). For each shaft model it prints: substeps per
 communication step (the λh ≤ 1 rule: the FE shaft's lateral block adds its bending
 frequencies and couples the films through the shaft), µs per substep and per
 communication step (``CrankTrain.step``, i.e. with the Python side of a step), and the
-fe / lumped ratios.
+fe / lumped ratios (best of ``--rounds`` alternating rounds per model).
 
-Usage: python bench/bench_shaft_models.py [--steps 2000] [--dt 1e-4]
+Usage: python bench/bench_shaft_models.py [--steps 2000] [--dt 1e-4] [--rounds 3]
 """
 import argparse
 import time
@@ -50,10 +50,18 @@ def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--steps", type=int, default=2000)
     ap.add_argument("--dt", type=float, default=1e-4)
+    ap.add_argument("--rounds", type=int, default=3)
     a = ap.parse_args()
     lib = CompiledStepper(cached_library())
-    res = {m: run(m, lib, a.steps, a.dt) for m in ("lumped", "fe")}
-    print(f"compiled stepper, dt = {a.dt:g} s, {a.steps} steps, pin clearance 0.10 mm, fixed films")
+    # alternate the two models and keep each one's fastest round: the machine is shared
+    res = {}
+    for _ in range(a.rounds):
+        for m in ("lumped", "fe"):
+            r = run(m, lib, a.steps, a.dt)
+            if m not in res or r["us_step"] < res[m]["us_step"]:
+                res[m] = r
+    print(f"compiled stepper, dt = {a.dt:g} s, {a.steps} steps, pin clearance 0.10 mm, fixed films, "
+          f"best of {a.rounds} alternating rounds")
     print(f"{'shaft':>8} {'substeps/step':>14} {'µs/substep':>11} {'µs/step':>9}")
     for m, r in res.items():
         print(f"{m:>8} {r['sub']:14.1f} {r['us_sub']:11.2f} {r['us_step']:9.1f}")

@@ -180,3 +180,28 @@ def test_substeps_use_the_lateral_blocks_own_top_eigenvalue():
     u3 = u.copy()
     u3[2 + ct.N_THROWS + NB * np.arange(ct.N_JOURNALS) + 6] *= 4.0          # Cxx ×4
     assert model.substeps(dt, u3) > n
+
+
+def test_lateral_block_with_lumped_matrices_is_the_lumped_stepper_bit_for_bit():
+    """Reference: the lumped journals' own function (m_j·q̈ = R_j + F_film + F_rub − m_j·g·ŷ,
+    no lateral block). The lateral-block variant fed the lumped matrices (A diagonal, G = I,
+    K = 0) must give the same outputs exactly, over 60 steps on films with pin clearance."""
+    p = replace(ct.CrankTrainParams(), clearance=(1e-4, 0.0, 1e-4, 0.0))
+    model = ct.CrankTrain(p)
+    u = film_inputs([2e8, 3e8, 2.5e8, 1.5e8])
+    for j in range(ct.N_JOURNALS):
+        u[2 + ct.N_THROWS + NB * j:2 + ct.N_THROWS + NB * j + 2] = [300.0 * j, 1344.0]
+        u[2 + ct.N_THROWS + NB * j + 6:2 + ct.N_THROWS + NB * (j + 1)] = [4e5, 1e4, 1e4, 6e5]
+    plain, lateral = ct.functions(False), ct.functions(True)
+    assert lateral[2].n_instructions() > plain[2].n_instructions()
+    xa = xb = model.x.copy()
+    for k in range(60):
+        u[0], u[1] = p.omega0 * k * 1e-4, p.omega0
+        u[2:6] = 2e4 * np.sin(np.arange(4) + 155 * k * 1e-4)
+        for _ in range(4):
+            xa = np.asarray(plain[2](xa, u, model.pvec, 2.5e-5)).ravel()
+            xb = np.asarray(lateral[2](xb, u, model.pvec, 2.5e-5)).ravel()
+        ya, yb = (np.asarray(fn[1](x, u, model.pvec)).ravel() for fn, x in ((plain, xa), (lateral, xb)))
+        np.testing.assert_array_equal(ya, yb)
+    np.testing.assert_array_equal(xa, xb)
+    assert np.ptp(xa[[ct.idx_journal(j)[0] for j in range(4)]]) > 0     # the journals moved

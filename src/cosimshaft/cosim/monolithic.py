@@ -374,7 +374,7 @@ class MonolithicModel:
         self.pvec = np.concatenate([ct.param_vector(self.crank), self.G, motor_vector(self.motor),
                                     *self.B])
         self.train = ct.CrankTrain(self.crank)
-        f, g, _ = ct.functions()
+        f, g, _ = ct.functions(ct.uses_lateral_block(self.crank))
         self.out_names, self.out_units = self._names()
         self._build(f, g)
 

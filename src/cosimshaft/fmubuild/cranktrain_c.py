@@ -24,13 +24,16 @@ from .native import compile_shared
 LIB_NAME = "cranktrain_stepper.so"
 
 DRIVER_C = r"""
-/* n RK4 substeps of the crank train in one call; outputs at the end. */
+/* n RK4 substeps of the crank train in one call; outputs at the end. Two generated
+   variants: ct_* (lumped journals) and ctb_* (journals' lateral block, FE shaft), chosen
+   by p[P_LATERAL] (1: the FE shaft's 5th journal exists). */
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
 #include "ct_gen.h"
 
 #define NX %(NX)d
+#define P_LATERAL %(P_LATERAL)d
 #define EXPORT __attribute__((visibility("default")))
 
 static casadi_int *iw_s = 0, *iw_o = 0;
@@ -38,11 +41,17 @@ static casadi_real *w_s = 0, *w_o = 0;
 
 static int ensure_work(void) {
     if (w_s) return 0;
-    casadi_int na, nr, ni, nw;
+    casadi_int na, nr, ni, nw, ni2, nw2;
     ct_rk4_work(&na, &nr, &ni, &nw);
+    ctb_rk4_work(&na, &nr, &ni2, &nw2);
+    if (ni2 > ni) ni = ni2;
+    if (nw2 > nw) nw = nw2;
     iw_s = (casadi_int*)calloc(ni + 1, sizeof(casadi_int));
     w_s = (casadi_real*)calloc(nw + 1, sizeof(casadi_real));
     ct_out_work(&na, &nr, &ni, &nw);
+    ctb_out_work(&na, &nr, &ni2, &nw2);
+    if (ni2 > ni) ni = ni2;
+    if (nw2 > nw) nw = nw2;
     iw_o = (casadi_int*)calloc(ni + 1, sizeof(casadi_int));
     w_o = (casadi_real*)calloc(nw + 1, sizeof(casadi_real));
     return (w_s && w_o && iw_s && iw_o) ? 0 : -1;
@@ -55,10 +64,12 @@ EXPORT int ct_step(double *x, const double *u, const double *p, double h, int n)
     const casadi_real *arg[4];
     casadi_real *res[1];
     if (ensure_work()) return -1;
+    int (*rk4)(const casadi_real**, casadi_real**, casadi_int*, casadi_real*, int) =
+        p[P_LATERAL] != 0.0 ? ctb_rk4 : ct_rk4;
     for (int k = 0; k < n; ++k) {
         arg[0] = x; arg[1] = u; arg[2] = p; arg[3] = &h;
         res[0] = xn;
-        ct_rk4(arg, res, iw_s, w_s, 0);
+        rk4(arg, res, iw_s, w_s, 0);
         for (int i = 0; i < NX; ++i)
             if (!isfinite(xn[i])) return k + 1;
         memcpy(x, xn, sizeof(xn));
@@ -70,7 +81,8 @@ EXPORT int ct_outputs(const double *x, const double *u, const double *p, double 
     const casadi_real *arg[3] = {x, u, p};
     casadi_real *res[1] = {y};
     if (ensure_work()) return -1;
-    ct_out(arg, res, iw_o, w_o, 0);
+    if (p[P_LATERAL] != 0.0) ctb_out(arg, res, iw_o, w_o, 0);
+    else ct_out(arg, res, iw_o, w_o, 0);
     return 0;
 }
 """
@@ -91,18 +103,19 @@ def generate(out_dir: Path) -> list[Path]:
 
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
-    _, g, rk4 = ct.functions()
+    _, g, rk4 = ct.functions(False)
+    _, gb, rk4b = ct.functions(True)
     cg = ca.CodeGenerator("ct_gen.c", {"with_header": True, "casadi_real": "double",
                                        "casadi_int": "long long int"})
-    cg.add(rk4)
-    cg.add(g)
+    for fn in (rk4, g, rk4b, gb):
+        cg.add(fn)
     cwd = os.getcwd()
     try:
         os.chdir(out_dir)
         cg.generate()
     finally:
         os.chdir(cwd)
-    (out_dir / "ct_driver.c").write_text(DRIVER_C % {"NX": ct.NX})
+    (out_dir / "ct_driver.c").write_text(DRIVER_C % {"NX": ct.NX, "P_LATERAL": ct.P_LATERAL})
     return [out_dir / "ct_gen.c", out_dir / "ct_gen.h", out_dir / "ct_driver.c"]
 
 

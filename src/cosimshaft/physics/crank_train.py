@@ -49,9 +49,11 @@ over q_b = (x_1, y_1, …, x_5, y_5) and ζ_1 … ζ_N_BMODES, one linear block
 M_b q̈ + C_b q̇ + K_b q = G·R + F_film + F_rub − g·M_b·ŷ (R the big-end forces on the four
 crank pins), whose matrices travel in the parameter vector like the shaft block's:
 
-* ``lumped``: M_b = diag(m_journal), K_b = C_b = 0, G sends throw j's force to journal j
-  alone (each throw's whole load on one journal); journal 5 and ζ are inert. The
-  arithmetic is the former m_j·q̈ = R_j + F_film + F_rub − m_j·g·ŷ bit for bit.
+* ``lumped``: m_j·q̈ = R_j + F_film + F_rub − m_j·g·ŷ, each throw's whole load on its
+  own journal; journal 5 and ζ are inert. It runs a stepper variant without the lateral
+  block (``functions(lateral=False)``, 13 250 RK4-substep instructions against 17 148);
+  the lateral block given the lumped matrices (M_b = diag(m_journal), K_b = C_b = 0, G
+  sending throw j's force to journal j alone) reproduces it bit for bit.
 * ``fe``: the bending of the same FE crankshaft,
   :func:`cosimshaft.physics.craig_bampton.lateral_interface` (N_BMODES = 4
   bending-dominated fixed-interface modes, 323–905 Hz): boundary DOFs the five main
@@ -80,8 +82,10 @@ F_rub = −(K_rub·δ + C_rub·δ̇)·n − μ_rub·|F_n|·t acts when the eccen
 bearing clearance by δ > 0. The block is solved with A = M_bb − M_bm·M_mb factored (LDLᵀ)
 at parameter time: A·a = Q_b − M_bm·f_ζ, q̈_b = a − g·ŷ, ζ̈ = f_ζ − M_mb·a.
 
-Stepping: classical RK4 substeps of one CasADi function of (x, u, p, h) — parameters
-are an input vector, so the same function is code-generated to C once at build time
+Stepping: classical RK4 substeps of one CasADi function of (x, u, p, h) per variant
+(lumped journals / lateral block, :func:`uses_lateral_block`) — parameters are an input
+vector, so the functions are code-generated to C once at build time, the compiled driver
+picking the variant from the parameter vector
 (:mod:`cosimshaft.fmubuild.cranktrain_c`) and evaluated by CasADi's virtual machine
 otherwise. The impact velocity of each pin contact (ḣ⁻ of Lankarani–Nikravesh) is
 a state updated after each substep. Substep count: see :meth:`CrankTrain.substeps`.
@@ -358,6 +362,22 @@ _PARRAYS = [("m_rec", 4), ("m_rot", 4), ("crank_phase", 4), ("cyl_angle", 4),
 NP = len(_PSCALARS) + sum(n for _, n in _PARRAYS)
 
 
+def param_index(name: str, k: int = 0) -> int:
+    """Position of entry k of parameter ``name`` in the parameter vector."""
+    if name in _PSCALARS:
+        return _PSCALARS.index(name)
+    i = len(_PSCALARS)
+    for n, size in _PARRAYS:
+        if n == name:
+            return i + k
+        i += size
+    raise KeyError(name)
+
+
+#: the parameter that selects the compiled stepper's variant: journal 5 exists ⇔ fe
+P_LATERAL = param_index("journal_on", N_FE_JOURNALS - 1)
+
+
 def param_vector(p: CrankTrainParams) -> np.ndarray:
     """Pack the parameters into the vector the stepper takes (angles in rad)."""
     E_eff = pc.effective_modulus(p.E_pin, p.nu_pin, p.E_bush, p.nu_bush)
@@ -491,9 +511,11 @@ def _ldl_solve(A, b):
     return x
 
 
-def _model():
+def _model(lateral: bool = False):
     """Symbolic state derivative f(x, u, p), outputs g(x, u, p) and the impact-velocity
-    update h(x, p) (CasADi SX)."""
+    update h(x, p) (CasADi SX). ``lateral``: the journals' lateral block (any shaft
+    model's matrices; needed for fe); False: the lumped journals alone (journal 5 and ζ
+    inert), the cheaper function the lumped model runs."""
     X, U, P = ca.SX.sym("x", NX), ca.SX.sym("u", NU), ca.SX.sym("p", NP)
     q = _unpack(P)
     nb = len(BEARING_PORTS)
@@ -677,74 +699,106 @@ def _model():
 
     outs_j = {n: [] for n in JOURNAL_OUTPUTS}
     free = q["film"]
-    # -- journals' lateral block: A·a = Q_b − M_bm·f_ζ, q̈_b = a − g·ŷ, ζ̈ = f_ζ − M_mb·a
-    #    (lumped: A = diag(m_journal), G = I, the rest zero ⇒ q̈ = (R_j + F_film + F_rub)/m − g·ŷ)
-    nl, nbm = N_LAT, N_BMODES
-    Lb, Kbb = mat("bend_L", nl), mat("bend_K", nl)
-    Mbb_m = mat("bend_Mbm", nbm)
-    Gb = mat("bend_G", 2 * N_THROWS)
-    F_pin = [big_end[i][c] for i in range(N_THROWS) for c in range(2)]
-    qb, Q_b, on = [], [], []
-    for j in range(N_FE_JOURNALS):
-        ix, iy, ivx, ivy = idx_journal(j)
-        qb += [X[ix] + q["bend_beta"][0] * X[ivx], X[iy] + q["bend_beta"][0] * X[ivy]]   # K·(q + β·q̇)
-    for j in range(N_FE_JOURNALS):
-        jb = min(j, N_JOURNALS - 1)                # the 5th journal runs on bearing 4's film
-        ix, iy, ivx, ivy = idx_journal(j)
-        b0 = 2 + N_THROWS + nb * jb
-        Fx, Fy, Kxx, Kxy, Kyx, Kyy, Cxx, Cxy, Cyx, Cyy = [U[b0 + m] for m in range(nb)]
-        r0 = 2 + N_THROWS + nb * N_JOURNALS + 4 * jb
-        dxj, dyj = X[ix] - U[r0], X[iy] - U[r0 + 1]
-        dvx, dvy = X[ivx] - U[r0 + 2], X[ivy] - U[r0 + 3]
-        Fbx = Fx - Kxx * dxj - Kxy * dyj - Cxx * dvx - Cxy * dvy
-        Fby = Fy - Kyx * dxj - Kyy * dyj - Cyx * dvx - Cyy * dvy
-        qj = ca.vertcat(X[ix], X[iy])
-        vj = ca.vertcat(X[ivx], X[ivy])
-        ecc = ca.sqrt(ca.dot(qj, qj) + 1e-30)
-        nj = qj / ecc
-        tj = ca.vertcat(-nj[1], nj[0])
-        delta = ecc - q["c_bearing"][jb]
-        Fn_rub = ca.if_else(delta > 0, ca.fmax(q["K_rub"] * delta + q["C_rub"] * ca.dot(vj, nj), 0.0), 0.0)
-        # journal surface slides with ω·R relative to the bush: friction opposes it
-        v_slide = om[2 + jb] * 0.0445 + ca.dot(vj, tj)      # 0.0445 m: journal radius D/2
-        F_rub = -Fn_rub * nj - q["mu_rub"] * Fn_rub * ca.tanh(v_slide / 1e-2) * tj
-        for c, (Fb_c, Fr_c) in enumerate(((Fbx, F_rub[0]), (Fby, F_rub[1]))):
-            row = 2 * j + c
-            R_c = sum(Gb[row][k] * F_pin[k] for k in range(2 * N_THROWS))
-            Q_b.append(R_c + Fb_c + Fr_c
-                       - sum(Kbb[row][k] * qb[k] for k in range(nl)))
-        on.append(q["journal_on"][j])
-        if j < N_JOURNALS:
+    if not lateral:
+        # lumped journals: m_j·q̈ = R_j + F_film + F_rub − m_j·g·ŷ (journal 5, ζ inert)
+        for j in range(N_JOURNALS):
+            ix, iy, ivx, ivy = idx_journal(j)
+            b0 = 2 + N_THROWS + nb * j
+            Fx, Fy, Kxx, Kxy, Kyx, Kyy, Cxx, Cxy, Cyx, Cyy = [U[b0 + m] for m in range(nb)]
+            r0 = 2 + N_THROWS + nb * N_JOURNALS + 4 * j
+            dxj, dyj = X[ix] - U[r0], X[iy] - U[r0 + 1]
+            dvx, dvy = X[ivx] - U[r0 + 2], X[ivy] - U[r0 + 3]
+            Fbx = Fx - Kxx * dxj - Kxy * dyj - Cxx * dvx - Cxy * dvy
+            Fby = Fy - Kyx * dxj - Kyy * dyj - Cyx * dvx - Cyy * dvy
+            qj = ca.vertcat(X[ix], X[iy])
+            vj = ca.vertcat(X[ivx], X[ivy])
+            ecc = ca.sqrt(ca.dot(qj, qj) + 1e-30)
+            nj = qj / ecc
+            tj = ca.vertcat(-nj[1], nj[0])
+            delta = ecc - q["c_bearing"][j]
+            Fn_rub = ca.if_else(delta > 0, ca.fmax(q["K_rub"] * delta + q["C_rub"] * ca.dot(vj, nj), 0.0), 0.0)
+            # journal surface slides with ω·R relative to the bush: friction opposes it
+            v_slide = om[2 + j] * 0.0445 + ca.dot(vj, tj)      # 0.0445 m: journal radius D/2
+            F_rub = -Fn_rub * nj - q["mu_rub"] * Fn_rub * ca.tanh(v_slide / 1e-2) * tj
+            m = q["m_journal"][j]
+            dX[ix], dX[iy] = free * X[ivx], free * X[ivy]
+            dX[ivx] = free * ((big_end[j][0] + Fbx + F_rub[0]) / m)
+            dX[ivy] = free * ((big_end[j][1] + Fby + F_rub[1]) / m - q["g"])
             outs_j["xj"].append(X[ix])
             outs_j["yj"].append(X[iy])
             outs_j["vxj"].append(X[ivx])
             outs_j["vyj"].append(X[ivy])
             outs_j["omegaj"].append(om[2 + j])
             outs_j["rub"].append(ca.fmax(0.0, delta))
-    zeta = [X[idx_bmode(m)[0]] for m in range(nbm)]
-    zetad = [X[idx_bmode(m)[1]] for m in range(nbm)]
-    f_z = [-q["bend_w2"][m] * zeta[m] - q["bend_cm"][m] * zetad[m]
-           + sum(Gb[nl + m][k] * F_pin[k] for k in range(2 * N_THROWS)) for m in range(nbm)]
-    Q_b = [Q_b[k] - sum(Mbb_m[k][m] * f_z[m] for m in range(nbm)) for k in range(nl)]
-    # A = L·diag(D)·Lᵀ factored at parameter time: two triangular solves
-    z = []
-    for i in range(nl):
-        z.append(Q_b[i] - sum(Lb[i][k] * z[k] for k in range(i)))
-    a_b = [None] * nl
-    for i in reversed(range(nl)):
-        a_b[i] = z[i] / q["bend_D"][i] - sum(Lb[k][i] * a_b[k] for k in range(i + 1, nl))
-    a_act = []                                      # a of the journals as they move (held: g·ŷ)
-    for j in range(N_FE_JOURNALS):
-        ix, iy, ivx, ivy = idx_journal(j)
-        act = free * on[j]
-        dX[ix], dX[iy] = act * X[ivx], act * X[ivy]
-        dX[ivx] = act * a_b[2 * j]
-        dX[ivy] = act * (a_b[2 * j + 1] - q["g"])
-        a_act += [dX[ivx], dX[ivy] + q["g"]]
-    for m in range(nbm):
-        iz, izd = idx_bmode(m)
-        dX[iz] = zetad[m]
-        dX[izd] = f_z[m] - sum(Mbb_m[k][m] * a_act[k] for k in range(nl))
+    else:
+        # -- journals' lateral block: A·a = Q_b − M_bm·f_ζ, q̈_b = a − g·ŷ, ζ̈ = f_ζ − M_mb·a
+        #    (lumped: A = diag(m_journal), G = I, the rest zero ⇒ q̈ = (R_j + F_film + F_rub)/m − g·ŷ)
+        nl, nbm = N_LAT, N_BMODES
+        Lb, Kbb = mat("bend_L", nl), mat("bend_K", nl)
+        Mbb_m = mat("bend_Mbm", nbm)
+        Gb = mat("bend_G", 2 * N_THROWS)
+        F_pin = [big_end[i][c] for i in range(N_THROWS) for c in range(2)]
+        qb, Q_b, on = [], [], []
+        for j in range(N_FE_JOURNALS):
+            ix, iy, ivx, ivy = idx_journal(j)
+            qb += [X[ix] + q["bend_beta"][0] * X[ivx], X[iy] + q["bend_beta"][0] * X[ivy]]   # K·(q + β·q̇)
+        for j in range(N_FE_JOURNALS):
+            jb = min(j, N_JOURNALS - 1)                # the 5th journal runs on bearing 4's film
+            ix, iy, ivx, ivy = idx_journal(j)
+            b0 = 2 + N_THROWS + nb * jb
+            Fx, Fy, Kxx, Kxy, Kyx, Kyy, Cxx, Cxy, Cyx, Cyy = [U[b0 + m] for m in range(nb)]
+            r0 = 2 + N_THROWS + nb * N_JOURNALS + 4 * jb
+            dxj, dyj = X[ix] - U[r0], X[iy] - U[r0 + 1]
+            dvx, dvy = X[ivx] - U[r0 + 2], X[ivy] - U[r0 + 3]
+            Fbx = Fx - Kxx * dxj - Kxy * dyj - Cxx * dvx - Cxy * dvy
+            Fby = Fy - Kyx * dxj - Kyy * dyj - Cyx * dvx - Cyy * dvy
+            qj = ca.vertcat(X[ix], X[iy])
+            vj = ca.vertcat(X[ivx], X[ivy])
+            ecc = ca.sqrt(ca.dot(qj, qj) + 1e-30)
+            nj = qj / ecc
+            tj = ca.vertcat(-nj[1], nj[0])
+            delta = ecc - q["c_bearing"][jb]
+            Fn_rub = ca.if_else(delta > 0, ca.fmax(q["K_rub"] * delta + q["C_rub"] * ca.dot(vj, nj), 0.0), 0.0)
+            # journal surface slides with ω·R relative to the bush: friction opposes it
+            v_slide = om[2 + jb] * 0.0445 + ca.dot(vj, tj)      # 0.0445 m: journal radius D/2
+            F_rub = -Fn_rub * nj - q["mu_rub"] * Fn_rub * ca.tanh(v_slide / 1e-2) * tj
+            for c, (Fb_c, Fr_c) in enumerate(((Fbx, F_rub[0]), (Fby, F_rub[1]))):
+                row = 2 * j + c
+                R_c = sum(Gb[row][k] * F_pin[k] for k in range(2 * N_THROWS))
+                Q_b.append(R_c + Fb_c + Fr_c
+                           - sum(Kbb[row][k] * qb[k] for k in range(nl)))
+            on.append(q["journal_on"][j])
+            if j < N_JOURNALS:
+                outs_j["xj"].append(X[ix])
+                outs_j["yj"].append(X[iy])
+                outs_j["vxj"].append(X[ivx])
+                outs_j["vyj"].append(X[ivy])
+                outs_j["omegaj"].append(om[2 + j])
+                outs_j["rub"].append(ca.fmax(0.0, delta))
+        zeta = [X[idx_bmode(m)[0]] for m in range(nbm)]
+        zetad = [X[idx_bmode(m)[1]] for m in range(nbm)]
+        f_z = [-q["bend_w2"][m] * zeta[m] - q["bend_cm"][m] * zetad[m]
+               + sum(Gb[nl + m][k] * F_pin[k] for k in range(2 * N_THROWS)) for m in range(nbm)]
+        Q_b = [Q_b[k] - sum(Mbb_m[k][m] * f_z[m] for m in range(nbm)) for k in range(nl)]
+        # A = L·diag(D)·Lᵀ factored at parameter time: two triangular solves
+        z = []
+        for i in range(nl):
+            z.append(Q_b[i] - sum(Lb[i][k] * z[k] for k in range(i)))
+        a_b = [None] * nl
+        for i in reversed(range(nl)):
+            a_b[i] = z[i] / q["bend_D"][i] - sum(Lb[k][i] * a_b[k] for k in range(i + 1, nl))
+        a_act = []                                      # a of the journals as they move (held: g·ŷ)
+        for j in range(N_FE_JOURNALS):
+            ix, iy, ivx, ivy = idx_journal(j)
+            act = free * on[j]
+            dX[ix], dX[iy] = act * X[ivx], act * X[ivy]
+            dX[ivx] = act * a_b[2 * j]
+            dX[ivy] = act * (a_b[2 * j + 1] - q["g"])
+            a_act += [dX[ivx], dX[ivy] + q["g"]]
+        for m in range(nbm):
+            iz, izd = idx_bmode(m)
+            dX[iz] = zetad[m]
+            dX[izd] = f_z[m] - sum(Mbb_m[k][m] * a_act[k] for k in range(nl))
     dX[IDX_TAU] = ca.SX(1.0)
     f = ca.Function("ct_rhs", [X, U, P], [ca.vertcat(*dX)], ["x", "u", "p"], ["xdot"])
     y = [T_me, T_ce]
@@ -760,10 +814,11 @@ def _model():
 _CACHE = {}
 
 
-def functions():
-    """(rhs, outputs, rk4_substep) CasADi functions, built once per process."""
-    if "f" not in _CACHE:
-        f, g, imp, (X, U, P) = _model()
+def functions(lateral: bool = False):
+    """(rhs, outputs, rk4_substep) CasADi functions, built once per process and variant
+    (``lateral``: with the journals' lateral block, see :func:`_model`)."""
+    if lateral not in _CACHE:
+        f, g, imp, (X, U, P) = _model(lateral)
         h = ca.SX.sym("h")
         k1 = f(X, U, P)
         k2 = f(X + 0.5 * h * k1, U, P)
@@ -777,9 +832,17 @@ def functions():
         pen1, hd1 = pen_fn(Xn, U, P)
         for m, (iimp, _, _) in enumerate(imp):
             Xn[iimp] = ca.if_else(ca.logic_and(pen0[m] <= 0, pen1[m] > 0), hd1[m], Xn[iimp])
-        _CACHE["f"], _CACHE["g"] = f, g
-        _CACHE["rk4"] = ca.Function("ct_rk4", [X, U, P, h], [Xn], ["x", "u", "p", "h"], ["x_next"])
-    return _CACHE["f"], _CACHE["g"], _CACHE["rk4"]
+        pre = "ctb" if lateral else "ct"
+        f = ca.Function(f"{pre}_rhs", [X, U, P], [f(X, U, P)], ["x", "u", "p"], ["xdot"])
+        g = ca.Function(f"{pre}_out", [X, U, P], [g(X, U, P)], ["x", "u", "p"], ["y"])
+        rk4 = ca.Function(f"{pre}_rk4", [X, U, P, h], [Xn], ["x", "u", "p", "h"], ["x_next"])
+        _CACHE[lateral] = (f, g, rk4)
+    return _CACHE[lateral]
+
+
+def uses_lateral_block(p: CrankTrainParams) -> bool:
+    """Which stepper variant p runs: the journals' lateral block for the FE shaft."""
+    return p.shaft_model == "fe"
 
 
 def torsional_matrices(p: CrankTrainParams, motor_inertia: float | None = None):
@@ -930,15 +993,15 @@ class CrankTrain:
     # in the instance (a host's interpreter shutdown then has nothing of CasADi's to free)
     @property
     def f(self):
-        return functions()[0]
+        return functions(uses_lateral_block(self.p))[0]
 
     @property
     def g(self):
-        return functions()[1]
+        return functions(uses_lateral_block(self.p))[1]
 
     @property
     def rk4(self):
-        return functions()[2]
+        return functions(uses_lateral_block(self.p))[2]
 
     def substeps(self, dt: float, u: np.ndarray) -> int:
         if self.p.shaft_model == "fe" and self.p.journal_support == "film":
