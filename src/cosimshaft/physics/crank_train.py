@@ -462,6 +462,9 @@ def idx_bmode(m):          # (ζ, ζ̇) of bending fixed-interface mode m of the
 _REF_U = np.arange(2 + N_THROWS + len(BEARING_PORTS) * N_JOURNALS, _U_SLOPE)
 _REF_X = np.array([i for j in range(N_JOURNALS) for i in idx_journal(j)])
 _FILM = slice(2 + N_THROWS, 2 + N_THROWS + len(BEARING_PORTS) * N_JOURNALS)
+# the film's K and C entries of u (the substep count depends on them, not on Fx, Fy)
+_FILM_KC = np.array([2 + N_THROWS + len(BEARING_PORTS) * j + k
+                     for j in range(N_JOURNALS) for k in range(2, len(BEARING_PORTS))])
 IDX_TAU = _BM + 2 * N_BMODES
 NX = IDX_TAU + 1
 
@@ -1008,7 +1011,7 @@ class CrankTrain:
             # the lateral block's exact |λ|max costs an eigen-solve: redo it only when a film
             # K (C) entry moved by more than FE_LAMBDA_RTOL of the largest K (C) since the last
             # one (the λ used carries the margin FE_LAMBDA_MARGIN for that drift)
-            kc = u[_FILM].reshape(N_JOURNALS, len(BEARING_PORTS))[:, 2:]
+            kc = u[_FILM_KC].reshape(N_JOURNALS, len(BEARING_PORTS) - 2)
             last = self._sub_key
             if last is not None and last[0] == dt and kc.tobytes() == last[2]:
                 return self._sub_n                        # unchanged K, C (linear films)
@@ -1018,7 +1021,7 @@ class CrankTrain:
                 self._sub_key, self._sub_n = (dt, kc.copy(), kc.tobytes()), self._substeps(dt, u)
             return self._sub_n
         # the film K, C inputs rarely change (linear mode: never): reuse the last count
-        key = (dt, u[_FILM].tobytes()) if self.p.journal_support == "film" else dt
+        key = (dt, u[_FILM_KC].tobytes()) if self.p.journal_support == "film" else dt
         if key != self._sub_key:
             self._sub_key, self._sub_n = key, self._substeps(dt, u)
         return self._sub_n
