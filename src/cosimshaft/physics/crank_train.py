@@ -21,8 +21,8 @@ travel in the parameter vector, so one generated stepper serves both models:
   (:func:`cosimshaft.physics.craig_bampton.torsional_interface`, ``N_MODES``
   fixed-interface modes): M_s = M_r + J_hub_crank at ``coupling.rz`` (= φ_hub_c),
   K_s = K_r, C_s = β·K_r with β = (c_crank_input + Σc_crank)/(k_crank_input + Σk_crank);
-  J_throw, k_crank_input and k_crank are not used. Torsion only: the journals' lateral
-  DOFs stay the lumped masses m_journal (the reduced shaft's bending is not coupled).
+  J_throw, k_crank_input and k_crank are not used. The journals' lateral DOFs are the
+  reduced shaft's bending block (below).
 
 The throws' slider-crank or clearance terms add to the throw rows (their effective
 inertia and generalised force, the clearance joint's conrod and crosshead DOFs
@@ -44,15 +44,48 @@ on the guide. Pin and bushing meet through the contact laws of
 conrod); Lagrange's equations are formed symbolically (CasADi: M = ∂²T/∂q̇², Coriolis
 terms from the Jacobians) and solved per throw. The conrod's small end carries gravity.
 
-Main journal j (bearing frame: x horizontal along the cylinder axis, y up) carries the
-big-end force of throw j and its share of the crankshaft weight:
-m_j·q̈ = R_j + F_film + F_rub − m_j·g·ŷ, the film force with the bearing's Jacobian
-(DESIGN §4): F_film ≈ F_k − K·(q − q_k) − C·(q̇ − q̇_k), q_k the state the bearing saw at
-the start of the step, and a stiff rub contact F_rub = −(K_rub·δ + C_rub·δ̇)·n − μ_rub·|F_n|·t
-when the eccentricity exceeds the bearing clearance by δ > 0.
+*Journals' lateral block* (bearing frame: x horizontal along the cylinder axis, y up),
+over q_b = (x_1, y_1, …, x_5, y_5) and ζ_1 … ζ_N_BMODES, one linear block
+M_b q̈ + C_b q̇ + K_b q = G·R + F_film + F_rub − g·M_b·ŷ (R the big-end forces on the four
+crank pins), whose matrices travel in the parameter vector like the shaft block's:
 
-Stepping: classical RK4 substeps of one CasADi function of (x, u, p, h) — parameters
-are an input vector, so the same function is code-generated to C once at build time
+* ``lumped``: m_j·q̈ = R_j + F_film + F_rub − m_j·g·ŷ, each throw's whole load on its
+  own journal; journal 5 and ζ are inert. It runs a stepper variant without the lateral
+  block (``functions(lateral=False)``, 13 250 RK4-substep instructions against 17 148);
+  the lateral block given the lumped matrices (M_b = diag(m_journal), K_b = C_b = 0, G
+  sending throw j's force to journal j alone) reproduces it bit for bit.
+* ``fe``: the bending of the same FE crankshaft,
+  :func:`cosimshaft.physics.craig_bampton.lateral_interface` (N_BMODES = 4
+  bending-dominated fixed-interface modes, 323–905 Hz): boundary DOFs the five main
+  journals' centres (x, y), coupling angle and journal 1 axially held (the torsional block
+  carries the torque; thrust bearing); M_b, K_b its reduced mass and stiffness (160.6 kg of
+  shaft: m_journal is not used), C_b = β·K_b with the shaft block's β; G = Tᵀ at the
+  crank-pin centres, so a pin force reaches the journals through the shaft's static
+  constraint modes — the statically indeterminate reactions of the full FE model, exactly
+  (journals held: R_journal = −Ψᵀf), shared by the neighbouring journals instead of one.
+  *Journals ↔ bearings*: the FE shaft has five main journals (one each side of every
+  throw; the modal / Campbell model keeps them), the FMU four bearing ports. FE journals
+  1–4 (coupling side of throws 1–4) are the bearing ports 1–4; journal 5 (free end, beyond
+  throw 4) runs in a bearing identical to bearing 4: bearing 4's film force linearised
+  about bearing 4's reference state, F_5 = F_4 − K_4·(q_5 − q_4,k) − C_4·(q̇_5 − q̇_4,k), and
+  bearing 4's clearance for its rub. Its state is internal (no outputs).
+  Not included: the bending–torsion coupling between the two blocks (they are reduced
+  from the same FE model with complementary supports and superposed), the rotation of
+  the shaft's bending matrices with the crank angle (they are the reference position's,
+  throw 1 on +x, as in :mod:`cosimshaft.physics.modal`), gyroscopic and centrifugal terms,
+  and any feedback of the journals' motion into the throws' kinematics (as lumped). The
+  ``energy`` output stays the torsional chain's.
+
+The film force uses the bearing's Jacobian (DESIGN §4): F_film ≈ F_k − K·(q − q_k) −
+C·(q̇ − q̇_k), q_k the state the bearing saw at the start of the step; the stiff rub contact
+F_rub = −(K_rub·δ + C_rub·δ̇)·n − μ_rub·|F_n|·t acts when the eccentricity exceeds the
+bearing clearance by δ > 0. The block is solved with A = M_bb − M_bm·M_mb factored (LDLᵀ)
+at parameter time: A·a = Q_b − M_bm·f_ζ, q̈_b = a − g·ŷ, ζ̈ = f_ζ − M_mb·a.
+
+Stepping: classical RK4 substeps of one CasADi function of (x, u, p, h) per variant
+(lumped journals / lateral block, :func:`uses_lateral_block`) — parameters are an input
+vector, so the functions are code-generated to C once at build time, the compiled driver
+picking the variant from the parameter vector
 (:mod:`cosimshaft.fmubuild.cranktrain_c`) and evaluated by CasADi's virtual machine
 otherwise. The impact velocity of each pin contact (ḣ⁻ of Lankarani–Nikravesh) is
 a state updated after each substep. Substep count: see :meth:`CrankTrain.substeps`.
@@ -76,6 +109,12 @@ JOURNAL_SUPPORTS = ("film", "rigid")
 SHAFT_MODELS = ("lumped", "fe")
 N_MODES = 6               # fixed-interface modes of the reduced shaft (states; inert when lumped)
 N_SHAFT = 1 + N_THROWS    # physical DOFs of the shaft block: hub_c, throws
+N_FE_JOURNALS = 5         # main journals of the FE shaft: 1…4 on the bearing ports, 5 on bearing 4's film
+N_LAT = 2 * N_FE_JOURNALS  # lateral (x, y) DOFs of the bending block
+N_BMODES = 4              # bending fixed-interface modes of the reduced shaft (states; inert when lumped)
+N_BEND = N_LAT + N_BMODES
+FE_LAMBDA_RTOL = 0.02      # fe: film K, C drift that triggers a new eigen-solve for the substeps
+FE_LAMBDA_MARGIN = 1.05    # fe: margin on the lateral block's |λ|max for that drift
 NU = 2 + N_THROWS + len(BEARING_PORTS) * N_JOURNALS + 4 * N_JOURNALS + 2 * N_THROWS
 # u layout: φ_m, ω_m, F_gas (4), bearing ports (4 × 10), journal reference states (4 × 4),
 # gas-force slopes dF/dx (4), piston reference positions x_k (4, the gas FMU's x input)
@@ -244,6 +283,70 @@ def shaft_matrices(p: CrankTrainParams) -> dict:
     return out
 
 
+def fe_lateral():
+    """(reduced shaft, pin-load matrix G) of the default FE crankshaft's bending
+    (:func:`cosimshaft.physics.craig_bampton.lateral_interface`, N_BMODES modes), built once."""
+    if "lat" not in _FE:
+        from . import craig_bampton
+        _FE["lat"] = craig_bampton.lateral_interface(n_modes=N_BMODES)
+    return _FE["lat"]
+
+
+def _ldl(A):
+    """Unit lower-triangular L and diagonal D with A = L·diag(D)·Lᵀ (A symmetric positive
+    definite, no pivoting); a diagonal A gives L = I, D = diag(A) exactly."""
+    n = len(A)
+    L, D = np.eye(n), np.zeros(n)
+    for j in range(n):
+        D[j] = A[j, j] - np.dot(L[j, :j] ** 2, D[:j])
+        if not D[j] > 0:
+            raise ValueError("reduced shaft: bending mass matrix is not positive definite")
+        for i in range(j + 1, n):
+            L[i, j] = (A[i, j] - np.dot(L[i, :j] * L[j, :j], D[:j])) / D[j]
+    return L, D
+
+
+def bending_matrices(p: CrankTrainParams) -> dict:
+    """The journals' lateral block as the stepper takes it (numpy), over the lateral DOFs
+    q_b = (x_1, y_1, …, x_5, y_5) of the journals (bearing frame, m) and ζ (N_BMODES):
+
+    ``L``, ``D``: LDLᵀ factors of A = M_bb − M_bm·M_mb (N_LAT²); ``Mbm``; ``K``, ``C`` (the
+    shaft's boundary stiffness and damping C = β·K, ``beta``: the stepper forms K·(q + β·q̇));
+    ``w2``, ``cm`` (modal stiffness, damping);
+    ``G`` (N_BEND × 8): generalised forces of the pin forces (pin_1 x, y, pin_2 x, …);
+    ``on`` (N_FE_JOURNALS): 1 where a journal exists.
+
+    lumped: journal j carries m_journal_j and throw j's force only (G = I on its rows), the
+    5th journal is absent; everything else zero — the stepper's arithmetic then reduces
+    exactly to m·q̈ = R_j + F_film + F_rub − m·g·ŷ."""
+    out = {"Mbm": np.zeros((N_LAT, N_BMODES)), "w2": np.zeros(N_BMODES), "cm": np.zeros(N_BMODES),
+           "K": np.zeros((N_LAT, N_LAT)), "C": np.zeros((N_LAT, N_LAT)), "beta": 0.0,
+           "G": np.zeros((N_BEND, 2 * N_THROWS))}
+    if p.shaft_model == "fe":
+        ls, G = fe_lateral()
+        M, K = ls.M, ls.K
+        nb = N_LAT
+        Mbm = M[:nb, nb:]
+        if not np.allclose(M[nb:, nb:], np.eye(N_BMODES), atol=1e-9):
+            raise ValueError("reduced shaft: bending fixed-interface modes are not mass-normalised")
+        if np.abs(K[:nb, nb:]).max() > 1e-9 * np.abs(K).max():
+            raise ValueError("reduced shaft: boundary-mode stiffness coupling is not zero")
+        beta = (p.c_crank_input + sum(p.c_crank)) / (p.k_crank_input + sum(p.k_crank))
+        Kb = 0.5 * (K[:nb, :nb] + K[:nb, :nb].T)
+        L, D = _ldl(M[:nb, :nb] - Mbm @ Mbm.T)
+        w2 = np.diag(K)[nb:].copy()
+        out.update(L=L, D=D, Mbm=Mbm.copy(), K=Kb, C=beta * Kb, beta=beta, w2=w2, cm=beta * w2, G=G.copy(),
+                   on=np.ones(N_FE_JOURNALS))
+    elif p.shaft_model == "lumped":
+        m = [*p.m_journal, 1.0]                      # the absent 5th journal: any mass, held
+        out.update(L=np.eye(N_LAT), D=np.repeat(np.asarray(m, float), 2),
+                   on=np.array([1.0] * N_JOURNALS + [0.0]))
+        out["G"][:2 * N_THROWS, :] = np.eye(2 * N_THROWS)
+    else:
+        raise ValueError(f"shaft_model = {p.shaft_model!r}: allowed: {', '.join(SHAFT_MODELS)}")
+    return out
+
+
 # ---- parameter vector: what the generated code takes at run time ---------------------------
 _PSCALARS = ["r", "l", "J_hub_motor", "J_hub_crank", "k_motor_shaft", "c_motor_shaft", "k_coupling",
              "c_coupling", "g", "R_pin", "L_pin", "C_max", "h_max",
@@ -252,8 +355,27 @@ _PARRAYS = [("m_rec", 4), ("m_rot", 4), ("crank_phase", 4), ("cyl_angle", 4),
             ("c_abs", 4), ("m_journal", 4), ("c_bearing", 4),
             ("clearance", 4), ("model", 4), ("restitution", 4), ("m_small_end", 4), ("K_ln", 4),
             ("shaft_S", N_SHAFT ** 2), ("shaft_Mbm", N_SHAFT * N_MODES), ("shaft_K", N_SHAFT ** 2),
-            ("shaft_C", N_SHAFT ** 2), ("shaft_w2", N_MODES), ("shaft_cm", N_MODES)]
+            ("shaft_C", N_SHAFT ** 2), ("shaft_w2", N_MODES), ("shaft_cm", N_MODES),
+            ("journal_on", N_FE_JOURNALS), ("bend_L", N_LAT ** 2), ("bend_D", N_LAT),
+            ("bend_Mbm", N_LAT * N_BMODES), ("bend_K", N_LAT ** 2), ("bend_beta", 1),
+            ("bend_w2", N_BMODES), ("bend_cm", N_BMODES), ("bend_G", N_BEND * 2 * N_THROWS)]
 NP = len(_PSCALARS) + sum(n for _, n in _PARRAYS)
+
+
+def param_index(name: str, k: int = 0) -> int:
+    """Position of entry k of parameter ``name`` in the parameter vector."""
+    if name in _PSCALARS:
+        return _PSCALARS.index(name)
+    i = len(_PSCALARS)
+    for n, size in _PARRAYS:
+        if n == name:
+            return i + k
+        i += size
+    raise KeyError(name)
+
+
+#: the parameter that selects the compiled stepper's variant: journal 5 exists ⇔ fe
+P_LATERAL = param_index("journal_on", N_FE_JOURNALS - 1)
 
 
 def param_vector(p: CrankTrainParams) -> np.ndarray:
@@ -276,6 +398,10 @@ def param_vector(p: CrankTrainParams) -> np.ndarray:
         "shaft_S": sm["S"].ravel(), "shaft_Mbm": sm["Mbm"].ravel(), "shaft_K": sm["K"].ravel(),
         "shaft_C": sm["C"].ravel(), "shaft_w2": sm["w2"], "shaft_cm": sm["cm"],
     }
+    bm = bending_matrices(p)
+    arr.update({"journal_on": bm["on"], "bend_L": bm["L"].ravel(), "bend_D": bm["D"],
+                "bend_Mbm": bm["Mbm"].ravel(), "bend_K": bm["K"].ravel(), "bend_beta": [bm["beta"]],
+                "bend_w2": bm["w2"], "bend_cm": bm["cm"], "bend_G": bm["G"].ravel()})
     for name, n in _PARRAYS:
         out += [float(v) for v in arr[name]]
     return np.array(out)
@@ -304,7 +430,9 @@ def idx_speed(k):
 _JB = 2 * N_CHAIN
 
 
-def idx_journal(j):        # (x, y, vx, vy) of journal j
+def idx_journal(j):        # (x, y, vx, vy) of journal j (j = N_JOURNALS: the FE shaft's 5th journal)
+    if j == N_JOURNALS:
+        return _J5, _J5 + 1, _J5 + 2, _J5 + 3
     return _JB + 2 * j, _JB + 2 * j + 1, _JB + 2 * N_JOURNALS + 2 * j, _JB + 2 * N_JOURNALS + 2 * j + 1
 
 
@@ -323,13 +451,21 @@ def idx_mode(m):           # (η, η̇) of fixed-interface mode m of the reduced
     return _MB + m, _MB + N_MODES + m
 
 
+_J5 = _MB + 2 * N_MODES
+_BM = _J5 + 4
+
+
+def idx_bmode(m):          # (ζ, ζ̇) of bending fixed-interface mode m of the reduced shaft
+    return _BM + m, _BM + N_BMODES + m
+
+
 _REF_U = np.arange(2 + N_THROWS + len(BEARING_PORTS) * N_JOURNALS, _U_SLOPE)
 _REF_X = np.array([i for j in range(N_JOURNALS) for i in idx_journal(j)])
 _FILM = slice(2 + N_THROWS, 2 + N_THROWS + len(BEARING_PORTS) * N_JOURNALS)
 # the film's K and C entries of u (the substep count depends on them, not on Fx, Fy)
 _FILM_KC = np.array([2 + N_THROWS + len(BEARING_PORTS) * j + k
                      for j in range(N_JOURNALS) for k in range(2, len(BEARING_PORTS))])
-IDX_TAU = _MB + 2 * N_MODES
+IDX_TAU = _BM + 2 * N_BMODES
 NX = IDX_TAU + 1
 
 
@@ -378,9 +514,11 @@ def _ldl_solve(A, b):
     return x
 
 
-def _model():
+def _model(lateral: bool = False):
     """Symbolic state derivative f(x, u, p), outputs g(x, u, p) and the impact-velocity
-    update h(x, p) (CasADi SX)."""
+    update h(x, p) (CasADi SX). ``lateral``: the journals' lateral block (any shaft
+    model's matrices; needed for fe); False: the lumped journals alone (journal 5 and ζ
+    inert), the cheaper function the lumped model runs."""
     X, U, P = ca.SX.sym("x", NX), ca.SX.sym("u", NU), ca.SX.sym("p", NP)
     q = _unpack(P)
     nb = len(BEARING_PORTS)
@@ -564,35 +702,106 @@ def _model():
 
     outs_j = {n: [] for n in JOURNAL_OUTPUTS}
     free = q["film"]
-    for j in range(N_JOURNALS):
-        ix, iy, ivx, ivy = idx_journal(j)
-        b0 = 2 + N_THROWS + nb * j
-        Fx, Fy, Kxx, Kxy, Kyx, Kyy, Cxx, Cxy, Cyx, Cyy = [U[b0 + m] for m in range(nb)]
-        r0 = 2 + N_THROWS + nb * N_JOURNALS + 4 * j
-        dxj, dyj = X[ix] - U[r0], X[iy] - U[r0 + 1]
-        dvx, dvy = X[ivx] - U[r0 + 2], X[ivy] - U[r0 + 3]
-        Fbx = Fx - Kxx * dxj - Kxy * dyj - Cxx * dvx - Cxy * dvy
-        Fby = Fy - Kyx * dxj - Kyy * dyj - Cyx * dvx - Cyy * dvy
-        qj = ca.vertcat(X[ix], X[iy])
-        vj = ca.vertcat(X[ivx], X[ivy])
-        ecc = ca.sqrt(ca.dot(qj, qj) + 1e-30)
-        nj = qj / ecc
-        tj = ca.vertcat(-nj[1], nj[0])
-        delta = ecc - q["c_bearing"][j]
-        Fn_rub = ca.if_else(delta > 0, ca.fmax(q["K_rub"] * delta + q["C_rub"] * ca.dot(vj, nj), 0.0), 0.0)
-        # journal surface slides with ω·R relative to the bush: friction opposes it
-        v_slide = om[2 + j] * 0.0445 + ca.dot(vj, tj)      # 0.0445 m: journal radius D/2
-        F_rub = -Fn_rub * nj - q["mu_rub"] * Fn_rub * ca.tanh(v_slide / 1e-2) * tj
-        m = q["m_journal"][j]
-        dX[ix], dX[iy] = free * X[ivx], free * X[ivy]
-        dX[ivx] = free * ((big_end[j][0] + Fbx + F_rub[0]) / m)
-        dX[ivy] = free * ((big_end[j][1] + Fby + F_rub[1]) / m - q["g"])
-        outs_j["xj"].append(X[ix])
-        outs_j["yj"].append(X[iy])
-        outs_j["vxj"].append(X[ivx])
-        outs_j["vyj"].append(X[ivy])
-        outs_j["omegaj"].append(om[2 + j])
-        outs_j["rub"].append(ca.fmax(0.0, delta))
+    if not lateral:
+        # lumped journals: m_j·q̈ = R_j + F_film + F_rub − m_j·g·ŷ (journal 5, ζ inert)
+        for j in range(N_JOURNALS):
+            ix, iy, ivx, ivy = idx_journal(j)
+            b0 = 2 + N_THROWS + nb * j
+            Fx, Fy, Kxx, Kxy, Kyx, Kyy, Cxx, Cxy, Cyx, Cyy = [U[b0 + m] for m in range(nb)]
+            r0 = 2 + N_THROWS + nb * N_JOURNALS + 4 * j
+            dxj, dyj = X[ix] - U[r0], X[iy] - U[r0 + 1]
+            dvx, dvy = X[ivx] - U[r0 + 2], X[ivy] - U[r0 + 3]
+            Fbx = Fx - Kxx * dxj - Kxy * dyj - Cxx * dvx - Cxy * dvy
+            Fby = Fy - Kyx * dxj - Kyy * dyj - Cyx * dvx - Cyy * dvy
+            qj = ca.vertcat(X[ix], X[iy])
+            vj = ca.vertcat(X[ivx], X[ivy])
+            ecc = ca.sqrt(ca.dot(qj, qj) + 1e-30)
+            nj = qj / ecc
+            tj = ca.vertcat(-nj[1], nj[0])
+            delta = ecc - q["c_bearing"][j]
+            Fn_rub = ca.if_else(delta > 0, ca.fmax(q["K_rub"] * delta + q["C_rub"] * ca.dot(vj, nj), 0.0), 0.0)
+            # journal surface slides with ω·R relative to the bush: friction opposes it
+            v_slide = om[2 + j] * 0.0445 + ca.dot(vj, tj)      # 0.0445 m: journal radius D/2
+            F_rub = -Fn_rub * nj - q["mu_rub"] * Fn_rub * ca.tanh(v_slide / 1e-2) * tj
+            m = q["m_journal"][j]
+            dX[ix], dX[iy] = free * X[ivx], free * X[ivy]
+            dX[ivx] = free * ((big_end[j][0] + Fbx + F_rub[0]) / m)
+            dX[ivy] = free * ((big_end[j][1] + Fby + F_rub[1]) / m - q["g"])
+            outs_j["xj"].append(X[ix])
+            outs_j["yj"].append(X[iy])
+            outs_j["vxj"].append(X[ivx])
+            outs_j["vyj"].append(X[ivy])
+            outs_j["omegaj"].append(om[2 + j])
+            outs_j["rub"].append(ca.fmax(0.0, delta))
+    else:
+        # -- journals' lateral block: A·a = Q_b − M_bm·f_ζ, q̈_b = a − g·ŷ, ζ̈ = f_ζ − M_mb·a
+        #    (lumped: A = diag(m_journal), G = I, the rest zero ⇒ q̈ = (R_j + F_film + F_rub)/m − g·ŷ)
+        nl, nbm = N_LAT, N_BMODES
+        Lb, Kbb = mat("bend_L", nl), mat("bend_K", nl)
+        Mbb_m = mat("bend_Mbm", nbm)
+        Gb = mat("bend_G", 2 * N_THROWS)
+        F_pin = [big_end[i][c] for i in range(N_THROWS) for c in range(2)]
+        qb, Q_b, on = [], [], []
+        for j in range(N_FE_JOURNALS):
+            ix, iy, ivx, ivy = idx_journal(j)
+            qb += [X[ix] + q["bend_beta"][0] * X[ivx], X[iy] + q["bend_beta"][0] * X[ivy]]   # K·(q + β·q̇)
+        for j in range(N_FE_JOURNALS):
+            jb = min(j, N_JOURNALS - 1)                # the 5th journal runs on bearing 4's film
+            ix, iy, ivx, ivy = idx_journal(j)
+            b0 = 2 + N_THROWS + nb * jb
+            Fx, Fy, Kxx, Kxy, Kyx, Kyy, Cxx, Cxy, Cyx, Cyy = [U[b0 + m] for m in range(nb)]
+            r0 = 2 + N_THROWS + nb * N_JOURNALS + 4 * jb
+            dxj, dyj = X[ix] - U[r0], X[iy] - U[r0 + 1]
+            dvx, dvy = X[ivx] - U[r0 + 2], X[ivy] - U[r0 + 3]
+            Fbx = Fx - Kxx * dxj - Kxy * dyj - Cxx * dvx - Cxy * dvy
+            Fby = Fy - Kyx * dxj - Kyy * dyj - Cyx * dvx - Cyy * dvy
+            qj = ca.vertcat(X[ix], X[iy])
+            vj = ca.vertcat(X[ivx], X[ivy])
+            ecc = ca.sqrt(ca.dot(qj, qj) + 1e-30)
+            nj = qj / ecc
+            tj = ca.vertcat(-nj[1], nj[0])
+            delta = ecc - q["c_bearing"][jb]
+            Fn_rub = ca.if_else(delta > 0, ca.fmax(q["K_rub"] * delta + q["C_rub"] * ca.dot(vj, nj), 0.0), 0.0)
+            # journal surface slides with ω·R relative to the bush: friction opposes it
+            v_slide = om[2 + jb] * 0.0445 + ca.dot(vj, tj)      # 0.0445 m: journal radius D/2
+            F_rub = -Fn_rub * nj - q["mu_rub"] * Fn_rub * ca.tanh(v_slide / 1e-2) * tj
+            for c, (Fb_c, Fr_c) in enumerate(((Fbx, F_rub[0]), (Fby, F_rub[1]))):
+                row = 2 * j + c
+                R_c = sum(Gb[row][k] * F_pin[k] for k in range(2 * N_THROWS))
+                Q_b.append(R_c + Fb_c + Fr_c
+                           - sum(Kbb[row][k] * qb[k] for k in range(nl)))
+            on.append(q["journal_on"][j])
+            if j < N_JOURNALS:
+                outs_j["xj"].append(X[ix])
+                outs_j["yj"].append(X[iy])
+                outs_j["vxj"].append(X[ivx])
+                outs_j["vyj"].append(X[ivy])
+                outs_j["omegaj"].append(om[2 + j])
+                outs_j["rub"].append(ca.fmax(0.0, delta))
+        zeta = [X[idx_bmode(m)[0]] for m in range(nbm)]
+        zetad = [X[idx_bmode(m)[1]] for m in range(nbm)]
+        f_z = [-q["bend_w2"][m] * zeta[m] - q["bend_cm"][m] * zetad[m]
+               + sum(Gb[nl + m][k] * F_pin[k] for k in range(2 * N_THROWS)) for m in range(nbm)]
+        Q_b = [Q_b[k] - sum(Mbb_m[k][m] * f_z[m] for m in range(nbm)) for k in range(nl)]
+        # A = L·diag(D)·Lᵀ factored at parameter time: two triangular solves
+        z = []
+        for i in range(nl):
+            z.append(Q_b[i] - sum(Lb[i][k] * z[k] for k in range(i)))
+        a_b = [None] * nl
+        for i in reversed(range(nl)):
+            a_b[i] = z[i] / q["bend_D"][i] - sum(Lb[k][i] * a_b[k] for k in range(i + 1, nl))
+        a_act = []                                      # a of the journals as they move (held: g·ŷ)
+        for j in range(N_FE_JOURNALS):
+            ix, iy, ivx, ivy = idx_journal(j)
+            act = free * on[j]
+            dX[ix], dX[iy] = act * X[ivx], act * X[ivy]
+            dX[ivx] = act * a_b[2 * j]
+            dX[ivy] = act * (a_b[2 * j + 1] - q["g"])
+            a_act += [dX[ivx], dX[ivy] + q["g"]]
+        for m in range(nbm):
+            iz, izd = idx_bmode(m)
+            dX[iz] = zetad[m]
+            dX[izd] = f_z[m] - sum(Mbb_m[k][m] * a_act[k] for k in range(nl))
     dX[IDX_TAU] = ca.SX(1.0)
     f = ca.Function("ct_rhs", [X, U, P], [ca.vertcat(*dX)], ["x", "u", "p"], ["xdot"])
     y = [T_me, T_ce]
@@ -608,10 +817,11 @@ def _model():
 _CACHE = {}
 
 
-def functions():
-    """(rhs, outputs, rk4_substep) CasADi functions, built once per process."""
-    if "f" not in _CACHE:
-        f, g, imp, (X, U, P) = _model()
+def functions(lateral: bool = False):
+    """(rhs, outputs, rk4_substep) CasADi functions, built once per process and variant
+    (``lateral``: with the journals' lateral block, see :func:`_model`)."""
+    if lateral not in _CACHE:
+        f, g, imp, (X, U, P) = _model(lateral)
         h = ca.SX.sym("h")
         k1 = f(X, U, P)
         k2 = f(X + 0.5 * h * k1, U, P)
@@ -625,9 +835,17 @@ def functions():
         pen1, hd1 = pen_fn(Xn, U, P)
         for m, (iimp, _, _) in enumerate(imp):
             Xn[iimp] = ca.if_else(ca.logic_and(pen0[m] <= 0, pen1[m] > 0), hd1[m], Xn[iimp])
-        _CACHE["f"], _CACHE["g"] = f, g
-        _CACHE["rk4"] = ca.Function("ct_rk4", [X, U, P, h], [Xn], ["x", "u", "p", "h"], ["x_next"])
-    return _CACHE["f"], _CACHE["g"], _CACHE["rk4"]
+        pre = "ctb" if lateral else "ct"
+        f = ca.Function(f"{pre}_rhs", [X, U, P], [f(X, U, P)], ["x", "u", "p"], ["xdot"])
+        g = ca.Function(f"{pre}_out", [X, U, P], [g(X, U, P)], ["x", "u", "p"], ["y"])
+        rk4 = ca.Function(f"{pre}_rk4", [X, U, P, h], [Xn], ["x", "u", "p", "h"], ["x_next"])
+        _CACHE[lateral] = (f, g, rk4)
+    return _CACHE[lateral]
+
+
+def uses_lateral_block(p: CrankTrainParams) -> bool:
+    """Which stepper variant p runs: the journals' lateral block for the FE shaft."""
+    return p.shaft_model == "fe"
 
 
 def torsional_matrices(p: CrankTrainParams, motor_inertia: float | None = None):
@@ -682,11 +900,43 @@ class CrankTrain:
         self.omega_torsion_max = float(np.sqrt(np.max(np.linalg.eigvals(np.linalg.solve(M, K)).real)))
         self.omega_contact_max = self._contact_eigen_estimate()
         self._inv_mj = 1.0 / np.asarray(p.m_journal, dtype=float)
+        if p.shaft_model == "fe":       # the lateral block's matrices for its exact |λ|_max
+            self._bend = bending_matrices(p)
+            self._bend_M = fe_lateral()[0].M
         self._sub_key, self._sub_n = None, 0
         self._lam_rub = float(np.max(np.sqrt(p.K_rub * self._inv_mj) + p.C_rub * self._inv_mj))
         self.x = self.initial_state()
         self.u = np.zeros(NU)
         self.n_sub = 0
+
+    def _fe_bending_lambda(self, u: np.ndarray | None) -> float:
+        """|λ|_max of the FE shaft's lateral block (journals + bending modes, shaft damping
+        β·K) on the films of u (journal 5 on bearing 4's K, C), computed exactly from the
+        2·N_BEND state matrix, and the same with the rub contact (K_rub, C_rub) engaged on
+        every journal; u None: rigid journals (the modes alone)."""
+        bm = self._bend
+        if u is None:
+            return float(np.max(np.sqrt(bm["w2"]) + bm["cm"]))
+        M = self._bend_M
+        K = np.zeros((N_BEND, N_BEND))
+        C = np.zeros((N_BEND, N_BEND))
+        K[:N_LAT, :N_LAT], C[:N_LAT, :N_LAT] = bm["K"], bm["C"]
+        K[N_LAT:, N_LAT:], C[N_LAT:, N_LAT:] = np.diag(bm["w2"]), np.diag(bm["cm"])
+        nb = len(BEARING_PORTS)
+        for j in range(N_FE_JOURNALS):
+            b0 = 2 + N_THROWS + nb * min(j, N_JOURNALS - 1)
+            s = slice(2 * j, 2 * j + 2)
+            K[s, s] += u[b0 + 2:b0 + 6].reshape(2, 2)
+            C[s, s] += u[b0 + 6:b0 + 10].reshape(2, 2)
+        lam = 0.0
+        Minv = np.linalg.inv(M)
+        for k_add, c_add in ((0.0, 0.0), (self.p.K_rub, self.p.C_rub)):
+            Kr, Cr = K.copy(), C.copy()
+            Kr[np.arange(N_LAT), np.arange(N_LAT)] += k_add
+            Cr[np.arange(N_LAT), np.arange(N_LAT)] += c_add
+            S = np.block([[np.zeros((N_BEND, N_BEND)), np.eye(N_BEND)], [-Minv @ Kr, -Minv @ Cr]])
+            lam = max(lam, float(np.max(np.abs(np.linalg.eigvals(S)))))
+        return lam
 
     def _contact_eigen_estimate(self) -> float:
         """Fastest pin-contact mode √(k/m) + c/m at a penetration of 20 % of the
@@ -746,17 +996,30 @@ class CrankTrain:
     # in the instance (a host's interpreter shutdown then has nothing of CasADi's to free)
     @property
     def f(self):
-        return functions()[0]
+        return functions(uses_lateral_block(self.p))[0]
 
     @property
     def g(self):
-        return functions()[1]
+        return functions(uses_lateral_block(self.p))[1]
 
     @property
     def rk4(self):
-        return functions()[2]
+        return functions(uses_lateral_block(self.p))[2]
 
     def substeps(self, dt: float, u: np.ndarray) -> int:
+        if self.p.shaft_model == "fe" and self.p.journal_support == "film":
+            # the lateral block's exact |λ|max costs an eigen-solve: redo it only when a film
+            # K (C) entry moved by more than FE_LAMBDA_RTOL of the largest K (C) since the last
+            # one (the λ used carries the margin FE_LAMBDA_MARGIN for that drift)
+            kc = u[_FILM_KC].reshape(N_JOURNALS, len(BEARING_PORTS) - 2)
+            last = self._sub_key
+            if last is not None and last[0] == dt and kc.tobytes() == last[2]:
+                return self._sub_n                        # unchanged K, C (linear films)
+            if (last is None or last[0] != dt
+                    or any(np.max(np.abs(kc[:, s] - last[1][:, s])) > FE_LAMBDA_RTOL * np.max(np.abs(last[1][:, s]))
+                           for s in (slice(0, 4), slice(4, 8)))):
+                self._sub_key, self._sub_n = (dt, kc.copy(), kc.tobytes()), self._substeps(dt, u)
+            return self._sub_n
         # the film K, C inputs rarely change (linear mode: never): reuse the last count
         key = (dt, u[_FILM_KC].tobytes()) if self.p.journal_support == "film" else dt
         if key != self._sub_key:
@@ -771,9 +1034,17 @@ class CrankTrain:
         (2√(‖K‖/m) + 2‖C‖/m per journal, K, C from the bearing inputs), the rub contact
         (√(K_rub/m) + C_rub/m) and the pin contacts (√(k/m) + c/m at 20 % of the
         clearance). Accuracy: h ≤ max_substep.
+
+        FE shaft: the journals are coupled through the shaft, so the film and rub terms are
+        replaced by the exact |λ|_max of the lateral block (:meth:`_fe_bending_lambda`: shaft
+        bending + films, and with the rub engaged) times FE_LAMBDA_MARGIN, recomputed only
+        when a film K or C entry moves by more than FE_LAMBDA_RTOL (:meth:`substeps`).
         """
         lam = max(self.omega_torsion_max, self.omega_contact_max)
-        if self.p.journal_support == "film":
+        if self.p.shaft_model == "fe":
+            lam = max(lam, FE_LAMBDA_MARGIN * self._fe_bending_lambda(
+                u if self.p.journal_support == "film" else None))
+        elif self.p.journal_support == "film":
             nb = len(BEARING_PORTS)
             b = np.abs(u[2 + N_THROWS:2 + N_THROWS + nb * N_JOURNALS].reshape(N_JOURNALS, nb))
             Kn, Cn = b[:, 2:6].max(axis=1), b[:, 6:10].max(axis=1)
