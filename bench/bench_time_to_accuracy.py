@@ -15,8 +15,9 @@ the metrics are computed.
 Metrics: with crosshead-pin clearance the motion is chaotic — one window's extremes move
 by several % under a 1e-9 N·m change of the initial torque — so the peak torque and ζ
 are per-revolution statistics: the mean over the last ``--revs`` (16) revolutions of each
-revolution's peak |T_motor_end| and each revolution's ζ (reproducible to < 0.1 % under
-the same perturbation; the co-simulation-vs-monolithic test uses the same statistics).
+revolution's peak |T_motor_end| and each revolution's ζ (under the same perturbation, up
+to 1e-1 N·m, the peak moves by < 0.1 % and ζ by −1.6 … +0.7 %: ζ within 1 % is close to
+the chaos' own spread, the peak criterion is not; the co-simulation-vs-monolithic test uses the same statistics).
 
 Reference: ``cosimshaft.cosim.monolithic.run_monolithic`` (the whole train as one ODE) at
 ``--ref-step`` (5 µs: at 10 µs its ζ statistic is still 1.4 % from converged);

@@ -167,8 +167,9 @@ def test_cosimulation_matches_monolithic_default(fmu_dir):
     initial torque moves one window's ζ by 4 % and its crank-end peak by 0.9 %, and
     halving the reference's step moves them by 8.5 % and 1.2 % (measured), so a single
     window's extremes are no reference. Averaged per revolution over the last 16
-    revolutions of a 1 s run the statistics are reproducible (the same perturbation:
-    < 0.1 %), and the co-simulation at the default 1e-4 s step matches the monolithic
+    revolutions of a 1 s run the statistics are steadier (initial torque changed by
+    1e-9 … 1e-1 N·m at a 2e-4 s step: peaks within 0.09 %, ζ within −1.6 … +0.7 %, so
+    ζ's 1 % bound here sits near the chaos' own spread), and the co-simulation at the default 1e-4 s step matches the monolithic
     reference at h = 5 µs within 1 % (measured: +0.04 / −0.11 / +0.09 % for the motor-end
     peak, crank-end peak and ζ; against h = 10 µs ζ differs by 1.4 %: the reference
     itself is not converged there)."""

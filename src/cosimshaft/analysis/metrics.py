@@ -63,8 +63,10 @@ def revolution_stats(time: np.ndarray, omega: np.ndarray, signals: dict[str, np.
     of each revolution's ζ (key ``"zeta"``).
 
     Why: with crosshead-pin clearance the motion is chaotic — one window's extremes move
-    by several % under a 1e-9 N·m change of the initial torque — while these per-
-    revolution means move by < 0.1 %; they are the statistics to compare runs by.
+    by several % under a 1e-9 N·m change of the initial torque. These means are steadier
+    (default train, 1 s, 16 revolutions, initial torque changed by 1e-9 … 1e-1 N·m:
+    peak torque within 0.09 %, ζ within −1.6 … +0.7 %, measured): compare runs by them,
+    and read ζ differences under ≈ 1.5 % as the chaos' spread, not as an error.
     The revolution period is taken from the mean speed of the record's second half.
     """
     T0 = 2 * np.pi / float(np.mean(omega[time > time[0] + 0.5 * (time[-1] - time[0])]))
