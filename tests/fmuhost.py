@@ -1,7 +1,6 @@
 """Test helper: an fmpy FMU2Slave whose FMI logger keeps (status, message) pairs."""
-import ctypes
-
-from fmpy.fmi2 import FMU2Slave, fmi2CallbackFunctions, fmi2CallbackLoggerTYPE
+from fmpy.fmi2 import (FMU2Slave, defaultCallbacks, fmi2CallbackFunctions,
+                       fmi2CallbackLoggerTYPE)
 
 
 def logging_slave(md, unzip_dir, instance_name, model_identifier=None):
@@ -10,8 +9,9 @@ def logging_slave(md, unzip_dir, instance_name, model_identifier=None):
     log = []
     cb = fmi2CallbackFunctions()
     cb.logger = fmi2CallbackLoggerTYPE(lambda env, inst, st, cat, msg: log.append((st, msg.decode())))
-    cb.allocateMemory = ctypes.CFUNCTYPE(ctypes.c_void_p, ctypes.c_size_t, ctypes.c_size_t)(
-        lambda n, s: ctypes.cast(ctypes.create_string_buffer(n * s), ctypes.c_void_p).value)
+    # fmpy's calloc/free (a Python-owned buffer would be freed while the FMU holds it)
+    cb.allocateMemory = defaultCallbacks.allocateMemory
+    cb.freeMemory = defaultCallbacks.freeMemory
     s = FMU2Slave(guid=md.guid, unzipDirectory=unzip_dir,
                   modelIdentifier=model_identifier or md.coSimulation.modelIdentifier,
                   instanceName=instance_name)

@@ -193,7 +193,7 @@ class CrankTrain(CosimSlave):
         ratio = y[-1]
         if ratio > m.p.blowup_factor:      # penetration far beyond the clearance: blow-up
             m.x, m.u = self._x, self._u
-            raise StepRejected(f"pin penetration reached {ratio:.1f}× the clearance "
+            raise StepRejected(f"pin penetration reached {ratio:.3g}× the clearance "
                                f"(limit blowup_factor = {m.p.blowup_factor:g}); retry with a smaller step")
         self._x, self._u = m.x, m.u
         self._publish(y)
