@@ -4,9 +4,10 @@ run; prints both wall times and their ratio. Target: ≥ 1.8× with 2 workers.
 
 Both runs do the same work from an empty case store: every case simulated and its
 metrics computed (cosimshaft.analysis.case.case_metrics, including its modal resonance
-count). The serial run loads the FMUs once in this process; each worker loads them once
-in its own (in its first pair). The cluster starts first — before this process has run any
-FMU, as `cosimshaft sweep` does — and its start-up time is printed apart. With --repeat the
+count). The cluster starts first — before this process has run any FMU, as `cosimshaft
+sweep` does — then this process and every worker run one short warm-up case (imports, FMU
+unzip and load, first modal analysis: paid once per process in a long sweep); start-up
+and warm-up are printed apart, the timed runs are steady state. With --repeat the
 serial and Dask runs alternate so both see the same machine load. The CPU count, load
 average and the CPU seconds each mode spent are printed because on a shared machine the
 ratio follows the cores that are free, not only the work.
@@ -15,6 +16,7 @@ Usage: python bench/bench_sweep.py [--fmus build/fmus] [--stop-time 1.0] [--work
                                    [--values 0.07,0.10,0.13] [--repeat 1]
 """
 import argparse
+import json
 import os
 import statistics
 import tempfile
@@ -61,6 +63,18 @@ def main():
     client = sw.local_client(a.workers)
     start_s = time.perf_counter() - t0
     print(f"cluster of {a.workers} workers started in {start_s:.2f} s")
+    # warm-up outside the timing, once per process: imports, FMU unzip and library load,
+    # the first modal analysis (a long sweep pays this once per worker)
+    short = json.loads(json.dumps(cases[0].system))
+    short["experiment"]["stop_time"] = 0.05
+    t0 = time.perf_counter()
+    futs = [client.submit(sw.run_case, short, str(Path(a.fmus).resolve()), "warm-up", {}, workers=[w],
+                          pure=False) for w in client.scheduler_info()["workers"]]
+    warm = [f.result() for f in futs] + [sw.run_case(short, str(Path(a.fmus).resolve()), "warm-up", {})]
+    bad = [r["error"] for r in warm if r["status"] != "ok"]
+    if bad:
+        raise SystemExit(f"warm-up case failed: {bad[0]}")
+    print(f"warm-up (this process and each worker, one 0.05 s case): {time.perf_counter() - t0:.2f} s")
     try:
         with tempfile.TemporaryDirectory(prefix="bench_sweep_") as tmp:
             for k in range(a.repeat):
