@@ -514,6 +514,35 @@ def _ldl_solve(A, b):
     return x
 
 
+def _journal_forces(X, U, q, om, j, jb):
+    """Film and rub forces on journal j (state X) from bearing jb's ports in U.
+
+    Film: F ≈ F_k − K·Δq − C·Δq̇ about the reference state the stepper stored in U
+    (the Jacobian-augmented coupling). Rub: a stiff, damped contact once the
+    eccentricity exceeds the bearing clearance, with Coulomb friction (tanh-smoothed)
+    against the journal surface's slip. Returns (F_film_x, F_film_y, F_rub, delta)."""
+    nb = len(BEARING_PORTS)
+    ix, iy, ivx, ivy = idx_journal(j)
+    b0 = 2 + N_THROWS + nb * jb
+    Fx, Fy, Kxx, Kxy, Kyx, Kyy, Cxx, Cxy, Cyx, Cyy = [U[b0 + m] for m in range(nb)]
+    r0 = 2 + N_THROWS + nb * N_JOURNALS + 4 * jb
+    dxj, dyj = X[ix] - U[r0], X[iy] - U[r0 + 1]
+    dvx, dvy = X[ivx] - U[r0 + 2], X[ivy] - U[r0 + 3]
+    Fbx = Fx - Kxx * dxj - Kxy * dyj - Cxx * dvx - Cxy * dvy
+    Fby = Fy - Kyx * dxj - Kyy * dyj - Cyx * dvx - Cyy * dvy
+    qj = ca.vertcat(X[ix], X[iy])
+    vj = ca.vertcat(X[ivx], X[ivy])
+    ecc = ca.sqrt(ca.dot(qj, qj) + 1e-30)
+    nj = qj / ecc
+    tj = ca.vertcat(-nj[1], nj[0])
+    delta = ecc - q["c_bearing"][jb]
+    Fn_rub = ca.if_else(delta > 0, ca.fmax(q["K_rub"] * delta + q["C_rub"] * ca.dot(vj, nj), 0.0), 0.0)
+    # journal surface slides with ω·R relative to the bush: friction opposes it
+    v_slide = om[2 + jb] * 0.0445 + ca.dot(vj, tj)      # 0.0445 m: journal radius D/2
+    F_rub = -Fn_rub * nj - q["mu_rub"] * Fn_rub * ca.tanh(v_slide / 1e-2) * tj
+    return Fbx, Fby, F_rub, delta
+
+
 def _model(lateral: bool = False):
     """Symbolic state derivative f(x, u, p), outputs g(x, u, p) and the impact-velocity
     update h(x, p) (CasADi SX). ``lateral``: the journals' lateral block (any shaft
@@ -706,23 +735,7 @@ def _model(lateral: bool = False):
         # lumped journals: m_j·q̈ = R_j + F_film + F_rub − m_j·g·ŷ (journal 5, ζ inert)
         for j in range(N_JOURNALS):
             ix, iy, ivx, ivy = idx_journal(j)
-            b0 = 2 + N_THROWS + nb * j
-            Fx, Fy, Kxx, Kxy, Kyx, Kyy, Cxx, Cxy, Cyx, Cyy = [U[b0 + m] for m in range(nb)]
-            r0 = 2 + N_THROWS + nb * N_JOURNALS + 4 * j
-            dxj, dyj = X[ix] - U[r0], X[iy] - U[r0 + 1]
-            dvx, dvy = X[ivx] - U[r0 + 2], X[ivy] - U[r0 + 3]
-            Fbx = Fx - Kxx * dxj - Kxy * dyj - Cxx * dvx - Cxy * dvy
-            Fby = Fy - Kyx * dxj - Kyy * dyj - Cyx * dvx - Cyy * dvy
-            qj = ca.vertcat(X[ix], X[iy])
-            vj = ca.vertcat(X[ivx], X[ivy])
-            ecc = ca.sqrt(ca.dot(qj, qj) + 1e-30)
-            nj = qj / ecc
-            tj = ca.vertcat(-nj[1], nj[0])
-            delta = ecc - q["c_bearing"][j]
-            Fn_rub = ca.if_else(delta > 0, ca.fmax(q["K_rub"] * delta + q["C_rub"] * ca.dot(vj, nj), 0.0), 0.0)
-            # journal surface slides with ω·R relative to the bush: friction opposes it
-            v_slide = om[2 + j] * 0.0445 + ca.dot(vj, tj)      # 0.0445 m: journal radius D/2
-            F_rub = -Fn_rub * nj - q["mu_rub"] * Fn_rub * ca.tanh(v_slide / 1e-2) * tj
+            Fbx, Fby, F_rub, delta = _journal_forces(X, U, q, om, j, j)
             m = q["m_journal"][j]
             dX[ix], dX[iy] = free * X[ivx], free * X[ivy]
             dX[ivx] = free * ((big_end[j][0] + Fbx + F_rub[0]) / m)
@@ -748,23 +761,7 @@ def _model(lateral: bool = False):
         for j in range(N_FE_JOURNALS):
             jb = min(j, N_JOURNALS - 1)                # the 5th journal runs on bearing 4's film
             ix, iy, ivx, ivy = idx_journal(j)
-            b0 = 2 + N_THROWS + nb * jb
-            Fx, Fy, Kxx, Kxy, Kyx, Kyy, Cxx, Cxy, Cyx, Cyy = [U[b0 + m] for m in range(nb)]
-            r0 = 2 + N_THROWS + nb * N_JOURNALS + 4 * jb
-            dxj, dyj = X[ix] - U[r0], X[iy] - U[r0 + 1]
-            dvx, dvy = X[ivx] - U[r0 + 2], X[ivy] - U[r0 + 3]
-            Fbx = Fx - Kxx * dxj - Kxy * dyj - Cxx * dvx - Cxy * dvy
-            Fby = Fy - Kyx * dxj - Kyy * dyj - Cyx * dvx - Cyy * dvy
-            qj = ca.vertcat(X[ix], X[iy])
-            vj = ca.vertcat(X[ivx], X[ivy])
-            ecc = ca.sqrt(ca.dot(qj, qj) + 1e-30)
-            nj = qj / ecc
-            tj = ca.vertcat(-nj[1], nj[0])
-            delta = ecc - q["c_bearing"][jb]
-            Fn_rub = ca.if_else(delta > 0, ca.fmax(q["K_rub"] * delta + q["C_rub"] * ca.dot(vj, nj), 0.0), 0.0)
-            # journal surface slides with ω·R relative to the bush: friction opposes it
-            v_slide = om[2 + jb] * 0.0445 + ca.dot(vj, tj)      # 0.0445 m: journal radius D/2
-            F_rub = -Fn_rub * nj - q["mu_rub"] * Fn_rub * ca.tanh(v_slide / 1e-2) * tj
+            Fbx, Fby, F_rub, delta = _journal_forces(X, U, q, om, j, jb)
             for c, (Fb_c, Fr_c) in enumerate(((Fbx, F_rub[0]), (Fby, F_rub[1]))):
                 row = 2 * j + c
                 R_c = sum(Gb[row][k] * F_pin[k] for k in range(2 * N_THROWS))
