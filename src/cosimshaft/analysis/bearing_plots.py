@@ -7,15 +7,9 @@ import numpy as np
 
 from cosimshaft.physics import bearing_short as bs
 from cosimshaft.physics import reynolds_sor as rs
+from .figures import pyplot as _plt, save as _save
 
 FRAME_NOTE = "bearing frame: x horizontal, y up, load on the journal in -y, rotation x→y"
-
-
-def _plt():
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-    return plt
 
 
 def plot_pressure_field(film: rs.Film, path: Path, title: str = "") -> Path:
@@ -36,10 +30,7 @@ def plot_pressure_field(film: rs.Film, path: Path, title: str = "") -> Path:
     b.set_xlabel("θ from the line of centres (minimum film at 0°), deg, in the rotation direction")
     b.set_ylabel("P at λ = 0")
     b.grid(True, alpha=0.3)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return Path(path)
+    return _save(fig, path)
 
 
 def plot_coefficients(tables, ld: float, path: Path) -> Path:
@@ -62,10 +53,7 @@ def plot_coefficients(tables, ld: float, path: Path) -> Path:
         ax.legend(fontsize=8, ncol=2)
     fig.suptitle(f"Dynamic coefficients, L/D = {ld:.3g} (solid: FD/SOR tables, dashed: short bearing)\n"
                  + FRAME_NOTE, fontsize=9)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return Path(path)
+    return _save(fig, path)
 
 
 def plot_locus(tables, path: Path, lds=None) -> Path:
@@ -89,10 +77,7 @@ def plot_locus(tables, path: Path, lds=None) -> Path:
     ax.grid(True, alpha=0.3)
     ax.legend(fontsize=8)
     ax.set_title("Journal-centre locus (static load in -y)\n" + FRAME_NOTE, fontsize=8)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return Path(path)
+    return _save(fig, path)
 
 
 def bearing_plots(tables, out: Path, ld: float, eps: float = 0.6) -> list[Path]:

@@ -17,6 +17,8 @@ from pathlib import Path
 
 import numpy as np
 
+from .figures import pyplot, save
+
 SEP_RUNNING = 0.10
 SEP_ORDERS = 0.05
 
@@ -92,9 +94,7 @@ def api618(modes, rpm: float, orders: int = 10, sep_running=SEP_RUNNING, sep_ord
 def plot_campbell(path, rpm, band, orders, modes, sweep=None, title="Campbell diagram"):
     """PNG: natural frequencies (swept curves if ``sweep`` = (rpms, F) else horizontal lines),
     order lines 1…orders, the ±band around running speed shaded, in-band crossings marked."""
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = pyplot()
 
     n_max = 2.0 * rpm
     fig, ax = plt.subplots(figsize=(8, 5.5))
@@ -129,12 +129,7 @@ def plot_campbell(path, rpm, band, orders, modes, sweep=None, title="Campbell di
     ax.set_title(title + " (o: torsional crossing in band, x: other)")
     ax.legend(loc="upper left", fontsize=8)
     ax.grid(alpha=0.3)
-    fig.tight_layout()
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
-    return path
+    return save(fig, path, dpi=120)
 
 
 def report(modes, rpm, band=0.10, orders=10, extra=None):

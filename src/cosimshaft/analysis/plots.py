@@ -7,13 +7,7 @@ import numpy as np
 
 from . import metrics
 from .summary import OMEGA, T_CRANK, T_MOTOR
-
-
-def _plt():
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-    return plt
+from .figures import pyplot as _plt, save as _save
 
 
 def run_plots(result, summary: dict, out: Path) -> list[Path]:
@@ -73,9 +67,3 @@ def run_plots(result, summary: dict, out: Path) -> list[Path]:
     return files
 
 
-def _save(fig, path: Path) -> Path:
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    import matplotlib.pyplot as plt
-    plt.close(fig)
-    return path

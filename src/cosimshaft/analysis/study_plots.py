@@ -10,22 +10,7 @@ from pathlib import Path
 import numpy as np
 
 from . import metrics
-
-
-def _plt():
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-    return plt
-
-
-def _save(fig, path: Path) -> Path:
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    _plt().close(fig)
-    return path
+from .figures import pyplot as _plt, save as _save
 
 
 def _crank_deg(sec):

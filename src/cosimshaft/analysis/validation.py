@@ -45,6 +45,8 @@ from scipy.integrate import cumulative_trapezoid
 from scipy.interpolate import CubicSpline
 from scipy.optimize import minimize_scalar
 
+from .figures import pyplot as _plt, save as _save
+
 ALIGNMENTS = ("time", "angle")
 #: orders below this fraction of the record's largest alternating order get no relative error
 ORDER_FLOOR = 0.02
@@ -398,23 +400,6 @@ def format_text(rep: dict) -> str:
             for k, o in rep["orders"].items() if o["error_pct"] is not None and k != "0"),
     ]
     return "\n".join(lines)
-
-
-def _plt():
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-    return plt
-
-
-def _save(fig, path):
-    from pathlib import Path
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    _plt().close(fig)
-    return path
 
 
 def plot_overlay(path, c: Comparison, label: str = "record"):
