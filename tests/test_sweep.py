@@ -292,6 +292,7 @@ def test_a_multithreaded_worker_runs_one_case_at_a_time(fmu_dir, tmp_path):
     (["--sbc", "0.1", "--set", "bearing2.c=1e-4"], "bearing2.c is set by both --sbc and --set bearing2.c"),
     (["--set", "crank.journal_support=1,2"], "is a String parameter"),
     (["--set", "motor.poles=4,5.5"], "motor.poles is an Integer parameter; 5.5 is not an integer"),
+    (["--rpm", "1486", "--scheduler", "nonsense"], "--scheduler nonsense: missing port number"),
 ])
 def test_bad_input_stops_before_any_run(args, message, fmu_dir, tmp_path, capsys):
     assert main(["sweep", *args, "--fmus", str(fmu_dir), "--out", str(tmp_path)]) == 2

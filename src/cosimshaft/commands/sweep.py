@@ -76,7 +76,8 @@ def run(a) -> int:
         print(f"cosimshaft sweep: error: {exc}", file=sys.stderr)
         return 2
     store = sw.CaseStore(out / "cases")
-    n_done = sum(store.load(c.key) is not None for c in cases)
+    kept = ("ok",) if a.retry_failed else ("ok", "failed")
+    n_done = sum((store.load(c.key) or {}).get("status") in kept for c in cases)
     if a.workers is None:
         a.workers = max(1, min(_usable_cpus(), len(cases) - n_done))
     where = (f"scheduler {a.scheduler}" if a.scheduler else
@@ -88,7 +89,11 @@ def run(a) -> int:
     try:
         if a.scheduler and n_done < len(cases):
             from dask.distributed import Client
-            client = Client(a.scheduler)
+            try:
+                client = Client(a.scheduler, timeout=20)
+            except (OSError, ValueError) as exc:    # unreachable, or not a scheduler address
+                print(f"cosimshaft sweep: error: --scheduler {a.scheduler}: {exc}", file=sys.stderr)
+                return 2
             multi = {w: n for w, n in client.nthreads().items() if n > 1}
             if multi:
                 print(f"sweep: {len(multi)} worker(s) have more than one thread; each runs one case at "
@@ -97,7 +102,7 @@ def run(a) -> int:
             client = sw.local_client(a.workers)
         res = sw.run_sweep(cases, axes, store, a.fmus, client=client, retry_failed=a.retry_failed)
     except KeyboardInterrupt:
-        n = sum(store.load(c.key) is not None for c in cases)
+        n = sum(store.load(c.key) is not None for c in cases)   # ok or failed: both are kept
         print(f"sweep interrupted: {n} of {len(cases)} case(s) are in {store.dir}; the same command "
               "resumes from there", file=sys.stderr)
         raise
