@@ -52,7 +52,7 @@ _ARRAYS = [
     ("k_crank", "N.m/rad", "kN.m/rad", "Crankshaft stiffness between throws {i} and {i}+1", 0.0, 3),
     ("c_crank", "N.m.s/rad", None, "Crankshaft damping between throws {i} and {i}+1", 0.0, 3),
     ("c_abs", "N.m.s/rad", None, "Absolute (bearing drag) damping of throw {i}", 0.0, 4),
-    ("m_journal", "kg", None, "Crankshaft mass carried by main journal {i}", 0.0, 4),
+    ("m_journal", "kg", None, "Crankshaft mass carried by main journal {i} (lumped shaft; fe: the FE mass)", 0.0, 4),
     ("c_bearing", "m", "mm", "Radial clearance of main bearing {i} (rub contact beyond it)", 0.0, 4),
     ("clearance", "m", "mm", "Radial crosshead-pin clearance of throw {i} (0: ideal joint)", 0.0, 4),
     ("restitution", None, None, "Coefficient of restitution of pin contact {i}, in (0, 1]", 0.0, 4),
@@ -102,9 +102,11 @@ class CrankTrain(CosimSlave):
                        "Main journals: film (lateral DOFs on the bearing inputs) | rigid (held centred)")
         self.parameter("shaft_model", d.shaft_model,
                        "Crankshaft hub -> throws: lumped (J_throw, k_crank_input, k_crank, c_crank chain) | "
-                       f"fe (Craig-Bampton-reduced FE crankshaft of the default geometry, torsion, "
-                       f"{ct.N_MODES} fixed-interface modes; damping beta*K with beta = c/k of the lumped "
-                       "sections; J_throw, k_crank_input, k_crank unused)")
+                       f"fe (Craig-Bampton-reduced FE crankshaft of the default geometry: torsion with "
+                       f"{ct.N_MODES} fixed-interface modes, and the journals' lateral motion on the shaft's "
+                       f"bending with {ct.N_BMODES} modes, the 5th FE journal on bearing 4's film; damping "
+                       "beta*K with beta = c/k of the lumped sections; J_throw, k_crank_input, k_crank, "
+                       "m_journal unused)")
         for i in range(ct.N_THROWS):
             self.parameter(f"contact_model_{i + 1}", d.contact_model[i],
                            f"Pin contact law of throw {i + 1}: {' | '.join(MODELS)} "
