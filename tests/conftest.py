@@ -19,3 +19,29 @@ def ct_lib(tmp_path_factory):
     from cosimshaft.fmubuild.cranktrain_c import CompiledStepper, cached_library
 
     return CompiledStepper(cached_library(tmp_path_factory.mktemp("ct_cache")))
+
+
+# ---- leaving the process ------------------------------------------------------------
+# pythonfmu 0.7.0's library teardown at process exit (its static destructors and
+# Py_Finalize hooks, after dozens of pythonfmu instances in one process) intermittently
+# corrupts the heap: seen as "corrupted double-linked list" / SIGABRT after the last test
+# and the summary (about 1 in 15 long bench-like runs, not yet in a pytest run here).
+# The verdict is final once pytest has reported it, so the test process leaves with that
+# status without running C-level finalisers; a crash inside any test still fails it.
+_EXIT_STATUS = None
+
+
+def pytest_sessionfinish(session, exitstatus):
+    global _EXIT_STATUS
+    _EXIT_STATUS = int(exitstatus)
+
+
+@pytest.hookimpl(trylast=True)
+def pytest_unconfigure(config):
+    import os
+    import sys
+    if _EXIT_STATUS is None or os.environ.get("COSIMSHAFT_TEST_NORMAL_EXIT"):
+        return
+    sys.stdout.flush()
+    sys.stderr.flush()
+    os._exit(_EXIT_STATUS)
