@@ -543,6 +543,13 @@ def _journal_forces(X, U, q, om, j, jb):
     return Fbx, Fby, F_rub, delta
 
 
+def _journal_outputs(outs, X, om, j, delta):
+    """Append journal j's outputs (JOURNAL_OUTPUTS order: centre, velocity, spin, rub depth)."""
+    ix, iy, ivx, ivy = idx_journal(j)
+    for name, v in zip(JOURNAL_OUTPUTS, (X[ix], X[iy], X[ivx], X[ivy], om[2 + j], ca.fmax(0.0, delta))):
+        outs[name].append(v)
+
+
 def _model(lateral: bool = False):
     """Symbolic state derivative f(x, u, p), outputs g(x, u, p) and the impact-velocity
     update h(x, p) (CasADi SX). ``lateral``: the journals' lateral block (any shaft
@@ -740,12 +747,7 @@ def _model(lateral: bool = False):
             dX[ix], dX[iy] = free * X[ivx], free * X[ivy]
             dX[ivx] = free * ((big_end[j][0] + Fbx + F_rub[0]) / m)
             dX[ivy] = free * ((big_end[j][1] + Fby + F_rub[1]) / m - q["g"])
-            outs_j["xj"].append(X[ix])
-            outs_j["yj"].append(X[iy])
-            outs_j["vxj"].append(X[ivx])
-            outs_j["vyj"].append(X[ivy])
-            outs_j["omegaj"].append(om[2 + j])
-            outs_j["rub"].append(ca.fmax(0.0, delta))
+            _journal_outputs(outs_j, X, om, j, delta)
     else:
         # -- journals' lateral block: A·a = Q_b − M_bm·f_ζ, q̈_b = a − g·ŷ, ζ̈ = f_ζ − M_mb·a
         #    (lumped: A = diag(m_journal), G = I, the rest zero ⇒ q̈ = (R_j + F_film + F_rub)/m − g·ŷ)
@@ -769,12 +771,7 @@ def _model(lateral: bool = False):
                            - sum(Kbb[row][k] * qb[k] for k in range(nl)))
             on.append(q["journal_on"][j])
             if j < N_JOURNALS:
-                outs_j["xj"].append(X[ix])
-                outs_j["yj"].append(X[iy])
-                outs_j["vxj"].append(X[ivx])
-                outs_j["vyj"].append(X[ivy])
-                outs_j["omegaj"].append(om[2 + j])
-                outs_j["rub"].append(ca.fmax(0.0, delta))
+                _journal_outputs(outs_j, X, om, j, delta)
         zeta = [X[idx_bmode(m)[0]] for m in range(nbm)]
         zetad = [X[idx_bmode(m)[1]] for m in range(nbm)]
         f_z = [-q["bend_w2"][m] * zeta[m] - q["bend_cm"][m] * zetad[m]
