@@ -1,7 +1,11 @@
-"""``cosimshaft study [--out DIR] [--fmus DIR] [--stop-time S] [--cases LIST]``: run the
-paper's four cases (ideal, cpc, sbc, mc; embedded scenarios) one after the other in this
-process and write DIR/study/report.md (the paper's figures next to ours), study.json (all
-metrics) and the PNGs, plus each case's results.csv.
+"""``cosimshaft study [--out DIR] [--fmus DIR] [--stop-time S] [--cases LIST] [--shaft-model
+lumped|fe]``: run the paper's four cases (ideal, cpc, sbc, mc; embedded scenarios) one after
+the other in this process and write DIR/study/report.md (the paper's figures next to ours),
+study.json (all metrics) and the PNGs, plus each case's results.csv.
+
+``--shaft-model fe`` runs every case on the Craig–Bampton-reduced FE crankshaft (torsion
+and the journals' bending; the paper's §4 flexible-body model) instead of the scenarios'
+lumped chain.
 
 A case that fails is reported (report and study.json) and the others still run.
 """
@@ -26,6 +30,9 @@ def register(subparsers) -> None:
                    help="simulated time per case [s] (default: the scenarios' 1 s)")
     p.add_argument("--cases", default=",".join(CASES), help=f"comma-separated subset of {','.join(CASES)}")
     p.add_argument("--no-csv", action="store_true", help="do not keep each case's results.csv")
+    p.add_argument("--shaft-model", choices=("scenario", "lumped", "fe"), default="scenario",
+                   help="crankshaft model of every case: the scenarios' own (lumped), lumped, or fe "
+                        "(reduced FE shaft: torsion and the journals' bending)")
     p.set_defaults(fn=run)
 
 
@@ -79,6 +86,10 @@ def run(a) -> int:
     systems = {}
     for c in cases:
         s = load_system(c)
+        if a.shaft_model != "scenario":
+            for name, comp in s.components.items():
+                if comp.fmu == "CrankTrain":
+                    s.set(f"{name}.shaft_model", a.shaft_model)
         if a.stop_time is not None:
             rpm = float(next((k.parameters.get("rpm_set", 1486.0) for k in s.components.values()
                               if k.fmu == "MotorDrive"), 1486.0))
@@ -132,6 +143,8 @@ def run(a) -> int:
         if p:
             study_figs["fillet stress by case"] = str(p.relative_to(out))
     meta = {"simulated per case": f"{next(iter(summaries.values()))['sim_time_s']:.3g} s" if summaries else "—",
+            "crankshaft model": {"scenario": "the scenarios' (lumped chain)", "lumped": "lumped chain",
+                                 "fe": "reduced FE shaft (torsion + journals' bending)"}[a.shaft_model],
             "wall time": f"{total:.1f} s (" + ", ".join(f"{c} {w:.1f} s" for c, w in wall.items()) + ")"}
     rows = report.compare(metrics)
     first = {}
