@@ -217,9 +217,11 @@ def write_report(path, metrics_by_case: dict, details: dict | None = None, figur
         L.append("| phase trajectory | " + " | ".join(
             details[c]["section"]["closure"].verdict if c in details else "—" for c in cases) + " |")
     if reasons:
-        notes = [f"* `{c}` {k} = 0: {why}" for c, r in reasons.items() for k, why in r.items()]
+        # a reason explains a zero, or qualifies a value that is not zero (e.g. a caveat)
+        notes = [f"* `{c}` {k} = 0: {why}" if not metrics_by_case.get(c, {}).get(k) else f"* `{c}` {k}: {why}"
+                 for c, r in reasons.items() for k, why in r.items()]
         if notes:
-            L += ["", "Zeros explained:", ""] + notes
+            L += ["", "Zeros and caveats explained:", ""] + notes
     # ---- paper vs ours ----
     L += ["", "## The paper's figures and ours", "",
           "| figure | case | paper | ours | unit | where | verdict |", "|---|---|---|---|---|---|---|"]
