@@ -59,3 +59,23 @@ def test_two_runs_write_identical_results(fmu_dir, tmp_path):
                      "--no-plots"]) == 0
         files.append((out / "results.csv").read_bytes())
     assert len(files[0]) > 10_000 and files[0] == files[1]
+
+
+def test_console_entry_exit_status_and_results(fmu_dir, tmp_path):
+    """The console script (cli.entry) leaves with main()'s status — 0 after a run, whose
+    files are complete, 2 for a bad scenario — also when it skips the C finalisers after
+    pythonfmu FMUs were loaded (see cli.entry)."""
+    import subprocess
+    import sys
+    out = tmp_path / "out"
+    code = "import sys; from cosimshaft.cli import entry; sys.argv[1:] = {!r}; entry()"
+    ok = subprocess.run([sys.executable, "-c", code.format(["run", "--fmus", str(fmu_dir), "--out", str(out),
+                                                              "--stop-time", "0.02", "--no-plots"])],
+                        capture_output=True, text=True, timeout=300)
+    assert ok.returncode == 0, ok.stderr
+    assert "results in" in ok.stdout            # stdout flushed before leaving
+    r = Result.from_csv(out / "results.csv")
+    assert r.time[-1] == pytest.approx(0.02) and json.loads((out / "summary.json").read_text())["sim_time_s"] > 0
+    bad = subprocess.run([sys.executable, "-c", code.format(["run", str(tmp_path / "missing.toml")])],
+                         capture_output=True, text=True, timeout=300)
+    assert bad.returncode == 2 and "missing.toml" in bad.stderr

@@ -147,5 +147,24 @@ def main(argv=None) -> int:
         return 130
 
 
+def entry() -> None:
+    """Console-script entry point: ``main()``, then leave.
+
+    Once pythonfmu FMU libraries were loaded in this process, leave with the exit status
+    without C-level finalisers: pythonfmu 0.7.0's teardown at process exit, after many
+    instances, intermittently corrupts the heap (seen as "corrupted double-linked list" /
+    SIGABRT after a study had written everything), which would turn a finished run's exit
+    status into 134. Every result file is closed by then; Dask clusters are closed by the
+    commands that start them."""
+    rc = main()
+    master = sys.modules.get("cosimshaft.cosim.master")
+    if master is not None and getattr(master, "_LOADED", None):
+        import os
+        sys.stdout.flush()
+        sys.stderr.flush()
+        os._exit(int(rc or 0))
+    sys.exit(rc)
+
+
 if __name__ == "__main__":
-    sys.exit(main())
+    entry()
