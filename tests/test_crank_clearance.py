@@ -135,3 +135,46 @@ def test_blow_up_is_discarded_and_state_kept(fmu_dir, tmp_path):
         Master(s, fmu_dir, progress=False).run(out)
     assert "crank discarded the step" in str(exc.value) and "blowup_factor" in str(exc.value)
     assert exc.value.result.macro_steps >= 1 and out.exists()
+
+
+
+def _pin_about_to_hit(p, gap, v):
+    """Initial state with throw 1's pin a ``gap`` [m] short of the bushing along the
+    cylinder axis and closing at ``v`` [m/s]: the crosshead moved by c − gap ahead of the
+    ideal position (pin and bushing centres then lie on the axis, normal n = +x) and its
+    speed raised by v over the ideal one (the conrod keeps the ideal motion, so ḣ = v)."""
+    m = ct.CrankTrain(p)
+    x = m.x.copy()
+    _, i_s, _, i_ds, i_imp = ct.idx_clear(0)
+    x[i_s] += p.clearance[0] - gap
+    x[i_ds] += v
+    x[i_imp] = 0.0
+    return m, x
+
+
+@pytest.mark.parametrize("h", [5e-6, 2.5e-5])
+def test_impact_velocity_does_not_depend_on_the_substep(ct_lib, h):
+    """The Lankarani–Nikravesh ḣ⁻ stored when a pin contact begins in the middle of a
+    substep h is the approach speed at the instant the gap closes. Reference: the same
+    model stepped at h/400 (any capture rule's error there is below 1e-4 relative). The
+    speed at the substep's end (the former rule) is 0.6 % (5 µs) and 2.8 % (25 µs, the
+    substep the default train runs at, λh ≤ 1) off here, the speed at its start 0.6 % and
+    3.1 %; the former moved ζ of the default train by 2 % between 25 µs and 5 µs steps."""
+    p = ct.CrankTrainParams(journal_support="rigid", clearance=(1e-4,) * 4)
+    v = 0.5
+    m, x = _pin_about_to_hit(p, 0.5 * v * h, v)     # the gap closes half-way through the substep
+    _, g, rk4 = ct.functions()
+    u = np.zeros(ct.NU)
+    u[1] = p.omega0
+    pen = lambda x: float(np.asarray(g(x, u, m.pvec)).ravel()[OUT.index("pen_1")])   # noqa: E731
+    assert pen(x) == 0.0                                        # not yet in contact
+    i_imp = ct.idx_clear(0)[4]
+    fine = ct_lib.step(x.copy(), u, m.pvec, h / 400, 400)
+    assert pen(fine) > 0
+    ref = fine[i_imp]
+    assert ref == pytest.approx(v, rel=0.05)                   # the approach speed, nearly v
+    for name, step in (("casadi", lambda: np.asarray(rk4(x, u, m.pvec, h)).ravel()),
+                       ("compiled", lambda: ct_lib.step(x.copy(), u, m.pvec, h, 1))):
+        xn = step()
+        assert pen(xn) > 0, name                                # the contact began in the substep
+        assert xn[i_imp] == pytest.approx(ref, rel=1e-3), name

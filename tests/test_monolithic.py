@@ -149,9 +149,9 @@ def test_cosimulation_matches_monolithic_rigid(runs):
         assert abs(v) < TOL, (k, v)
 
 
-def _revolution_stats(r, n_rev=16):
-    """Means over the last n_rev revolutions of the per-revolution motor-end peak,
-    crank-end peak and ζ."""
+def _revolution_stats(r, n_rev):
+    """Per-revolution motor-end peak, crank-end peak and ζ of the last n_rev revolutions
+    (rows, oldest first)."""
     t, w = r.time, r["crank.omegaj_1"]
     T0 = 2 * np.pi / np.mean(w[t > t[-1] / 2])
     out = []
@@ -159,24 +159,37 @@ def _revolution_stats(r, n_rev=16):
         m = (t > t[-1] - (k + 1) * T0) & (t <= t[-1] - k * T0)
         out.append([r["crank.T_motor_end"][m].max(), r["crank.T_crank_end"][m].max(),
                     np.ptp(w[m]) / np.mean(w[m])])
-    return np.mean(out, axis=0)
+    return np.array(out[::-1])
+
+
+def _batch_se(x, n_batch=8):
+    """Standard error of the mean of x by batch means (robust to the weak correlation of
+    successive revolutions)."""
+    n = len(x) // n_batch * n_batch
+    b = x[len(x) - n:].reshape(n_batch, -1).mean(axis=1)
+    return b.std(ddof=1) / np.sqrt(n_batch)
 
 
 def test_cosimulation_matches_monolithic_default(fmu_dir):
-    """With crosshead-pin clearance the trajectory is chaotic: a 1e-9 N·m change of the
-    initial torque moves one window's ζ by 4 % and its crank-end peak by 0.9 %, and
-    halving the reference's step moves them by 8.5 % and 1.2 % (measured), so a single
-    window's extremes are no reference. Averaged per revolution over the last 16
-    revolutions of a 1 s run the statistics are steadier (initial torque changed by
-    1e-9 … 1e-1 N·m at a 2e-4 s step: peaks within 0.09 %, ζ within −1.6 … +0.7 %, so
-    ζ's 1 % bound here sits near the chaos' own spread), and the co-simulation at the default 1e-4 s step matches the monolithic
-    reference at h = 5 µs within 1 % (measured: +0.04 / −0.11 / +0.09 % for the motor-end
-    peak, crank-end peak and ζ; against h = 10 µs ζ differs by 1.4 %: the reference
-    itself is not converged there)."""
-    co = _revolution_stats(Master(_system("default", 1.0), fmu_dir, progress=False).run())
-    ref = _revolution_stats(mono.run_monolithic(_system("default", 1.0), step=5e-6))
-    rel = co / ref - 1.0
-    assert np.all(np.abs(rel) < TOL), rel
+    """With crosshead-pin clearance the trajectory is chaotic, so runs are compared by
+    per-revolution statistics over many revolutions: 110 (0.6 … 5 s). Measured on 6 s
+    runs: a revolution's ζ scatters by 4 % (its peaks by 0.15 %), successive revolutions
+    are nearly uncorrelated, so a 110-revolution mean of ζ is known to ≈ 0.4 % (one run)
+    and two runs differ by ≈ 0.6 % (1σ) from the chaos alone — over 16 revolutions it
+    was 1.6 %, more than the 1 % bound. Peaks: the 1 % bound. ζ: the difference must lie
+    within 1 % or 3 standard errors of the difference (estimated from the two runs'
+    per-revolution scatter), whichever is larger. Measured on 123 revolutions (1 … 6 s,
+    initial torque varied by 1e-3 N·m): at the default 1e-4 s step the co-simulation's ζ
+    is −0.8 … +1.3 % from the reference at h = 5 µs; with the former impact-velocity rule
+    (ḣ⁻ at the end of the substep, first order in the 25 µs substep: see
+    test_crank_clearance) it was +1.5 … +2.4 %."""
+    n_rev = 110
+    co = _revolution_stats(Master(_system("default", 5.0), fmu_dir, progress=False).run(), n_rev)
+    ref = _revolution_stats(mono.run_monolithic(_system("default", 5.0), step=5e-6), n_rev)
+    rel = co.mean(axis=0) / ref.mean(axis=0) - 1.0
+    assert np.all(np.abs(rel[:2]) < TOL), rel
+    se = np.hypot(_batch_se(co[:, 2]), _batch_se(ref[:, 2])) / ref[:, 2].mean()
+    assert abs(rel[2]) < max(TOL, 3 * se), (rel, se)
 
 
 def test_gas_force_slope_coupling_beats_holding_the_force(runs, fmu_dir):

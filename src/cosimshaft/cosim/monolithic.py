@@ -335,7 +335,6 @@ def motor_sx(s, T_load, M):
 # ---- the model --------------------------------------------------------------------------
 _I_THETA = [ct.OUTPUT_NAMES.index(f"theta_{i + 1}") for i in range(N_CYL)]
 _I_X = [ct.OUTPUT_NAMES.index(f"x_{i + 1}") for i in range(N_CYL)]
-_I_PEN = [ct.OUTPUT_NAMES.index(f"pen_{i + 1}") for i in range(N_CYL)]
 _I_TME = ct.OUTPUT_NAMES.index("T_motor_end")
 _I_PENMAX = ct.OUTPUT_NAMES.index("max_pen_ratio")
 _U_REF = 2 + N_CYL + len(ct.BEARING_PORTS) * ct.N_JOURNALS
@@ -458,13 +457,9 @@ class MonolithicModel:
         Y = ca.vertcat(y[:len(ct.OUTPUT_NAMES) - 2], ym,
                        *[v for i in range(N_CYL) for v in (F_gas[i], p_he[i], p_ce[i], slope[i])], *Yb)
         self.out = ca.Function("mono_out", [X, P], [Y, y[_I_PENMAX]])
-        # 2) impact-velocity memory, as in the crank train's substep: ḣ⁻ = d(pen)/dt where
-        #    a pin contact begins; d(pen)/dt along the state derivative (positions only)
-        Xs, Ps = ca.SX.sym("x", ct.NX), ca.SX.sym("p", ct.NP)
-        Us = ca.SX.zeros(ct.NU)
-        pen = g(Xs, Us, Ps)[_I_PEN]
-        hdot = ca.jtimes(pen, Xs, f(Xs, Us, Ps))
-        impact = ca.Function("mono_pen", [Xs, Ps], [pen, hdot])
+        # 2) impact-velocity memory, as in the crank train's substep: where a pin contact
+        #    begins within a step, ḣ⁻ = the approach speed when the gap closes
+        imp_fn = ct.impact_function(ct.uses_lateral_block(self.crank))
         h = ca.MX.sym("h")
         rhs = self.rhs
         k1 = rhs(X, P)
@@ -472,12 +467,13 @@ class MonolithicModel:
         k3 = rhs(X + 0.5 * h * k2, P)
         k4 = rhs(X + h * k3, P)
         Xn = X + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
-        pen0, _ = impact(X[:ct.NX], Pct)
-        pen1, hd1 = impact(Xn[:ct.NX], Pct)
+        pen0, hd0, hdd0 = imp_fn(X[:ct.NX], k1[:ct.NX], Pct)
+        pen1, _, _ = imp_fn(Xn[:ct.NX], k1[:ct.NX], Pct)
+        v_imp = ct.impact_speed(pen0, hd0, hdd0, pen1, h)
         parts = [Xn[k] for k in range(nx)]
         for i in range(N_CYL):
             iimp = ct.idx_clear(i)[4]
-            parts[iimp] = ca.if_else(ca.logic_and(pen0[i] <= 0, pen1[i] > 0), hd1[i], Xn[iimp])
+            parts[iimp] = ca.if_else(ca.logic_and(pen0[i] <= 0, pen1[i] > 0), v_imp[i], Xn[iimp])
         self.rk4 = ca.Function("mono_rk4", [X, P, h], [ca.vertcat(*parts)])
 
     # -- state, step -------------------------------------------------------------------

@@ -88,7 +88,9 @@ vector, so the functions are code-generated to C once at build time, the compile
 picking the variant from the parameter vector
 (:mod:`cosimshaft.fmubuild.cranktrain_c`) and evaluated by CasADi's virtual machine
 otherwise. The impact velocity of each pin contact (ḣ⁻ of Lankarani–Nikravesh) is
-a state updated after each substep. Substep count: see :meth:`CrankTrain.substeps`.
+a state updated after each substep: in the substep where a contact begins, the approach
+speed at the instant the gap closes (:func:`impact_speed`), so the contact's damping does
+not depend on the substep. Substep count: see :meth:`CrankTrain.substeps`.
 """
 from __future__ import annotations
 
@@ -812,6 +814,33 @@ def _model(lateral: bool = False):
 
 
 _CACHE = {}
+_IMPACT = {}
+
+
+def impact_function(lateral: bool = False, _built=None):
+    """CasADi function (x, ẋ, p) → (pen, ḣ, ḧ) of the four pin contacts: penetration [m]
+    (negative: gap), its rate [m/s] from the positions and velocities of x, and the rate's
+    derivative along ẋ [m/s²] — what the Lankarani–Nikravesh impact-velocity update needs."""
+    if lateral not in _IMPACT:
+        if _built is None:
+            functions(lateral)
+        else:
+            imp, X, P = _built
+            XD = ca.SX.sym("xd", NX)
+            pen = ca.vertcat(*[p for _, p, _ in imp])
+            hd = ca.vertcat(*[hd for _, _, hd in imp])
+            _IMPACT[lateral] = ca.Function("pin_impact", [X, XD, P], [pen, hd, ca.jtimes(hd, X, XD)])
+    return _IMPACT[lateral]
+
+
+def impact_speed(pen0, hd0, hdd0, pen1, h, ops=ca):
+    """ḣ⁻ of a contact that begins within a step of length h (pen0 ≤ 0 < pen1): the
+    approach speed at the instant the gap closes, ḣ0 + ḧ0·τ with τ from the penetration
+    interpolated linearly over the step. Free flight before that instant (no contact
+    force at the step's start), so ḣ0, ḧ0 of the start state carry it to second order;
+    ḣ at the step's end would include up to one step of contact braking (first order)."""
+    tau = h * (-pen0) / ops.fmax(pen1 - pen0, 1e-30)
+    return hd0 + hdd0 * tau
 
 
 def functions(lateral: bool = False):
@@ -825,13 +854,16 @@ def functions(lateral: bool = False):
         k3 = f(X + 0.5 * h * k2, U, P)
         k4 = f(X + h * k3, U, P)
         Xn = X + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
-        # Lankarani–Nikravesh memory: ḣ at the substep where a pin contact begins
-        pen_fn = ca.Function("pen", [X, U, P], [ca.vertcat(*[p for _, p, _ in imp]),
-                                                 ca.vertcat(*[hd for _, _, hd in imp])])
-        pen0, _ = pen_fn(X, U, P)
-        pen1, hd1 = pen_fn(Xn, U, P)
+        # Lankarani–Nikravesh memory: where a pin contact begins within the substep, ḣ⁻ is
+        # the approach speed at the instant the gap closes (:func:`impact_speed`). ḣ at the
+        # substep's end (the former rule) is first order in the substep (measured: ζ of the
+        # default train +2.2 % at 25 µs against 5 µs steps with it)
+        imp_fn = impact_function(lateral, (imp, X, P))
+        pen0, hd0, hdd0 = imp_fn(X, k1, P)
+        pen1, _, _ = imp_fn(Xn, k1, P)
+        v_imp = impact_speed(pen0, hd0, hdd0, pen1, h)
         for m, (iimp, _, _) in enumerate(imp):
-            Xn[iimp] = ca.if_else(ca.logic_and(pen0[m] <= 0, pen1[m] > 0), hd1[m], Xn[iimp])
+            Xn[iimp] = ca.if_else(ca.logic_and(pen0[m] <= 0, pen1[m] > 0), v_imp[m], Xn[iimp])
         pre = "ctb" if lateral else "ct"
         f = ca.Function(f"{pre}_rhs", [X, U, P], [f(X, U, P)], ["x", "u", "p"], ["xdot"])
         g = ca.Function(f"{pre}_out", [X, U, P], [g(X, U, P)], ["x", "u", "p"], ["y"])
