@@ -15,12 +15,14 @@ the metrics are computed.
 Metrics: with crosshead-pin clearance the motion is chaotic — one window's extremes move
 by several % under a 1e-9 N·m change of the initial torque — so the peak torque and ζ
 are per-revolution statistics: the mean over the last ``--revs`` (16) revolutions of each
-revolution's peak |T_motor_end| and each revolution's ζ (under the same perturbation, up
-to 1e-1 N·m, the peak moves by < 0.1 % and ζ by −1.6 … +0.7 %: ζ within 1 % is close to
-the chaos' own spread, the peak criterion is not; the co-simulation-vs-monolithic test uses the same statistics).
+revolution's peak |T_motor_end| and each revolution's ζ. A revolution's ζ scatters by
+≈ 4 % (its peak by ≈ 0.15 %) and successive revolutions are nearly uncorrelated, so over
+16 revolutions one run's ζ mean is known to ≈ ±1.1 %: the 1 % ζ criterion is at the
+chaos' own spread, the peak criterion is not (the co-simulation-vs-monolithic test
+therefore averages 110 revolutions of 5 s runs).
 
 Reference: ``cosimshaft.cosim.monolithic.run_monolithic`` (the whole train as one ODE) at
-``--ref-step`` (5 µs: at 10 µs its ζ statistic is still 1.4 % from converged);
+``--ref-step`` (5 µs; over 123 revolutions its ζ is 0.0159–0.0160 for 2.5 … 25 µs);
 ``--reference fine`` uses our fixed-step master at ``--fine-step`` instead.
 
 Usage: python bench/bench_time_to_accuracy.py [--fmus build/fmus] [--stop 1.0]

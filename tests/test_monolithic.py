@@ -128,11 +128,12 @@ def test_monolithic_rigid_is_converged(runs):
 
 
 @pytest.mark.xfail(strict=True, reason=(
-    "default scenario (pins 0.10 mm + linear films): pin impacts (penetration up to 50 µm) "
-    "and journal rub (up to 48 µm; the linear film about W_static = 1344 N is far softer "
-    "than the throw loads) make the forces non-smooth, RK4 converges only to first order "
-    "there and zeta, a max-min of the speed, follows the impact spikes: halving h = 1e-5 "
-    "moves zeta by +0.80 % (peaks by 0.02 %); over 1 s by -5.2 %"))
+    "default scenario (pins 0.10 mm + linear films): one 10-revolution window of a chaotic "
+    "motion (pin impacts, journal rub) is no convergence measure — a revolution's zeta "
+    "scatters by about 4 % around its mean, so halving h moves one window's zeta by more "
+    "than 0.5 %; per-revolution means over 123 revolutions are step-converged (zeta "
+    "0.0159-0.0160 for h = 2.5 ... 25 us, measured; see "
+    "test_cosimulation_matches_monolithic_default)"))
 def test_monolithic_default_is_converged(runs):
     r = runs["default"]
     for k, v in _rel(r["half"], r["mono"]).items():

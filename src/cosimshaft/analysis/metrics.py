@@ -63,10 +63,11 @@ def revolution_stats(time: np.ndarray, omega: np.ndarray, signals: dict[str, np.
     of each revolution's ζ (key ``"zeta"``).
 
     Why: with crosshead-pin clearance the motion is chaotic — one window's extremes move
-    by several % under a 1e-9 N·m change of the initial torque. These means are steadier
-    (default train, 1 s, 16 revolutions, initial torque changed by 1e-9 … 1e-1 N·m:
-    peak torque within 0.09 %, ζ within −1.6 … +0.7 %, measured): compare runs by them,
-    and read ζ differences under ≈ 1.5 % as the chaos' spread, not as an error.
+    by several % under a 1e-9 N·m change of the initial torque. Measured on the default
+    train (6 s runs): one revolution's ζ scatters by ≈ 4 % around its mean, its peak
+    torque by ≈ 0.15 %, and successive revolutions are nearly uncorrelated, so a mean of
+    ζ over N revolutions is known to ≈ 4.5 %/√N (±1.1 % over 16 revolutions, ±0.4 % over
+    120). Compare ζ of clearance runs over ≥ 100 revolutions, on one sampling grid.
     The revolution period is taken from the mean speed of the record's second half.
     """
     T0 = 2 * np.pi / float(np.mean(omega[time > time[0] + 0.5 * (time[-1] - time[0])]))
