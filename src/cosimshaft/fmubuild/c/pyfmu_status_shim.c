@@ -61,6 +61,16 @@ static void load(void) {
     if (!lib) snprintf(lib_error, sizeof lib_error, "status shim: cannot load %s: %s", path, dlerror());
 }
 
+/* When the host unloads this library, unload pythonfmu's with it, so that its
+   finaliser runs then (the host process fully alive) rather than among the C exit
+   handlers after the C++ static destructors, where it reads freed memory. */
+__attribute__((destructor)) static void unload_inner(void) {
+    if (lib) {
+        dlclose(lib);
+        lib = NULL;
+    }
+}
+
 static void *resolve(const char *name) {
     pthread_once(&once, load);
     return lib ? dlsym(lib, name) : NULL;
