@@ -181,28 +181,25 @@ def main():
     with tempfile.TemporaryDirectory(prefix="tta_") as tmp:
         if "libcosim" not in skip or "ecos" not in skip or "ecco" not in skip:
             from cosimshaft.cosim.ssp import write_ssp
-        if "libcosim" not in skip:
-            from cosimshaft.cosim.hosts import run_libcosim
-
-            def lc(h):
+        def host_ladder(label, runner, tag):
+            """The same SSP export of the system at each step, run by another host."""
+            def run(h):
                 s = copy.deepcopy(system)
                 s.experiment.step_size = h
-                return run_libcosim(write_ssp(s, Path(tmp) / f"lc_{h:g}.ssp", fmu_dir), h, a.stop, SIGNALS)
-            results["libcosim fixed step"] = ladder("libcosim fixed step", [
-                (f"h = {h:g}", lambda h=h: lc(h)) for h in STEPS], ref, a.stop, a.revs, log)
+                return runner(write_ssp(s, Path(tmp) / f"{tag}_{h:g}.ssp", fmu_dir), h, a.stop, SIGNALS)
+            results[label] = ladder(label, [(f"h = {h:g}", lambda h=h: run(h)) for h in STEPS],
+                                    ref, a.stop, a.revs, log)
+
+        if "libcosim" not in skip:
+            from cosimshaft.cosim.hosts import run_libcosim
+            host_ladder("libcosim fixed step", run_libcosim, "lc")
         if "ecco" not in skip:
             n = len(system.components)
             results["libcosim ECCO"] = (None, f"n/a: {n} FMUs; libcosim's ECCO evaluates one bond between "
                                               "the first two simulators")
         if "ecos" not in skip:
             from cosimshaft.cosim.hosts import run_ecos
-
-            def ec(h):
-                s = copy.deepcopy(system)
-                s.experiment.step_size = h
-                return run_ecos(write_ssp(s, Path(tmp) / f"ec_{h:g}.ssp", fmu_dir), h, a.stop, SIGNALS)
-            results["Ecos fixed step"] = ladder("Ecos fixed step", [
-                (f"h = {h:g}", lambda h=h: ec(h)) for h in STEPS], ref, a.stop, a.revs, log)
+            host_ladder("Ecos fixed step", run_ecos, "ec")
 
     print("\nruns (cheapest setting first; errors relative to the reference):")
     print("\n".join(log))
