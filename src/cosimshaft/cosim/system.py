@@ -339,13 +339,7 @@ class System:
             if "from" not in cd or "to" not in cd:
                 raise ScenarioError(f"{loc.nth_array(i)}: a connection needs 'from' and 'to'")
             conn = Connection(str(cd["from"]), str(cd["to"]), cd.get("extrapolation"), where=loc.nth_array(i))
-            try:
-                sysm._check_connection(conn)
-            except ScenarioError as exc:
-                # point at the offending key's own line
-                msg = str(exc).split(": ", 1)[1]
-                key = msg.split(" =")[0] if " =" in msg.split(":")[0] else None
-                raise ScenarioError(f"{loc.nth_array(i, key)}: {msg}") from None
+            _checked_at(lambda: sysm._check_connection(conn), lambda key: loc.nth_array(i, key))
             sysm.connections.append(conn)
         for i, bd in enumerate(data.get("power_bonds", [])):
             _only(bd, {"effort", "flow", "name"}, "power_bonds", loc, index=i, array="power_bonds")
@@ -355,12 +349,7 @@ class System:
                                         "'effort' and 'flow'")
             b = PowerBond(str(bd["effort"]), str(bd["flow"]), str(bd.get("name", f"bond{i + 1}")),
                           where=loc.nth_array(i, array="power_bonds"))
-            try:
-                sysm._check_bond(b)
-            except ScenarioError as exc:
-                msg = str(exc).split(": ", 1)[1]
-                key = msg.split(" =")[0] if " =" in msg.split(":")[0] else None
-                raise ScenarioError(f"{loc.nth_array(i, key, array='power_bonds')}: {msg}") from None
+            _checked_at(lambda: sysm._check_bond(b), lambda key: loc.nth_array(i, key, array="power_bonds"))
             sysm.power_bonds.append(b)
         try:
             sysm.validate()
@@ -425,6 +414,17 @@ def _extend(path: Path, data: dict, base_ref: str, loc: "_Locator") -> dict:
     if bonds:
         merged["power_bonds"] = bonds
     return merged
+
+
+def _checked_at(check, where):
+    """Run ``check``; a ScenarioError is re-raised pointing at the offending key's own line
+    (``where(key)``: the file:line of that key of this array entry)."""
+    try:
+        check()
+    except ScenarioError as exc:
+        msg = str(exc).split(": ", 1)[1]
+        key = msg.split(" =")[0] if " =" in msg.split(":")[0] else None
+        raise ScenarioError(f"{where(key)}: {msg}") from None
 
 
 def _only(d: Any, allowed: set, section: str, loc: "_Locator", index: int | None = None,
