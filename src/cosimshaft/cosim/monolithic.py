@@ -57,6 +57,7 @@ import cosimshaft
 from ..physics import crank_train as ct
 from ..physics import gas_force as gf
 from ..physics import motor as mo
+from ..fmubuild.native import casadi_c
 from .results import Result
 from .system import ScenarioError, System
 
@@ -588,16 +589,7 @@ class CompiledModel:
         self.nx = model.rk4.size1_in(0)
         self.ny = model.out.size1_out(0)
         with tempfile.TemporaryDirectory(prefix="mono_gen_") as tmp:
-            cg = ca.CodeGenerator("mono_gen.c", {"with_header": True, "casadi_real": "double",
-                                                 "casadi_int": "long long int"})
-            cg.add(model.rk4)
-            cg.add(model.out)
-            cwd = Path.cwd()
-            try:
-                os.chdir(tmp)
-                cg.generate()
-            finally:
-                os.chdir(cwd)
+            casadi_c("mono_gen.c", (model.rk4, model.out), Path(tmp), casadi_int="long long int")
             gen = (Path(tmp) / "mono_gen.c").read_text()
             driver = DRIVER_C % {"NX": self.nx, "NY": self.ny}
             key = hashlib.sha256((gen + driver).encode()).hexdigest()[:16]

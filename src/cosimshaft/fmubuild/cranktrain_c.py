@@ -19,7 +19,7 @@ import numpy as np
 
 from ..physics import crank_train as ct
 from ..physics import pin_contact, slider_crank
-from .native import compile_shared
+from .native import casadi_c, compile_shared
 
 LIB_NAME = "cranktrain_stepper.so"
 
@@ -99,22 +99,10 @@ def source_hash() -> str:
 
 def generate(out_dir: Path) -> list[Path]:
     """Write ct_gen.c/.h and ct_driver.c into out_dir."""
-    import casadi as ca
-
     out_dir = Path(out_dir)
-    out_dir.mkdir(parents=True, exist_ok=True)
     _, g, rk4 = ct.functions(False)
     _, gb, rk4b = ct.functions(True)
-    cg = ca.CodeGenerator("ct_gen.c", {"with_header": True, "casadi_real": "double",
-                                       "casadi_int": "long long int"})
-    for fn in (rk4, g, rk4b, gb):
-        cg.add(fn)
-    cwd = os.getcwd()
-    try:
-        os.chdir(out_dir)
-        cg.generate()
-    finally:
-        os.chdir(cwd)
+    casadi_c("ct_gen.c", (rk4, g, rk4b, gb), out_dir, casadi_int="long long int")
     (out_dir / "ct_driver.c").write_text(DRIVER_C % {"NX": ct.NX, "P_LATERAL": ct.P_LATERAL})
     return [out_dir / "ct_gen.c", out_dir / "ct_gen.h", out_dir / "ct_driver.c"]
 

@@ -159,17 +159,25 @@ def _renamed_dense(f, name: str):
     return ca.Function(name, ins, outs)
 
 
+def casadi_c(filename: str, functions, out_dir: Path, **options) -> tuple[Path, Path]:
+    """CasADi-generated C (with header) of ``functions`` as ``out_dir/filename``, the
+    header beside it; ``options`` add to the code generator's (e.g. casadi_int)."""
+    import casadi as ca
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    cg = ca.CodeGenerator(filename, {"with_header": True, "casadi_real": "double", **options})
+    for f in functions:
+        cg.add(f)
+    cg.generate(str(out_dir) + "/")
+    c = out_dir / filename
+    return c, c.with_suffix(".h")
+
+
 def generate_c(m: NativeModel, build_dir: Path) -> tuple[Path, Path]:
     """CasADi C code for the model functions: ``<id>_model.c`` and ``.h``."""
-    import casadi as ca
-    build_dir.mkdir(parents=True, exist_ok=True)
-    cg = ca.CodeGenerator(f"{m.identifier}_model.c", {"with_header": True, "casadi_real": "double"})
-    for key in ("init", "output", "update"):
-        f = getattr(m, key)
-        if f is not None:
-            cg.add(_renamed_dense(f, f"{m.identifier}_{key}"))
-    cg.generate(str(build_dir) + "/")
-    return build_dir / f"{m.identifier}_model.c", build_dir / f"{m.identifier}_model.h"
+    fns = [_renamed_dense(getattr(m, key), f"{m.identifier}_{key}")
+           for key in ("init", "output", "update") if getattr(m, key) is not None]
+    return casadi_c(f"{m.identifier}_model.c", fns, build_dir)
 
 
 def _c_str(s: str) -> str:
