@@ -7,7 +7,7 @@ TSTAMP  := $(VENV)/.installed-test
 FMUDIR  := build/fmus
 OUT     := out
 
-.PHONY: run test build sysdeps bench clean
+.PHONY: run test test-slow build sysdeps bench clean
 
 $(BIN)/python:
 	$(PY) -m venv $(VENV)
@@ -33,7 +33,12 @@ run: build
 
 test: sysdeps $(TSTAMP)
 	$(BIN)/cosimshaft build --out $(FMUDIR)
-	$(BIN)/python -m pytest -q
+	COSIMSHAFT_TEST_FMUS=$(FMUDIR) $(BIN)/python -m pytest -q
+
+# the long runs behind -m slow (CI runs them after `make test`)
+test-slow: sysdeps $(TSTAMP)
+	$(BIN)/cosimshaft build --out $(FMUDIR)
+	COSIMSHAFT_TEST_FMUS=$(FMUDIR) $(BIN)/python -m pytest -q -m slow
 
 bench: build
 	$(BIN)/python bench/bench_master.py

@@ -1,4 +1,5 @@
 """Shared fixtures: every FMU built once per test session."""
+import os
 from pathlib import Path
 
 import pytest
@@ -6,6 +7,11 @@ import pytest
 
 @pytest.fixture(scope="session")
 def fmu_dir(tmp_path_factory) -> Path:
+    """Every FMU, built once per session — or, with $COSIMSHAFT_TEST_FMUS, the folder
+    that ``make test`` has just built (the same build; saves ≈ 40 s of test time)."""
+    prebuilt = os.environ.get("COSIMSHAFT_TEST_FMUS")
+    if prebuilt:
+        return Path(prebuilt).resolve()
     from cosimshaft.cli import build_all
 
     out = tmp_path_factory.mktemp("fmus")
@@ -14,11 +20,12 @@ def fmu_dir(tmp_path_factory) -> Path:
 
 
 @pytest.fixture(scope="session")
-def ct_lib(tmp_path_factory):
-    """The crank train's compiled stepper, built once per session."""
+def ct_lib():
+    """The crank train's compiled stepper, from the stepper cache (built once per source
+    hash; the CrankTrain FMU build takes its copy from the same cache)."""
     from cosimshaft.fmubuild.cranktrain_c import CompiledStepper, cached_library
 
-    return CompiledStepper(cached_library(tmp_path_factory.mktemp("ct_cache")))
+    return CompiledStepper(cached_library())
 
 
 # ---- leaving the process ------------------------------------------------------------

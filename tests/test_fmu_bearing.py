@@ -248,16 +248,30 @@ def test_fmu_state_round_trip(unzipped):
     t.close()
 
 
-def test_dostep_time(unzipped, capsys):
-    s = Slave(unzipped).init()
-    n = 20000
-    t0 = time.perf_counter()
+def test_dostep_costs_less_than_the_numpy_formula(unzipped, capsys):
+    """The compiled model beats the interpreter on any machine: one doStep through fmpy
+    (nonlinear short-bearing film force, its Jacobian coefficients and the outputs, in
+    C) costs less than one numpy evaluation of the film force alone (the same closed
+    form, ``bearing_short.film_force``), measured interleaved in the same loop.
+    Measured: 3.3 µs against ≈ 60 µs (ratio ≈ 0.05); the absolute target lives in
+    bench/bench_bearing.py."""
+    s = Slave(unzipped).init(mode="nonlinear", method="short")
+    state = dict(x=2e-5, y=-5e-5, vx=1e-3, vy=-2e-3, omega=155.6)
+    s.set(**state)
+    geo = _geo(DEF)
+    n, t_fmu, t_numpy = 2000, 0.0, 0.0
     for i in range(n):
+        t0 = time.perf_counter()
         s.s.doStep(i * 1e-4, 1e-4)
-    dt = (time.perf_counter() - t0) / n
+        t1 = time.perf_counter()
+        bs.film_force(*state.values(), *geo)
+        t_numpy += time.perf_counter() - t1
+        t_fmu += t1 - t0
     with capsys.disabled():
-        print(f"\nOilFilmBearing doStep through fmpy: {dt * 1e6:.2f} us")
-    assert dt < 1e-3
+        print(f"\nOilFilmBearing doStep through fmpy: {t_fmu / n * 1e6:.2f} us, "
+              f"numpy film force {t_numpy / n * 1e6:.2f} us, ratio {t_fmu / t_numpy:.3f}")
+    assert np.isfinite(s.get("Fx")["Fx"])
+    assert t_fmu < t_numpy
     s.close()
 
 

@@ -101,6 +101,7 @@ def _revolution_stats(time, w, T_me, T_ce, n_rev=16):
     return np.mean(out, axis=0)
 
 
+@pytest.mark.slow
 def test_default_system_in_the_ecos_cli_matches_our_master_per_revolution(fmu_dir, tmp_path):
     _ecos_or_skip()
     from cosimshaft.cosim.hosts import run_ecos_cli

@@ -171,6 +171,7 @@ def _batch_se(x, n_batch=8):
     return b.std(ddof=1) / np.sqrt(n_batch)
 
 
+@pytest.mark.slow
 def test_cosimulation_matches_monolithic_default(fmu_dir):
     """With crosshead-pin clearance the trajectory is chaotic, so runs are compared by
     per-revolution statistics over many revolutions: 110 (0.6 … 5 s). Measured on 6 s

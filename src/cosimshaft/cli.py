@@ -9,10 +9,11 @@ import tempfile
 from pathlib import Path
 
 import cosimshaft
+from cosimshaft import fmu_definitions
 
 DATA = Path(cosimshaft.__file__).resolve().parent / "data"
 DEFAULT_SCENARIO = DATA / "default.toml"
-FMU_SOURCES = Path(cosimshaft.__file__).resolve().parents[2] / "fmus"
+FMU_SOURCES = fmu_definitions.SOURCES
 DEFAULT_FMU_DIR = Path("build") / "fmus"
 
 
@@ -60,7 +61,11 @@ def load_system(scenario: str | None):
 
 
 def cmd_build(a):
-    build_all(Path(a.out))
+    built = build_all(Path(a.out))
+    if not built:     # e.g. an install without the FMU definitions
+        print(f"cosimshaft: error: no FMU definitions found in {FMU_SOURCES}; nothing built",
+              file=sys.stderr)
+        return 2
     return 0
 
 

@@ -53,7 +53,7 @@ from pathlib import Path
 import casadi as ca
 import numpy as np
 
-import cosimshaft
+from cosimshaft import fmu_definitions
 from ..physics import crank_train as ct
 from ..physics import gas_force as gf
 from ..physics import motor as mo
@@ -61,7 +61,7 @@ from ..fmubuild.native import casadi_c
 from .results import Result
 from .system import ScenarioError, System
 
-FMU_SOURCES = Path(cosimshaft.__file__).resolve().parents[2] / "fmus"
+FMU_SOURCES = fmu_definitions.SOURCES
 N_CYL = ct.N_THROWS
 #: default upper bound of the RK4 step [s]
 MAX_STEP = 1e-5

@@ -11,7 +11,6 @@ from __future__ import annotations
 import ctypes
 import hashlib
 import inspect
-import os
 import tempfile
 from pathlib import Path
 
@@ -119,8 +118,10 @@ def build_library(out_dir: Path) -> Path:
 
 def cached_library(cache: Path | None = None) -> Path:
     """The compiled stepper for the current sources, built once into a cache folder
-    (``build/cranktrain`` by default, or $COSIMSHAFT_CACHE/cranktrain)."""
-    base = Path(cache or os.environ.get("COSIMSHAFT_CACHE", "build")) / "cranktrain" / source_hash()
+    (``cranktrain/`` of :func:`~cosimshaft.physics.reynolds_sor.cache_root`: the checkout's
+    ``build/``, $COSIMSHAFT_CACHE, or a temporary folder for an installed package)."""
+    from ..physics.reynolds_sor import cache_root
+    base = Path(cache or cache_root()) / "cranktrain" / source_hash()
     lib = base / LIB_NAME
     if not lib.exists():
         tmp = Path(tempfile.mkdtemp(prefix="ct_", dir=base.parent if base.parent.exists() else None))

@@ -373,6 +373,6 @@ def load_definition(path: Path):
 
 def build_bearing_fmu(out_dir: Path) -> Path:
     """Build ``OilFilmBearing.fmu`` into ``out_dir`` (definition in
-    ``fmus/oilfilm_bearing/model.py`` of the source tree)."""
-    root = Path(__file__).resolve().parents[3]
-    return load_definition(root / "fmus" / "oilfilm_bearing" / "model.py").build_bearing_fmu(out_dir)
+    ``fmus/oilfilm_bearing/model.py``, installed as ``cosimshaft.fmu_definitions``)."""
+    from cosimshaft import fmu_definitions
+    return load_definition(fmu_definitions.SOURCES / "oilfilm_bearing" / "model.py").build_bearing_fmu(out_dir)
