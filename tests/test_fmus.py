@@ -85,3 +85,28 @@ def test_crank_train_fmu_matches_physics(fmu_dir):
     assert abs(y_fmu[0]) > 100.0        # the train is loaded, not trivially zero
     fmu.terminate()
     fmu.fmi2FreeInstance(fmu.component)
+
+
+def test_every_fmu_of_the_set_in_one_plain_fmpy_process(fmu_dir, tmp_path):
+    """`simulate_fmu` on each FMU of the set, then on each again, in one fmpy process that
+    imports nothing of cosimshaft: every run succeeds and the second pass reproduces the
+    first exactly. Before, the second pythonfmu FMU failed ("No module named
+    'cosimshaft.physics.gas_force'"): the first one's bundled package, its folder deleted
+    by fmpy, stayed in sys.modules."""
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    record = tmp_path / "rec.csv"
+    record.write_text("time,T_meas\n0,1000\n0.01,1100\n")
+    env = {k: v for k, v in __import__("os").environ.items() if k not in ("PYTHONPATH", "PYTHONHOME")}
+    p = subprocess.run([sys.executable, str(Path(__file__).with_name("fmpy_set_driver.py")), str(fmu_dir),
+                        str(record)], capture_output=True, text=True, cwd=tmp_path, env=env)
+    lines = [ln.split(" ", 3) for ln in p.stdout.splitlines() if ln.split(" ")[0] in MODELS]
+    assert p.returncode == 0 and len(lines) == 2 * len(MODELS), (p.stdout, p.stderr[-2000:])
+    failed = [" ".join(ln) for ln in lines if ln[2] != "ok"]
+    assert not failed, "\n".join(failed) + "\n" + p.stderr[-2000:]
+    first = {m: v for m, run, _, v in lines if run == "1"}
+    second = {m: v for m, run, _, v in lines if run == "2"}
+    assert first == second
+    assert all(float(v) > 0 for v in first.values()), first

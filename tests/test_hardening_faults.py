@@ -252,3 +252,25 @@ def test_unwritable_results_path_keeps_the_results(flaky, tmp_path):
         np.testing.assert_allclose(back["probe.y"], exc.value.result["probe.y"], rtol=1e-11)
     finally:
         alt.unlink(missing_ok=True)
+
+
+@pytest.mark.parametrize("param, value, named", [
+    ("k_coupling", 1e300, "stiffest section k_coupling = 1e+300"),   # ~1e146 substeps asked
+    ("max_substep", 1e-12, "max_substep = 1e-12 s asks 1e+08"),      # 1e8 substeps asked
+])
+def test_crank_train_refuses_more_substeps_than_its_cap_naming_the_cause(fmu_dir, tmp_path, param, value, named):
+    """A parameter asking more RK4 substeps per step than MAX_SUBSTEPS: fmi2Error at the
+    first step, naming the parameter; before, k_coupling = 1e300 froze the train with rc 0
+    (ctypes truncated the count to 0) and max_substep = 1e-12 hung in the C call."""
+    from cosimshaft.physics.crank_train import MAX_SUBSTEPS
+
+    s = System(name="substeps")
+    s.experiment.stop_time, s.experiment.step_size = 0.01, 1e-4
+    s.add("motor", "MotorDrive", mode="prescribed")
+    s.add("crank", "CrankTrain", journal_support="rigid", **{param: value})
+    s.connect("motor.phi", "crank.phi_motor")
+    s.connect("motor.omega", "crank.omega_motor")
+    with pytest.raises(MasterError) as exc:
+        Master(s, fmu_dir, progress=False).run(tmp_path / "r.csv")
+    msg = str(exc.value)
+    assert named in msg and f"at most {MAX_SUBSTEPS}" in msg and "t = 0" in msg, msg

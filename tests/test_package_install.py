@@ -29,15 +29,17 @@ def _venv_with_wheel(tmp_path: Path) -> Path:
     assert r.returncode == 0, r.stderr[-3000:]
     wheel = next(wheels.glob("cosimshaft-*.whl"))
     venv = tmp_path / "venv"
-    subprocess.run([sys.executable, "-m", "venv", "--without-pip", str(venv)], check=True)
+    subprocess.run([sys.executable, "-m", "venv", str(venv)], check=True)    # its own pip (ensurepip)
     py = venv / "bin" / "python"
     purelib = Path(subprocess.run([str(py), "-c", "import sysconfig; print(sysconfig.get_paths()['purelib'])"],
                                   capture_output=True, text=True, check=True).stdout.strip())
     # the test environment's packages (numpy, casadi, pythonfmu, …) behind the venv's own;
     # a plain path line, so the editable install's finder there is not run
     (purelib / "test_dependencies.pth").write_text(sysconfig.get_paths()["purelib"] + "\n")
-    r = subprocess.run([sys.executable, "-m", "pip", "install", "-q", "--no-deps", "--prefix", str(venv),
-                        str(wheel)], capture_output=True, text=True)
+    # the venv's own pip: pip of this environment with --prefix would uninstall the
+    # editable cosimshaft here first
+    r = subprocess.run([str(py), "-m", "pip", "install", "-q", "--no-deps", "--no-index", str(wheel)],
+                       capture_output=True, text=True)
     assert r.returncode == 0, r.stderr[-3000:]
     return venv
 

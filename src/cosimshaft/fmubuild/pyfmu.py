@@ -19,6 +19,20 @@ from lxml import etree
 from .native import C_DIR, compile_shared, fmi_headers_dir
 
 SHIM_C = C_DIR / "pyfmu_status_shim.c"
+
+#: Put in front of every slave script. pythonfmu runs all its FMUs in one interpreter,
+#: with each FMU's resources/ folder (holding its bundled cosimshaft) at the front of
+#: sys.path; once a host has freed an FMU and deleted its folder (fmpy's simulate_fmu
+#: does), that FMU's cosimshaft stays in sys.modules and the next FMU's imports fail
+#: ("No module named 'cosimshaft.physics.gas_force'"). Forget a cosimshaft whose files
+#: are gone, so this FMU imports its own; a package still on disk (installed, or of an
+#: FMU still loaded) is kept.
+SCRIPT_PREAMBLE = """\
+import os as _os, sys as _sys
+if not _os.path.exists(getattr(_sys.modules.get("cosimshaft"), "__file__", None) or _os.curdir):
+    for _name in [n for n in _sys.modules if n.split(".")[0] == "cosimshaft"]:
+        del _sys.modules[_name]
+"""
 PACKAGE_DIR = Path(__file__).resolve().parents[1]   # src/cosimshaft
 PLATFORM = "linux64"
 
@@ -74,6 +88,8 @@ def build_python_fmu(script: Path, out_dir: Path, project_files: Iterable[Path] 
         pkg = Path(tmp) / PACKAGE_DIR.name
         shutil.copytree(PACKAGE_DIR, pkg, ignore=shutil.ignore_patterns(
             "__pycache__", "*.pyc", "*.so", "*.fmu", "*.egg-info"))
-        fmu = FmuBuilder.build_FMU(Path(script), dest=out_dir,
+        slave = Path(tmp) / Path(script).name         # same name: pythonfmu's module name
+        slave.write_text(SCRIPT_PREAMBLE + Path(script).read_text())
+        fmu = FmuBuilder.build_FMU(slave, dest=out_dir,
                                    project_files=[pkg, *map(Path, project_files)])
     return add_status_shim(Path(fmu), cc=cc)

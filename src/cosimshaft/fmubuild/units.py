@@ -12,6 +12,8 @@ UNITS: dict[str, tuple[dict[str, float], dict[str, float]]] = {
     "s": ({"s": 1}, {"ms": 1e3}),
     "Hz": ({"s": -1}, {}),
     "rad": ({"rad": 1}, {"deg": 180.0 / math.pi}),
+    # degrees as a unit of its own, for angle parameters given in degrees
+    "deg": ({"rad": 1, "factor": math.pi / 180.0}, {}),
     "rad/s": ({"rad": 1, "s": -1}, {"rpm": 60.0 / (2.0 * math.pi)}),
     "rad/s2": ({"rad": 1, "s": -2}, {}),
     # revolutions per minute as a unit of its own, for speed parameters given in rpm

@@ -117,6 +117,17 @@ N_BMODES = 4              # bending fixed-interface modes of the reduced shaft (
 N_BEND = N_LAT + N_BMODES
 FE_LAMBDA_RTOL = 0.02      # fe: film K, C drift that triggers a new eigen-solve for the substeps
 FE_LAMBDA_MARGIN = 1.05    # fe: margin on the lateral block's |λ|max for that drift
+#: most RK4 substeps of one communication step: beyond it a step is refused with a
+#: SubstepLimit naming what asked for so many (k_coupling = 1e300 asked ~1e146, which
+#: ctypes truncated to 0 and froze the train; max_substep = 1e-12 asked 1e8, a C call
+#: of minutes that Ctrl-C cannot interrupt). The default train needs 4 per 1e-4 s.
+MAX_SUBSTEPS = 100_000
+
+
+class SubstepLimit(ValueError):
+    """A communication step would need more than MAX_SUBSTEPS RK4 substeps."""
+
+
 NU = 2 + N_THROWS + len(BEARING_PORTS) * N_JOURNALS + 4 * N_JOURNALS + 2 * N_THROWS
 # u layout: φ_m, ω_m, F_gas (4), bearing ports (4 × 10), journal reference states (4 × 4),
 # gas-force slopes dF/dx (4), piston reference positions x_k (4, the gas FMU's x input)
@@ -1066,19 +1077,38 @@ class CrankTrain:
         bending + films, and with the rub engaged) times FE_LAMBDA_MARGIN, recomputed only
         when a film K or C entry moves by more than FE_LAMBDA_RTOL (:meth:`substeps`).
         """
-        lam = max(self.omega_torsion_max, self.omega_contact_max)
-        if self.p.shaft_model == "fe":
-            lam = max(lam, FE_LAMBDA_MARGIN * self._fe_bending_lambda(
-                u if self.p.journal_support == "film" else None))
-        elif self.p.journal_support == "film":
+        p = self.p
+        terms = [(self.omega_torsion_max, self._torsion_driver()),
+                 (self.omega_contact_max, "the pin contacts (clearance_i, E_pin, E_bush, restitution_i, C_max)")]
+        if p.shaft_model == "fe":
+            terms.append((FE_LAMBDA_MARGIN * self._fe_bending_lambda(u if p.journal_support == "film" else None),
+                          "the FE shaft's lateral block (bending, film inputs K, C, K_rub, C_rub)"))
+        elif p.journal_support == "film":
             nb = len(BEARING_PORTS)
             b = np.abs(u[2 + N_THROWS:2 + N_THROWS + nb * N_JOURNALS].reshape(N_JOURNALS, nb))
             Kn, Cn = b[:, 2:6].max(axis=1), b[:, 6:10].max(axis=1)
-            lam = max(lam, float(np.max(2.0 * np.sqrt(Kn * self._inv_mj) + 2.0 * Cn * self._inv_mj)),
-                      self._lam_rub)
+            terms += [(float(np.max(2.0 * np.sqrt(Kn * self._inv_mj) + 2.0 * Cn * self._inv_mj)),
+                       "the film inputs K, C (the bearing's coefficients over m_journal)"),
+                      (self._lam_rub, f"the rub contact (K_rub = {p.K_rub:g} N/m, C_rub = {p.C_rub:g} N.s/m)")]
+        lam, driver = max(terms, key=lambda t: t[0] if math.isfinite(t[0]) else math.inf)
         # (1 − 1e-9): a host's dt a few ulp above a multiple of max_substep (libcosim's
         # integer-nanosecond clock) must not add a substep
-        return max(1, math.ceil(dt / self.p.max_substep * (1 - 1e-9)), math.ceil(dt * lam / 1.0))
+        n_accuracy, n_stability = dt / p.max_substep * (1 - 1e-9), dt * lam / 1.0
+        if not n_accuracy <= MAX_SUBSTEPS:
+            raise SubstepLimit(f"max_substep = {p.max_substep:g} s asks {math.ceil(n_accuracy):.3g} RK4 "
+                               f"substeps for a step of {dt:g} s (at most {MAX_SUBSTEPS})")
+        if not n_stability <= MAX_SUBSTEPS:
+            raise SubstepLimit(f"{driver} ask {n_stability:.3g} RK4 substeps for a step of {dt:g} s "
+                               f"(h·λ ≤ 1 with λ = {lam:.3g} 1/s; at most {MAX_SUBSTEPS})")
+        return max(1, math.ceil(n_accuracy), math.ceil(n_stability))
+
+    def _torsion_driver(self) -> str:
+        """The torsional chain's stiffest section, for messages."""
+        p = self.p
+        k = {"k_motor_shaft": p.k_motor_shaft, "k_coupling": p.k_coupling, "k_crank_input": p.k_crank_input,
+             **{f"k_crank_{i + 1}": v for i, v in enumerate(p.k_crank)}}
+        name = max(k, key=k.get)
+        return f"the torsional chain (stiffest section {name} = {k[name]:g} N.m/rad)"
 
     def set_reference(self, u: np.ndarray, y_now: np.ndarray | None = None) -> None:
         """Fill the references of u from the current state: journal states (q_k, q̇_k)

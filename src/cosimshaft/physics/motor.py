@@ -20,10 +20,23 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from types import SimpleNamespace
 
+import numpy as np
 from scipy.optimize import brentq
 
 MODES = ("prescribed", "induction", "vfd")
+
+#: the drive's coefficients as one vector (numpy, or the CasADi FMU's parameters)
+COEFFICIENTS = ("mode", "omega_set", "J_rotor", "tau_em", "T_k", "s_k", "a_stator", "omega_sync",
+                "Kp", "Ki", "T_max", "efficiency")
+#: RK4 substeps of one step: h ≤ SUBSTEP_TAU · tau_em (accuracy of the lag)
+SUBSTEP_TAU = 0.2
+
+#: the operations of the formulas below for plain floats (``ops=casadi`` is the other)
+PY_OPS = SimpleNamespace(if_else=lambda c, a, b: a if c else b, fmin=min, fmax=max, fabs=abs,
+                         logic_and=lambda a, b: a and b, ceil=math.ceil,
+                         vertcat=lambda *v: np.array(v, dtype=float))
 
 
 @dataclass
@@ -85,11 +98,10 @@ class MotorParams:
         return bad
 
 
-def kloss_torque(s: float, T_k: float, s_k: float, a: float = 0.0) -> float:
-    """Kloss slip–torque: T = 2·T_k·(1 + a·s_k) / (s/s_k + s_k/s + 2·a·s_k)."""
-    if s == 0.0:
-        return 0.0
-    return 2.0 * T_k * (1.0 + a * s_k) / (s / s_k + s_k / s + 2.0 * a * s_k)
+def kloss_torque(s, T_k, s_k, a=0.0, ops=PY_OPS):
+    """Kloss slip–torque: T = 2·T_k·(1 + a·s_k) / (s/s_k + s_k/s + 2·a·s_k) (0 at s = 0)."""
+    s_safe = ops.if_else(s == 0, 1.0, s)          # both branches are evaluated
+    return ops.if_else(s == 0, 0.0, 2.0 * T_k * (1.0 + a * s_k) / (s_safe / s_k + s_k / s_safe + 2.0 * a * s_k))
 
 
 def breakdown_slip(s_n: float, m: float, a: float = 0.0) -> float:
@@ -102,6 +114,41 @@ def breakdown_slip(s_n: float, m: float, a: float = 0.0) -> float:
         return s_n * (m + math.sqrt(m * m - 1.0))
     f = lambda sk: kloss_torque(s_n, 1.0, sk, a) - 1.0 / m
     return brentq(f, s_n * (1.0 + 1e-9), 1.0e3 * s_n)
+
+
+def derivatives(ops, s, T_load, c):
+    """d/dt of the state (φ, ω, T_em, ∫e) of the induction (mode 1) or vfd (mode 2) drive
+    with the load torque T_load [N·m]; ``c`` indexed as COEFFICIENTS. Induction: the Kloss
+    curve through the lag tau_em; vfd: PI speed loop clamped to ±T_max, the integrator
+    frozen while the command is saturated outward (anti-windup)."""
+    mode, w_set, J, tau, T_k, s_k, a, w_s, Kp, Ki, T_max = (c[k] for k in range(11))
+    phi, w, T_em, integ = s[0], s[1], s[2], s[3]
+    slip = 1.0 - w / w_s
+    target = ops.if_else(mode == 1, kloss_torque(slip, T_k, s_k, a, ops),
+                         ops.fmax(-T_max, ops.fmin(T_max, Kp * (w_set - w) + Ki * integ)))
+    e = w_set - w
+    e = ops.if_else(ops.logic_and(mode == 2, ops.logic_and(ops.fabs(target) >= T_max, e * target > 0)), 0.0, e)
+    return ops.vertcat(w, (T_em - T_load) / J, (target - T_em) / tau, e)
+
+
+def rk4_step(ops, s, T_load, c, h):
+    """One classical RK4 step of :func:`derivatives` with the load held."""
+    k1 = derivatives(ops, s, T_load, c)
+    k2 = derivatives(ops, s + 0.5 * h * k1, T_load, c)
+    k3 = derivatives(ops, s + 0.5 * h * k2, T_load, c)
+    k4 = derivatives(ops, s + h * k3, T_load, c)
+    return s + h / 6.0 * (k1 + 2 * k2 + 2 * k3 + k4)
+
+
+def substeps(ops, dt, tau_em):
+    """RK4 substeps of a step dt: h ≤ SUBSTEP_TAU · tau_em."""
+    return ops.fmax(1, ops.ceil(dt / (SUBSTEP_TAU * tau_em)))
+
+
+def electrical_power(ops, T_em, omega, efficiency):
+    """Electrical input power [W] (motoring: P_mech/η; generating: P_mech·η)."""
+    P = T_em * omega
+    return ops.if_else(P >= 0, P / efficiency, P * efficiency)
 
 
 class MotorDrive:
@@ -117,23 +164,13 @@ class MotorDrive:
         self.state = [p.phi0, w0, p.T_rated if p.mode == "induction" else 0.0, 0.0]
         self.T_load = 0.0
 
-    # T_em target for the lag, as a function of speed and the speed-error integral
-    def _T_target(self, omega: float, integ: float) -> float:
+    @property
+    def coefficients(self) -> np.ndarray:
+        """The COEFFICIENTS vector of :func:`derivatives` (s_k = 1 where unused)."""
         p = self.p
-        if p.mode == "induction":
-            return kloss_torque(1.0 - omega / p.omega_sync, self.T_k, self.s_k, p.a_stator)
-        u = p.Kp * (self.omega_set - omega) + p.Ki * integ
-        return max(-p.T_max, min(p.T_max, u))
-
-    def _rhs(self, s, T_load):
-        phi, omega, T_em, integ = s
-        p = self.p
-        target = self._T_target(omega, integ)
-        e = self.omega_set - omega
-        # anti-windup: freeze the integrator while the command is saturated outward
-        if p.mode == "vfd" and abs(target) >= p.T_max and e * target > 0:
-            e = 0.0
-        return [omega, (T_em - T_load) / p.J_rotor, (target - T_em) / p.tau_em, e]
+        return np.array([MODES.index(p.mode), self.omega_set, p.J_rotor, p.tau_em, self.T_k,
+                         self.s_k if self.s_k > 0 else 1.0, p.a_stator, p.omega_sync, p.Kp, p.Ki,
+                         p.T_max, p.efficiency])
 
     def step(self, t: float, dt: float, T_load: float) -> None:
         """Advance by dt with the load torque held constant (zero-order hold)."""
@@ -145,16 +182,13 @@ class MotorDrive:
             self.state[2] = T_load
             return
         # classical RK4, substeps bounded by the electromagnetic lag for accuracy
-        n = max(1, math.ceil(dt / (0.2 * p.tau_em)))
+        n = substeps(PY_OPS, dt, p.tau_em)
         h = dt / n
-        s = list(self.state)
+        c = self.coefficients
+        s = np.array(self.state, dtype=float)
         for _ in range(n):
-            k1 = self._rhs(s, T_load)
-            k2 = self._rhs([a + 0.5 * h * b for a, b in zip(s, k1)], T_load)
-            k3 = self._rhs([a + 0.5 * h * b for a, b in zip(s, k2)], T_load)
-            k4 = self._rhs([a + h * b for a, b in zip(s, k3)], T_load)
-            s = [a + h / 6.0 * (b1 + 2 * b2 + 2 * b3 + b4) for a, b1, b2, b3, b4 in zip(s, k1, k2, k3, k4)]
-        self.state = s
+            s = rk4_step(PY_OPS, s, T_load, c, h)
+        self.state = s.tolist()
 
     @property
     def phi(self) -> float:
@@ -175,5 +209,4 @@ class MotorDrive:
     @property
     def P_el(self) -> float:
         """Electrical input power [W] (motoring: P_mech/η; generating: P_mech·η)."""
-        P = self.T_em * self.omega
-        return P / self.p.efficiency if P >= 0 else P * self.p.efficiency
+        return electrical_power(PY_OPS, self.T_em, self.omega, self.p.efficiency)
