@@ -47,6 +47,57 @@ def test_motor_fmu_matches_physics_in_induction_mode(fmu_dir):
     assert res["omega"][-1] > 1486 * math.pi / 30     # lighter than rated load: faster
 
 
+@pytest.mark.parametrize("mode, params", [("prescribed", {}), ("induction", {"a_stator": 0.3}),
+                                           ("vfd", {"T_max": 1500.0})])
+def test_native_motor_fmu_follows_the_motor_physics_step_by_step(fmu_dir, mode, params):
+    """The native C MotorDrive (CasADi code of physics.motor's formulas) against the numpy
+    MotorDrive over 200 steps with a load the vfd cannot hold: every output to round-off
+    (a_stator > 0: the breakdown slip by bisection in C, by brentq in numpy, 2e-12)."""
+    T_load = 1500.0 if mode != "vfd" else 2000.0
+    res = simulate_fmu(str(fmu_dir / "MotorDrive.fmu"), stop_time=0.2, step_size=1e-3, output_interval=1e-3,
+                       start_values={"mode": mode, **params},
+                       input=np.array([(0.0, T_load)], dtype=[("time", float), ("T_load", float)]))
+    m = MotorDrive(MotorParams(mode=mode, **params))
+    want = [[m.phi, m.omega, m.T_em, m.slip, m.P_el]]
+    for k in range(200):
+        m.step(k * 1e-3, 1e-3, T_load)
+        want.append([m.phi, m.omega, m.T_em, m.slip, m.P_el])
+    got = np.array([res[n] for n in ("phi", "omega", "T_em", "slip", "P_el")]).T
+    want = np.array(want)
+    scale = np.abs(want).max(axis=0)
+    assert np.max(np.abs(got - want) / scale) < 1e-11
+    assert np.ptp(want[:, 1]) > 0 or mode == "prescribed"        # the speed moved
+
+
+@pytest.mark.parametrize("params, named", [({"poles": 5}, "parameter poles: must be an even number"),
+                                           ({"mode": "induction", "rpm_rated": 1600.0}, "parameter rpm_rated"),
+                                           ({"tau_em": 0.0}, "parameter tau_em: must be > 0")])
+def test_native_motor_fmu_names_a_bad_parameter(fmu_dir, tmp_path, params, named):
+    """The parameter rules of physics.motor, evaluated in C at initialisation: fmi2Error
+    with a log message naming the parameter, no output."""
+    from fmpy.fmi1 import FMICallException
+    from fmpy import extract
+    from fmuhost import logging_slave
+
+    path = str(fmu_dir / "MotorDrive.fmu")
+    md = read_model_description(path)
+    vr = {v.name: v for v in md.modelVariables}
+    s, log, cb = logging_slave(md, extract(path, unzipdir=tmp_path / "unz"), "bad")
+    s.enterInitializationMode()
+    for k, v in params.items():
+        if vr[k].type == "String":
+            s.setString([vr[k].valueReference], [v])
+        elif vr[k].type == "Integer":
+            s.setInteger([vr[k].valueReference], [v])
+        else:
+            s.setReal([vr[k].valueReference], [v])
+    with pytest.raises(FMICallException):
+        s.exitInitializationMode()
+    assert any(st == 3 and named in msg for st, msg in log), log
+    s.fmi2FreeInstance(s.component)
+    del cb
+
+
 def test_crank_train_fmu_matches_physics(fmu_dir):
     """Gas forces as inputs, rigid journals, prescribed motor: the same steps through the
     FMU (fmpy FMU2Slave, inputs set before each doStep) and through the physics module."""

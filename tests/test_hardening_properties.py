@@ -42,10 +42,10 @@ def test_random_calls_never_crash_and_always_explain(fmu_dir, tmp_path, model):
         assert f'"{call}"' in verdict, f"{model}: no call {call} in {verdict}"
 
 
-@pytest.mark.parametrize("model", ["MotorDrive", "OilFilmBearing"])
+@pytest.mark.parametrize("model", ["GasForce", "MotorDrive", "OilFilmBearing"])
 def test_calls_in_the_wrong_state_are_errors_with_a_message(fmu_dir, tmp_path, model):
     """The FMI 2.0 co-simulation state machine, for a pythonfmu FMU (kept by its status
-    shim; pythonfmu itself accepts any order) and the native bearing (its wrapper):
+    shim; pythonfmu itself accepts any order) and the native ones (their wrapper):
     every call outside its states answers fmi2Error, logs why, and changes nothing."""
     from fmpy import extract, read_model_description
     from fmpy.fmi1 import FMICallException
@@ -91,7 +91,7 @@ def test_calls_in_the_wrong_state_are_errors_with_a_message(fmu_dir, tmp_path, m
     del cb
 
 
-@pytest.mark.parametrize("model, status", [("OilFilmBearing", 2), ("MotorDrive", 3)])
+@pytest.mark.parametrize("model, status", [("OilFilmBearing", 2), ("MotorDrive", 2), ("GasForce", 3)])
 def test_status_queries_not_provided_say_so(fmu_dir, tmp_path, model, status):
     """fmi2GetStatus (asynchronous steps are not supported): fmi2Discard from the native
     wrapper, fmi2Error from pythonfmu — each with a message, like every non-OK status."""

@@ -83,7 +83,8 @@ def test_motor_equations_match_the_motor_physics(mode):
     for _ in range(300):
         st = [0.3, drive.omega_set * rng.uniform(0.9, 1.05), rng.uniform(-3000, 4000), rng.uniform(-1, 1)]
         load = rng.uniform(-1000, 4000)
-        np.testing.assert_allclose(np.asarray(fn(st, load)).ravel(), drive._rhs(st, load),
+        np.testing.assert_allclose(np.asarray(fn(st, load)).ravel(),
+                                   mo.derivatives(mo.PY_OPS, np.array(st), load, drive.coefficients),
                                    rtol=1e-12, atol=1e-9)
 
 

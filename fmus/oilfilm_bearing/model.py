@@ -179,9 +179,12 @@ def make_model(tables: bt.Tables | None = None) -> NativeModel:
     return m
 
 
-def build_bearing_fmu(out_dir: Path) -> Path:
+def build_fmu(out_dir: Path) -> Path:
     """Build ``<out_dir>/OilFilmBearing.fmu`` and return its path."""
     return build_native_fmu(make_model(), Path(out_dir))
+
+
+build_bearing_fmu = build_fmu
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -25,24 +25,24 @@ def _load_module(path: Path, name: str):
 
 
 def build_all(out: Path, sources: Path = FMU_SOURCES, quiet: bool = False) -> list[Path]:
-    """Build every FMU: the pythonfmu scripts ``fmus/*/*_fmu.py`` and the native bearing."""
+    """Build every FMU of ``sources``: the native models ``*/model.py`` (each with a
+    ``build_fmu(out_dir)``) and the pythonfmu scripts ``*/*_fmu.py``."""
     from cosimshaft.fmubuild.pyfmu import build_python_fmu
 
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     built = []
+    for definition in sorted(Path(sources).glob("*/model.py")):
+        mod = _load_module(definition, f"cosimshaft_fmudef_{definition.parent.name}")
+        built.append(Path(mod.build_fmu(out)))
+        if not quiet:
+            print(f"built {built[-1]}")
     for script in sorted(Path(sources).glob("*/*_fmu.py")):
         extra = script.parent / "resources.py"   # build-time resources (e.g. compiled C)
         with tempfile.TemporaryDirectory(prefix="cosimshaft_res_") as work:
             files = (_load_module(extra, f"cosimshaft_res_{script.parent.name}").build_resources(Path(work))
                      if extra.exists() else [])
             built.append(build_python_fmu(script, out, project_files=files))
-        if not quiet:
-            print(f"built {built[-1]}")
-    native = Path(sources) / "oilfilm_bearing" / "model.py"
-    if native.exists():
-        mod = _load_module(native, "cosimshaft_oilfilm_bearing_model")
-        built.append(Path(mod.build_bearing_fmu(out)))
         if not quiet:
             print(f"built {built[-1]}")
     return built

@@ -60,6 +60,7 @@ class Variable:
     max: float | None = None
     variability: str | None = None      # "fixed" | "tunable" (parameters only)
     choices: tuple[str, ...] = ()
+    integer: bool = False               # an FMI Integer (parameters and inputs; no unit)
 
     @property
     def is_string(self) -> bool:
@@ -132,6 +133,8 @@ def check_model(m: NativeModel) -> None:
                 raise ValueError(f"{v.name}: choices may not contain % or quotes")
         elif not math.isfinite(v.start):
             raise ValueError(f"{v.name}: start {v.start!r} is not finite")
+        elif v.integer and (v.start != int(v.start) or v.unit or v.causality == "output"):
+            raise ValueError(f"{v.name}: an Integer has an integral start, no unit and is no output")
         elif (v.min is not None and v.start < v.min) or (v.max is not None and v.start > v.max):
             raise ValueError(f"{v.name}: start {v.start} outside [{v.min}, {v.max}]")
     nP, nU, nY, nS = len(m.param_names()), len(m.input_names()), len(m.output_names()), m.n_state
@@ -214,7 +217,8 @@ def glue_header(m: NativeModel, guid: str) -> str:
     for v in reals:
         fixed = int(v.causality == "parameter" and (v.variability or "fixed") == "fixed")
         lines.append(f"    {{{_c_str(v.name)}, {caus[v.causality]}, {fixed}, {float(v.start)!r}, "
-                     f"{_c_num(v.min, '-INFINITY')}, {_c_num(v.max, 'INFINITY')}, {_c_str(v.unit or '')}}},")
+                     f"{_c_num(v.min, '-INFINITY')}, {_c_num(v.max, 'INFINITY')}, {_c_str(v.unit or '')}, "
+                     f"{int(v.integer)}}},")
     lines.append("};")
     for j, v in enumerate(strings):
         lines.append(f"static const char *const MODEL_CHOICES_{j}[] = {{"
@@ -299,6 +303,12 @@ def model_description(m: NativeModel, guid: str, source_files: Sequence[str]) ->
         sv = etree.SubElement(mv, "ScalarVariable", **attrs)
         if v.is_string:
             etree.SubElement(sv, "String", start=v.start)
+            continue
+        if v.integer:
+            typ = etree.SubElement(sv, "Integer")
+            for key in ("min", "max", "start"):
+                if getattr(v, key) is not None:
+                    typ.set(key, str(int(getattr(v, key))))
             continue
         typ = etree.SubElement(sv, "Real")
         if v.unit:

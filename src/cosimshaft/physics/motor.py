@@ -35,7 +35,8 @@ SUBSTEP_TAU = 0.2
 
 #: the operations of the formulas below for plain floats (``ops=casadi`` is the other)
 PY_OPS = SimpleNamespace(if_else=lambda c, a, b: a if c else b, fmin=min, fmax=max, fabs=abs,
-                         logic_and=lambda a, b: a and b, ceil=math.ceil,
+                         logic_and=lambda a, b: a and b, logic_or=lambda a, b: a or b,
+                         logic_not=lambda a: not a, fmod=math.fmod, ceil=math.ceil, sqrt=math.sqrt,
                          vertcat=lambda *v: np.array(v, dtype=float))
 
 
@@ -75,27 +76,30 @@ class MotorParams:
 
     def check(self) -> list[tuple[str, str]]:
         """(parameter, problem) pairs; empty when valid."""
-        bad = []
-        if self.mode not in MODES:
-            bad.append(("mode", f"unknown mode, allowed: {', '.join(MODES)}"))
-        for name in ("P_rated", "rpm_rated", "f_grid", "J_rotor", "tau_em", "T_max", "efficiency"):
-            if not getattr(self, name) > 0:
-                bad.append((name, "must be > 0"))
-        if self.efficiency > 1:
-            bad.append(("efficiency", "must be <= 1"))
-        if self.poles < 2 or self.poles % 2:
-            bad.append(("poles", "must be an even number >= 2"))
-        if not (0.0 < self.s_rated < 1.0) and self.mode == "induction":
-            bad.append(("rpm_rated", f"must be below synchronous speed {self.omega_sync * 30 / math.pi:.1f} rpm"))
-        if self.breakdown_ratio <= 1.0:
-            bad.append(("breakdown_ratio", "must be > 1 (pull-out torque above rated)"))
-        if self.a_stator < 0:
-            bad.append(("a_stator", "must be >= 0"))
-        if self.Kp < 0 or self.Ki < 0:
-            bad.append(("Kp" if self.Kp < 0 else "Ki", "must be >= 0"))
-        if self.rpm_set <= 0:
-            bad.append(("rpm_set", "must be > 0"))
-        return bad
+        known = self.mode in MODES
+        bad = [] if known else [("mode", f"unknown mode, allowed: {', '.join(MODES)}")]
+        return bad + [(name, problem) for violated, name, problem
+                      in parameter_checks(PY_OPS, self, MODES.index(self.mode) if known else -1) if violated]
+
+
+def parameter_checks(ops, p, mode):
+    """(violated, parameter, problem) of every rule on the drive's parameters; ``p`` has
+    MotorParams' attributes (floats, or CasADi symbols), ``mode`` the index in MODES.
+    The native FMU reports the first violated rule at initialisation."""
+    rules = [(ops.logic_not(getattr(p, name) > 0), name, "must be > 0")
+             for name in ("P_rated", "rpm_rated", "f_grid", "J_rotor", "tau_em", "T_max", "efficiency")]
+    s_rated = 1.0 - p.rpm_rated * (2.0 * math.pi / 60.0) / (2.0 * math.pi * p.f_grid / (p.poles / 2.0))
+    return rules + [
+        (p.efficiency > 1, "efficiency", "must be <= 1"),
+        (ops.logic_or(p.poles < 2, ops.fmod(p.poles, 2) != 0), "poles", "must be an even number >= 2"),
+        (ops.logic_and(mode == 1, ops.logic_not(ops.logic_and(0.0 < s_rated, s_rated < 1.0))), "rpm_rated",
+         "must be below the synchronous speed 60 f_grid / (poles / 2) rpm (induction mode)"),
+        (p.breakdown_ratio <= 1.0, "breakdown_ratio", "must be > 1 (pull-out torque above rated)"),
+        (p.a_stator < 0, "a_stator", "must be >= 0"),
+        (p.Kp < 0, "Kp", "must be >= 0"),
+        (p.Ki < 0, "Ki", "must be >= 0"),
+        (p.rpm_set <= 0, "rpm_set", "must be > 0"),
+    ]
 
 
 def kloss_torque(s, T_k, s_k, a=0.0, ops=PY_OPS):
@@ -149,6 +153,19 @@ def electrical_power(ops, T_em, omega, efficiency):
     """Electrical input power [W] (motoring: P_mech/η; generating: P_mech·η)."""
     P = T_em * omega
     return ops.if_else(P >= 0, P / efficiency, P * efficiency)
+
+
+def breakdown_slip_bisection(ops, s_n, m, a, iterations: int = 100):
+    """:func:`breakdown_slip` by bisection on (s_n, 1000 s_n) (for CasADi; brentq's
+    answer to ≈ 1e-12 relative); a = 0: the closed form."""
+    f = lambda sk: kloss_torque(s_n, 1.0, sk, a, ops) - 1.0 / m
+    lo, hi = s_n * (1.0 + 1e-9), 1.0e3 * s_n
+    f_lo = f(lo)
+    for _ in range(iterations):
+        mid = 0.5 * (lo + hi)
+        same = f(mid) * f_lo > 0
+        lo, hi = ops.if_else(same, mid, lo), ops.if_else(same, hi, mid)
+    return ops.if_else(a == 0, s_n * (m + ops.sqrt(ops.fmax(m * m - 1.0, 0.0))), 0.5 * (lo + hi))
 
 
 class MotorDrive:

@@ -309,12 +309,21 @@ static int bad_vr(Instance *c, const char *fn, fmi2ValueReference vr, size_t n) 
     return 1;
 }
 
-fmi2Status fmi2GetReal(fmi2Component comp, const fmi2ValueReference vr[], size_t nvr, fmi2Real value[]) {
-    Instance *c = (Instance *)comp;
-    if (bad_phase(c, "fmi2GetReal", PH_INIT | PH_STEP | PH_TERMINATED | PH_ERROR)) return fmi2Error;
-    if (nvr > 0 && (!vr || !value)) return fmi2Error;
+/* the numeric variables: Reals and Integers share MODEL_REALS; ``integer`` says which
+ * of the two kinds of call may touch them */
+static int bad_kind(Instance *c, const char *fn, fmi2ValueReference vr, int integer) {
+    if (bad_vr(c, fn, vr, MODEL_N_REALS)) return 1;
+    if (MODEL_REALS[vr].integer == integer) return 0;
+    logmsg(c, fmi2Error, "%s: %s: %s is %s variable", MODEL_IDENTIFIER, fn, MODEL_REALS[vr].name,
+           integer ? "a Real" : "an Integer");
+    return 1;
+}
+
+static fmi2Status get_numbers(Instance *c, const char *fn, const fmi2ValueReference vr[], size_t nvr, int integer) {
+    if (bad_phase(c, fn, PH_INIT | PH_STEP | PH_TERMINATED | PH_ERROR)) return fmi2Error;
+    if (nvr > 0 && !vr) return fmi2Error;
     for (size_t k = 0; k < nvr; ++k)
-        if (bad_vr(c, "fmi2GetReal", vr[k], MODEL_N_REALS)) return fmi2Error;
+        if (bad_kind(c, fn, vr[k], integer)) return fmi2Error;
     /* direct feedthrough: refresh the outputs after new inputs */
     if (c->dirty && c->phase == PH_STEP) {
         for (size_t k = 0; k < nvr; ++k)
@@ -323,7 +332,48 @@ fmi2Status fmi2GetReal(fmi2Component comp, const fmi2ValueReference vr[], size_t
                 break;
             }
     }
+    return fmi2OK;
+}
+
+fmi2Status fmi2GetReal(fmi2Component comp, const fmi2ValueReference vr[], size_t nvr, fmi2Real value[]) {
+    Instance *c = (Instance *)comp;
+    if (nvr > 0 && !value) return fmi2Error;
+    if (get_numbers(c, "fmi2GetReal", vr, nvr, 0) != fmi2OK) return fmi2Error;
     for (size_t k = 0; k < nvr; ++k) value[k] = c->r[vr[k]];
+    return fmi2OK;
+}
+
+fmi2Status fmi2GetInteger(fmi2Component comp, const fmi2ValueReference vr[], size_t nvr, fmi2Integer value[]) {
+    Instance *c = (Instance *)comp;
+    if (nvr > 0 && !value) return fmi2Error;
+    if (get_numbers(c, "fmi2GetInteger", vr, nvr, 1) != fmi2OK) return fmi2Error;
+    for (size_t k = 0; k < nvr; ++k) value[k] = (fmi2Integer)c->r[vr[k]];
+    return fmi2OK;
+}
+
+/* validate all first: a rejected call changes nothing */
+static fmi2Status check_set(Instance *c, const char *fn, fmi2ValueReference vr, double x, int integer) {
+    const fmu_real_var *v;
+    if (bad_kind(c, fn, vr, integer)) return fmi2Error;
+    v = &MODEL_REALS[vr];
+    if (v->causality == FMU_OUTPUT) {
+        logmsg(c, fmi2Error, "%s: %s is an output and cannot be set", MODEL_IDENTIFIER, v->name);
+        return fmi2Error;
+    }
+    if (v->causality == FMU_PARAMETER && v->fixed && c->phase == PH_STEP) {
+        logmsg(c, fmi2Error, "%s: cannot set fixed parameter %s after initialisation", MODEL_IDENTIFIER, v->name);
+        return fmi2Error;
+    }
+    if (isnan(x) || isinf(x)) {
+        logmsg(c, fmi2Error, "%s: %s %s = %g is not finite", MODEL_IDENTIFIER,
+               v->causality == FMU_INPUT ? "input" : "parameter", v->name, x);
+        return fmi2Error;
+    }
+    if (v->causality == FMU_INPUT && (x < v->min || x > v->max)) {
+        logmsg(c, fmi2Error, "%s: input %s = %.9g %s is outside its range [%g, %g]", MODEL_IDENTIFIER,
+               v->name, x, v->unit, v->min, v->max);
+        return fmi2Error;
+    }
     return fmi2OK;
 }
 
@@ -331,31 +381,23 @@ fmi2Status fmi2SetReal(fmi2Component comp, const fmi2ValueReference vr[], size_t
     Instance *c = (Instance *)comp;
     if (bad_phase(c, "fmi2SetReal", PH_INSTANTIATED | PH_INIT | PH_STEP)) return fmi2Error;
     if (nvr > 0 && (!vr || !value)) return fmi2Error;
-    for (size_t k = 0; k < nvr; ++k) { /* validate all first: a rejected call changes nothing */
-        const fmu_real_var *v;
-        if (bad_vr(c, "fmi2SetReal", vr[k], MODEL_N_REALS)) return fmi2Error;
-        v = &MODEL_REALS[vr[k]];
-        if (v->causality == FMU_OUTPUT) {
-            logmsg(c, fmi2Error, "%s: %s is an output and cannot be set", MODEL_IDENTIFIER, v->name);
-            return fmi2Error;
-        }
-        if (v->causality == FMU_PARAMETER && v->fixed && c->phase == PH_STEP) {
-            logmsg(c, fmi2Error, "%s: cannot set fixed parameter %s after initialisation", MODEL_IDENTIFIER, v->name);
-            return fmi2Error;
-        }
-        if (isnan(value[k]) || isinf(value[k])) {
-            logmsg(c, fmi2Error, "%s: %s %s = %g is not finite", MODEL_IDENTIFIER,
-                   v->causality == FMU_INPUT ? "input" : "parameter", v->name, value[k]);
-            return fmi2Error;
-        }
-        if (v->causality == FMU_INPUT && (value[k] < v->min || value[k] > v->max)) {
-            logmsg(c, fmi2Error, "%s: input %s = %.9g %s is outside its range [%g, %g]", MODEL_IDENTIFIER,
-                   v->name, value[k], v->unit, v->min, v->max);
-            return fmi2Error;
-        }
-    }
+    for (size_t k = 0; k < nvr; ++k)
+        if (check_set(c, "fmi2SetReal", vr[k], value[k], 0) != fmi2OK) return fmi2Error;
     for (size_t k = 0; k < nvr; ++k) {
         c->r[vr[k]] = value[k];
+        c->dirty = 1;
+    }
+    return fmi2OK;
+}
+
+fmi2Status fmi2SetInteger(fmi2Component comp, const fmi2ValueReference vr[], size_t nvr, const fmi2Integer value[]) {
+    Instance *c = (Instance *)comp;
+    if (bad_phase(c, "fmi2SetInteger", PH_INSTANTIATED | PH_INIT | PH_STEP)) return fmi2Error;
+    if (nvr > 0 && (!vr || !value)) return fmi2Error;
+    for (size_t k = 0; k < nvr; ++k)
+        if (check_set(c, "fmi2SetInteger", vr[k], (double)value[k], 1) != fmi2OK) return fmi2Error;
+    for (size_t k = 0; k < nvr; ++k) {
+        c->r[vr[k]] = (double)value[k];
         c->dirty = 1;
     }
     return fmi2OK;
@@ -407,19 +449,7 @@ fmi2Status fmi2SetString(fmi2Component comp, const fmi2ValueReference vr[], size
     return fmi2OK;
 }
 
-/* This model family has no Integer or Boolean variables: any value reference is unknown. */
-fmi2Status fmi2GetInteger(fmi2Component comp, const fmi2ValueReference vr[], size_t nvr, fmi2Integer value[]) {
-    Instance *c = (Instance *)comp;
-    (void)value;
-    if (!c) return fmi2Error;
-    return nvr == 0 ? fmi2OK : (bad_vr(c, "fmi2GetInteger", vr[0], 0), fmi2Error);
-}
-fmi2Status fmi2SetInteger(fmi2Component comp, const fmi2ValueReference vr[], size_t nvr, const fmi2Integer value[]) {
-    Instance *c = (Instance *)comp;
-    (void)value;
-    if (!c) return fmi2Error;
-    return nvr == 0 ? fmi2OK : (bad_vr(c, "fmi2SetInteger", vr[0], 0), fmi2Error);
-}
+/* This model family has no Boolean variables: any value reference is unknown. */
 fmi2Status fmi2GetBoolean(fmi2Component comp, const fmi2ValueReference vr[], size_t nvr, fmi2Boolean value[]) {
     Instance *c = (Instance *)comp;
     (void)value;

@@ -22,6 +22,7 @@ typedef struct {
     double start;
     double min, max;    /* -INFINITY / INFINITY when unbounded */
     const char *unit;
+    int integer;        /* 1: an FMI Integer (held as a double, set and got as fmi2Integer) */
 } fmu_real_var;         /* value reference = index in MODEL_REALS */
 
 typedef struct {

@@ -1,0 +1,139 @@
+"""MotorDrive FMU definition: ports, parameters and the CasADi model functions over the
+generic FMI 2.0 wrapper (native C, no Python at run time).
+
+Physics: cosimshaft.physics.motor (the same formulas its numpy MotorDrive runs: Kloss
+curve through a first-order lag, the PI speed loop with anti-windup, RK4 with
+h ≤ 0.2·tau_em, the parameter rules). Modes (String parameter ``mode``):
+``prescribed`` (phi = phi0 + omega_set·t, T_em = T_load), ``induction``, ``vfd``.
+
+State S = (phi, omega, T_em, ∫(omega_set − omega) dt, s_k), s_k the Kloss breakdown slip
+fixed at initialisation.
+"""
+from __future__ import annotations
+
+import math
+from pathlib import Path
+from types import SimpleNamespace
+
+import casadi as ca
+
+from cosimshaft.fmubuild.native import NativeModel, Variable, build_native_fmu
+from cosimshaft.physics import motor as mo
+
+IDENTIFIER = "MotorDrive"
+#: most RK4 substeps of one step (h ≤ 0.2·tau_em): a longer step is refused
+MAX_SUBSTEPS = 256
+N_STATE = 5
+
+
+def variables() -> list[Variable]:
+    d = mo.MotorParams()
+    P, I, O = "parameter", "input", "output"
+    return [
+        Variable("P_rated", P, d.P_rated, "Rated shaft power", "W", "kW", 0.0, 1e9),
+        Variable("rpm_rated", P, d.rpm_rated, "Rated speed (slip at rated load from it)", "rpm", None, 0.0, 1e6),
+        Variable("poles", P, d.poles, "Number of poles (even)", None, None, 2, 1000, integer=True),
+        Variable("f_grid", P, d.f_grid, "Supply frequency", "Hz", None, 0.0, 1e4),
+        Variable("J_rotor", P, d.J_rotor, "Rotor inertia incl. fans and balance ring", "kg.m2", None, 0.0, 1e7),
+        Variable("breakdown_ratio", P, d.breakdown_ratio, "Pull-out torque / rated torque (Kloss)", None, None,
+                 1.0, 100.0),
+        Variable("a_stator", P, d.a_stator, "Kloss stator-resistance term a = R1/R2' (0: simple Kloss)", None,
+                 None, 0.0, 100.0),
+        Variable("tau_em", P, d.tau_em, "Electromagnetic torque lag time constant", "s", None, 0.0, 1e3),
+        Variable("efficiency", P, d.efficiency, "Motor efficiency (P_el from shaft power)", None, None, 0.0, 1.0),
+        Variable("rpm_set", P, d.rpm_set, "Set speed in prescribed and vfd modes", "rpm", None, 0.0, 1e6),
+        Variable("Kp", P, d.Kp, "VFD speed-loop proportional gain", "N.m.s/rad", None, 0.0, 1e12),
+        Variable("Ki", P, d.Ki, "VFD speed-loop integral gain", "N.m/rad", None, 0.0, 1e12),
+        Variable("T_max", P, d.T_max, "VFD torque limit", "N.m", "kN.m", 0.0, 1e12),
+        Variable("phi0", P, d.phi0, "Initial rotor angle", "rad", "deg", -1e6, 1e6),
+        Variable("mode", P, d.mode, f"Drive model: {' | '.join(mo.MODES)}", choices=mo.MODES),
+        Variable("T_load", I, 0.0, "Shaft torque demanded by the train at the motor end", "N.m", "kN.m",
+                 -1e12, 1e12),
+        Variable("phi", O, d.phi0, "Rotor angle (positive in the direction of rotation)", "rad", "deg"),
+        Variable("omega", O, d.omega_rated, "Rotor speed", "rad/s", "rpm"),
+        Variable("T_em", O, 0.0, "Electromagnetic torque on the rotor", "N.m", "kN.m"),
+        Variable("slip", O, 0.0, "Slip 1 - omega/omega_sync"),
+        Variable("P_el", O, 0.0, "Electrical input power", "W", "kW"),
+    ]
+
+
+def _params(P, names) -> SimpleNamespace:
+    """MotorParams' attributes and properties on the parameter vector's symbols."""
+    p = SimpleNamespace(**{n: P[k] for k, n in enumerate(names)})
+    p.omega_sync = 2.0 * math.pi * p.f_grid / (p.poles / 2.0)
+    p.omega_rated = p.rpm_rated * 2.0 * math.pi / 60.0
+    p.s_rated = 1.0 - p.omega_rated / p.omega_sync
+    p.T_rated = p.P_rated / p.omega_rated
+    return p
+
+
+def _coefficients(p, mode, s_k) -> list:
+    """The COEFFICIENTS vector of physics.motor.derivatives (as MotorDrive.coefficients)."""
+    omega_set = p.rpm_set * 2.0 * math.pi / 60.0
+    return [mode, omega_set, p.J_rotor, p.tau_em, p.breakdown_ratio * p.T_rated, s_k, p.a_stator,
+            p.omega_sync, p.Kp, p.Ki, p.T_max, p.efficiency]
+
+
+def messages(checks) -> tuple[str, ...]:
+    return tuple(f"parameter {name}: {problem}" for _, name, problem in checks) + (
+        f"step size: more than {MAX_SUBSTEPS} RK4 substeps of 0.2 tau_em (take a shorter step or a "
+        "larger tau_em)",)
+
+
+def _init(P, p, mode, checks):
+    status = 0
+    for k in reversed(range(len(checks))):         # the first violated rule
+        status = ca.if_else(checks[k][0], k + 1, status)
+    induction = mode == 1
+    s_k = ca.if_else(induction, mo.breakdown_slip_bisection(ca, p.s_rated, p.breakdown_ratio, p.a_stator), 1.0)
+    omega_set = _coefficients(p, mode, s_k)[1]
+    S0 = ca.vertcat(p.phi0, ca.if_else(induction, p.omega_rated, omega_set),
+                    ca.if_else(induction, p.T_rated, 0.0), 0.0, s_k)
+    return ca.Function("init", [P], [S0, status])
+
+
+def _update(P, p, mode, n_checks):
+    S, U, t, dt = ca.MX.sym("S", N_STATE), ca.MX.sym("U", 1), ca.MX.sym("t"), ca.MX.sym("dt")
+    c = ca.vertcat(*_coefficients(p, mode, S[4]))
+    T_load = U[0]
+    # one RK4 substep as a function of its own: called, not inlined, by the masked loop
+    xs, Ts, hs = ca.MX.sym("x", 4), ca.MX.sym("T"), ca.MX.sym("h")
+    cs = ca.MX.sym("c", len(mo.COEFFICIENTS))
+    rk4 = ca.Function("rk4", [xs, Ts, cs, hs], [mo.rk4_step(ca, xs, Ts, cs, hs)])
+    n = mo.substeps(ca, dt, p.tau_em)
+    h = dt / n
+    x = S[0:4]
+    for k in range(MAX_SUBSTEPS):
+        x = ca.if_else(k < n, rk4(x, T_load, c, h), x, True)
+    prescribed = ca.vertcat(p.phi0 + c[1] * (t + dt), c[1], T_load, S[3])
+    S_next = ca.vertcat(ca.if_else(mode == 0, prescribed, x, True), S[4])
+    status = ca.if_else(ca.logic_and(mode != 0, n > MAX_SUBSTEPS), n_checks + 1, 0)
+    return ca.Function("update", [P, S, U, t, dt], [S_next, status])
+
+
+def _output(P, p):
+    S, U, t = ca.MX.sym("S", N_STATE), ca.MX.sym("U", 1), ca.MX.sym("t")
+    Y = ca.vertcat(S[0], S[1], S[2], 1.0 - S[1] / p.omega_sync,
+                   mo.electrical_power(ca, S[2], S[1], p.efficiency))
+    return ca.Function("output", [P, S, U, t], [Y, 0.0 * t])
+
+
+def make_model() -> NativeModel:
+    m = NativeModel(
+        identifier=IDENTIFIER,
+        description=("Motor drive of a reciprocating-compressor train: prescribed speed, "
+                     "induction motor (Kloss + first-order lag) or VFD speed loop"),
+        variables=variables(), init=None, output=None, default_experiment=(0.0, 0.5, 1e-4))
+    names = m.param_names()
+    assert names[-1] == "mode" and m.input_names() == ["T_load"]
+    P = ca.MX.sym("P", len(names))
+    p, mode = _params(P, names), P[len(names) - 1]
+    checks = mo.parameter_checks(ca, p, mode)
+    m.init, m.update, m.output = _init(P, p, mode, checks), _update(P, p, mode, len(checks)), _output(P, p)
+    m.messages = messages(checks)
+    return m
+
+
+def build_fmu(out_dir: Path) -> Path:
+    """Build ``<out_dir>/MotorDrive.fmu`` and return its path."""
+    return build_native_fmu(make_model(), Path(out_dir))
