@@ -161,3 +161,56 @@ def test_every_fmu_of_the_set_in_one_plain_fmpy_process(fmu_dir, tmp_path):
     second = {m: v for m, run, _, v in lines if run == "2"}
     assert first == second
     assert all(float(v) > 0 for v in first.values()), first
+
+
+@pytest.mark.parametrize("model", MODELS)
+def test_every_output_declares_its_direct_dependencies_truthfully(fmu_dir, tmp_path, model):
+    """modelDescription: each output's ``dependencies`` (empty: no direct feedthrough, a
+    master need not assume it). Checked against the FMU itself: setting each input after a
+    step changes exactly the outputs that declare it (native FMUs: from the Jacobian
+    sparsity of their output function; pythonfmu FMUs: outputs change only in doStep)."""
+    import zipfile
+
+    from fmpy import extract
+    from lxml import etree
+    from fmuhost import logging_slave
+
+    path = str(fmu_dir / f"{model}.fmu")
+    with zipfile.ZipFile(path) as z:
+        xml = etree.fromstring(z.read("modelDescription.xml"))
+    svs = xml.findall("ModelVariables/ScalarVariable")
+    unknowns = xml.findall("ModelStructure/Outputs/Unknown")
+    assert unknowns and all(u.get("dependencies") is not None for u in unknowns), model
+    declared = {svs[int(u.get("index")) - 1].get("name"):
+                {svs[int(k) - 1].get("name") for k in u.get("dependencies").split()} for u in unknowns}
+    md = read_model_description(path)
+    vr = {v.name: v.valueReference for v in md.modelVariables}
+    inputs = [v.name for v in md.modelVariables if v.causality == "input" and v.type == "Real"]
+    s, log, cb = logging_slave(md, extract(path, unzipdir=tmp_path / "unz"), "deps")
+    s.enterInitializationMode()
+    if model == "TorqueReplay":
+        rec = tmp_path / "rec.csv"
+        rec.write_text("time,T_meas\n0,1000\n0.01,1100\n")
+        s.setString([vr["file"]], [str(rec)])
+    if model == "OilFilmBearing":                     # the state-dependent film
+        s.setString([vr["mode"], vr["method"]], ["nonlinear", "short"])
+    s.exitInitializationMode()
+    s.doStep(0.0, 1e-4)
+    outs = list(declared)
+    before = s.getReal([vr[n] for n in outs])
+    moved_by = {}
+    for name in inputs:
+        start = s.getReal([vr[name]])[0]
+        s.setReal([vr[name]], [start * 1.01 + 1e-6])
+        after = s.getReal([vr[n] for n in outs])
+        moved_by[name] = {n for n, a, b in zip(outs, after, before) if a != b}
+        assert moved_by[name] <= {n for n in outs if name in declared[n]}, (name, moved_by[name])
+        s.setReal([vr[name]], [start])
+        before = s.getReal([vr[n] for n in outs])
+    if model == "OilFilmBearing":         # its declared feedthrough is real: the film force moves
+        assert {"Fx", "Fy"} <= moved_by["x"], moved_by
+    else:                                 # the others have none
+        assert not any(declared.values()), declared
+    s.terminate()
+    s.fmi2FreeInstance(s.component)
+    del cb

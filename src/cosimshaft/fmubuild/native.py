@@ -322,9 +322,24 @@ def model_description(m: NativeModel, guid: str, source_files: Sequence[str]) ->
         typ.set("start", _fmt(v.start))
     ms = etree.SubElement(root, "ModelStructure")
     out = etree.SubElement(ms, "Outputs")
-    for idx in outputs:
-        etree.SubElement(out, "Unknown", index=str(idx))
+    index = {v.name: k for k, v in enumerate(ordered, start=1)}
+    inputs = m.input_names()
+    for idx, deps in zip(outputs, output_dependencies(m)):
+        etree.SubElement(out, "Unknown", index=str(idx),
+                         dependencies=" ".join(str(index[inputs[j]]) for j in deps))
     return root
+
+
+def output_dependencies(m: NativeModel) -> list[list[int]]:
+    """For each output, the inputs (positions in U) it depends on directly: the structural
+    sparsity of d output / d U of the model's output function (conservative: a branch not
+    taken still counts). Empty: the output changes only in fmi2DoStep, so a master need
+    not assume direct feedthrough."""
+    rows, cols = m.output.sparsity_jac(2, 0).get_triplet()
+    deps = [set() for _ in m.output_names()]
+    for i, j in zip(rows, cols):
+        deps[i].add(j)
+    return [sorted(d) for d in deps]
 
 
 # ---- the build --------------------------------------------------------------------------

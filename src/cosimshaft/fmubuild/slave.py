@@ -155,6 +155,9 @@ class CosimSlave(Fmi2Slave):
             # FMI 2.0 order: CoSimulation, UnitDefinitions, TypeDefinitions, LogCategories, ...
             idx = [i for i, c in enumerate(list(root)) if c.tag == "CoSimulation"][0]
             root.insert(idx + 1, ud)
+        # no direct feedthrough: outputs change only in fmi2DoStep (set_real stores inputs)
+        for unknown in root.iterfind("ModelStructure/Outputs/Unknown"):
+            unknown.set("dependencies", "")
         for sv in root.iter("ScalarVariable"):
             meta = self._meta.get(sv.get("name"))
             typ = sv.find("Real")
