@@ -21,7 +21,7 @@ $(TSTAMP): pyproject.toml | $(BIN)/python
 	$(BIN)/python -m pip install -q -e '.[test]'
 	touch $@ $(STAMP)
 
-# Debian runtime libraries the test hosts need (ecospy links libtbb12).
+# Debian packages the tests need: libtbb12 (ecospy), gcc-mingw-w64-x86-64 (win64 FMU binaries).
 sysdeps:
 	@bash .ci/sysdeps.sh
 

@@ -32,6 +32,7 @@ from cosimshaft.cosim.system import System
 from test_ssp import host_initial_inputs
 
 ABS, REL = 5.1e-7, 1e-9
+NATIVE = ("MotorDrive", "OilFilmBearing")
 EXIT_CRASH = ("ecos CLI: results complete and equal, then SIGSEGV at process exit (seen for "
               "GasForce and TorqueReplay alone; tests/test_ssp.py traces the system's to "
               "pythonfmu's Py_Finalize)")
@@ -74,7 +75,10 @@ def test_every_fmu_alone_in_the_ecos_cli_matches_our_master(fmu_dir, tmp_path, m
     ref = Master(s, fmu_dir, progress=False).run()
     signals = [n for n in ref.names]
     ssp = write_ssp(s, tmp_path / f"{model}.ssp", fmu_dir)
-    got = run_ecos_cli(ssp, s.experiment.step_size, s.experiment.stop_time, signals, tmp_path / "ecos")
+    # the native FMUs need nothing of Python: an empty environment (no LD_PRELOAD,
+    # PYTHONHOME, PYTHONPATH)
+    env = {} if model in NATIVE else None
+    got = run_ecos_cli(ssp, s.experiment.step_size, s.experiment.stop_time, signals, tmp_path / "ecos", env=env)
     k = got.n                                # rows from t = 0; the last point or not
     assert k in (ref.n - 1, ref.n)
     np.testing.assert_allclose(got.time, ref.time[:k], rtol=0, atol=5e-7)
@@ -88,6 +92,8 @@ def test_every_fmu_alone_in_the_ecos_cli_matches_our_master(fmu_dir, tmp_path, m
     assert any(np.abs(ref[n]).max() > 1e-3 for n in signals), f"{model}: every output is ~0"
     print(f"\n{model} alone, ecos CLI vs Master: largest |d| {max(worst)[0]:.2e} ({max(worst)[1]}); "
           f"exit code {got.stats['returncode']}")
+    if model in NATIVE:                      # no Python in the process: a normal exit
+        assert got.stats["returncode"] == 0 and not got.stats["crashed_at_exit"], got.stats
     if got.stats["crashed_at_exit"]:
         pytest.xfail(EXIT_CRASH)
 
@@ -132,5 +138,7 @@ def test_default_system_in_the_ecos_cli_matches_our_master_per_revolution(fmu_di
         assert d <= ABS + REL * np.abs(ref[n][:k]).max(), (n, d)
     assert np.all(np.abs(rel) < [5e-3, 5e-3, 5e-2]), rel
     assert b[2] > 0.005 and b[1] > 1000.0          # the loaded, clearance-excited train
+    if model in NATIVE:                      # no Python in the process: a normal exit
+        assert got.stats["returncode"] == 0 and not got.stats["crashed_at_exit"], got.stats
     if got.stats["crashed_at_exit"]:
         pytest.xfail(EXIT_CRASH)

@@ -249,7 +249,8 @@ class EcosCliError(RuntimeError):
 
 
 def run_ecos_cli(ssp: str | Path, step_size: float, stop_time: float, signals: list[str],
-                 workdir: str | Path | None = None, timeout: float = 600.0) -> Result:
+                 workdir: str | Path | None = None, timeout: float = 600.0,
+                 env: dict[str, str] | None = None) -> Result:
     """Run an SSP (or a single FMU) in the `ecos` command-line host with the parameter set
     applied, and read its CSV back as a :class:`Result` of ``signals``.
 
@@ -257,7 +258,9 @@ def run_ecos_cli(ssp: str | Path, step_size: float, stop_time: float, signals: l
     one included or not, as its accumulated time rounds), with 6 decimals (fixed point: values below 5e-7 in magnitude are 0). ``stats``
     holds the host's exit code and whether it crashed only *after* writing a complete
     CSV: pythonfmu's Py_Finalize at process exit can crash in libcasadi (SIGSEGV) once the
-    results are on disk; that is reported, not treated as a failed run."""
+    results are on disk; that is reported, not treated as a failed run. ``env``: the
+    host's environment (default :func:`c_host_python_env`, which the pythonfmu FMUs need;
+    native FMUs run with an empty one)."""
     import subprocess
     import tempfile
 
@@ -270,8 +273,8 @@ def run_ecos_cli(ssp: str | Path, step_size: float, stop_time: float, signals: l
     if ssp.suffix == ".ssp":
         cmd += ["--parameterSet", PARAMETER_SET]
     wall0 = time.perf_counter()
-    p = subprocess.run(cmd, capture_output=True, text=True, cwd=workdir, env=c_host_python_env(),
-                       timeout=timeout)
+    p = subprocess.run(cmd, capture_output=True, text=True, cwd=workdir,
+                       env=c_host_python_env() if env is None else env, timeout=timeout)
     wall = time.perf_counter() - wall0
     log = (p.stdout + p.stderr)[-3000:]
     csv_path = workdir / f"{ssp.stem}.csv"

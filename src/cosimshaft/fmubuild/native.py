@@ -17,7 +17,9 @@ changes.
 
 The build: CasADi C code (``casadi_real=double``) + the generated glue header
 ``fmu_model.h`` (variable tables) + the generic wrapper, compiled by gcc into
-``binaries/linux64/<id>.so``; the sources are shipped under ``sources/``; the
+``binaries/linux64/<id>.so`` and, where mingw-w64 is installed, into
+``binaries/win64/<id>.dll``; the sources are shipped under ``sources/`` (listed in
+``<SourceFiles>``, so ``fmpy compile`` builds the FMU for another platform); the
 modelDescription.xml is written with lxml, GUID derived from the content.
 """
 from __future__ import annotations
@@ -43,6 +45,7 @@ C_DIR = Path(__file__).with_name("c")
 WRAPPER_C = C_DIR / "fmi2_cs_wrapper.c"
 WRAPPER_H = C_DIR / "fmi2_cs_wrapper.h"
 CFLAGS = ["-O2", "-fPIC", "-shared", "-std=c99", "-fvisibility=hidden", "-Wall"]
+WIN64_CC = "x86_64-w64-mingw32-gcc"
 _GUID_NS = uuid.UUID("5b1f0a4e-7c55-4a53-9a7e-0c0511fa2f01")
 
 
@@ -256,6 +259,23 @@ def compile_shared(sources: Sequence[Path], include_dirs: Sequence[Path], out: P
     return out
 
 
+def compile_win64(sources: Sequence[Path], include_dirs: Sequence[Path], out: Path) -> list[Path]:
+    """The win64 DLL cross-compiled by Debian's mingw-w64 (``x86_64-w64-mingw32-gcc``,
+    package gcc-mingw-w64-x86-64; libgcc linked statically, so the DLL needs only
+    KERNEL32 and msvcrt): ``[out]``, or ``[]`` without that compiler (the FMU then ships,
+    and so declares, linux64 only)."""
+    cc = shutil.which(WIN64_CC)
+    if cc is None:
+        return []
+    out.parent.mkdir(parents=True, exist_ok=True)
+    cmd = [cc, "-O2", "-shared", "-std=c99", "-Wall", "-s", "-static-libgcc",
+           *[f"-I{d}" for d in include_dirs], *map(str, sources), "-o", str(out)]
+    proc = subprocess.run(cmd, capture_output=True, text=True)
+    if proc.returncode != 0:
+        raise RuntimeError(f"win64 compilation failed:\n{' '.join(cmd)}\n{proc.stderr}")
+    return [out]
+
+
 # ---- modelDescription ---------------------------------------------------------------------
 def _fmt(x: float) -> str:
     return f"{float(x):.17g}"
@@ -375,13 +395,16 @@ def _build(m: NativeModel, out_dir: Path, build_dir: Path, cc: str) -> Path:
     (src / "fmu_model.h").write_text(glue_header(m, guid))
     binary = build_dir / "binaries" / "linux64" / f"{m.identifier}.so"
     binary.parent.mkdir(parents=True)
-    compile_shared([src / WRAPPER_C.name, model_c], [src, fmi_headers_dir()], binary, cc=cc)
+    sources, includes = [src / WRAPPER_C.name, model_c], [src, fmi_headers_dir()]
+    compile_shared(sources, includes, binary, cc=cc)
+    binaries = [binary] + compile_win64(sources, includes, build_dir / "binaries" / "win64" / f"{m.identifier}.dll")
     md = model_description(m, guid, [WRAPPER_C.name, model_c.name])
     md_bytes = etree.tostring(md, pretty_print=True, xml_declaration=True, encoding="UTF-8")
     fmu = out_dir / f"{m.identifier}.fmu"
     with zipfile.ZipFile(fmu, "w", zipfile.ZIP_DEFLATED) as z:
         z.writestr("modelDescription.xml", md_bytes)
-        z.write(binary, f"binaries/linux64/{binary.name}")
+        for b in binaries:
+            z.write(b, f"binaries/{b.parent.name}/{b.name}")
         for p in sorted(src.iterdir()):
             z.write(p, f"sources/{p.name}")
     return fmu
