@@ -68,11 +68,15 @@ def test_console_entry_exit_status_and_results(fmu_dir, tmp_path):
     import subprocess
     import sys
     out = tmp_path / "out"
+    temp = tmp_path / "tmpdir"              # the run's own temporary folder: what it leaves there
+    temp.mkdir()
+    env = {**__import__("os").environ, "TMPDIR": str(temp)}
     code = "import sys; from cosimshaft.cli import entry; sys.argv[1:] = {!r}; entry()"
     ok = subprocess.run([sys.executable, "-c", code.format(["run", "--fmus", str(fmu_dir), "--out", str(out),
                                                               "--stop-time", "0.02", "--no-plots"])],
-                        capture_output=True, text=True, timeout=300)
+                        capture_output=True, text=True, timeout=300, env=env)
     assert ok.returncode == 0, ok.stderr
+    assert not list(temp.iterdir()), list(temp.iterdir())    # no extracted FMU folders left behind
     assert "results in" in ok.stdout            # stdout flushed before leaving
     r = Result.from_csv(out / "results.csv")
     assert r.time[-1] == pytest.approx(0.02) and json.loads((out / "summary.json").read_text())["sim_time_s"] > 0

@@ -165,6 +165,7 @@ def entry() -> None:
     master = sys.modules.get("cosimshaft.cosim.master")
     if master is not None and getattr(master, "_LOADED", None):
         import os
+        master.remove_extracted()       # os._exit skips the atexit clean-up
         sys.stdout.flush()
         sys.stderr.flush()
         os._exit(int(rc or 0))

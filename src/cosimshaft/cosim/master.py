@@ -111,6 +111,14 @@ def _unload_libraries():
             pass
 
 
+def remove_extracted() -> None:
+    """Delete the folders FMUs were unzipped into (their libraries stay mapped). For a
+    process that leaves with ``os._exit``, which skips the atexit clean-up."""
+    while _EXTRACTED:
+        unzip, _ = _EXTRACTED.popitem()[1]
+        shutil.rmtree(Path(unzip), ignore_errors=True)
+
+
 def _extracted(path: Path):
     """Unzip an FMU once per process (per file version): its library is loaded once and
     shared by every instance and every run, as FMI intends."""
