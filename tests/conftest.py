@@ -3,6 +3,12 @@ import os
 from pathlib import Path
 
 import pytest
+from hypothesis import HealthCheck, settings
+
+# property tests judge the property, never the machine's speed: no per-example deadline
+# and no "too slow" health check (both are wall-clock verdicts)
+settings.register_profile("cosimshaft", deadline=None, suppress_health_check=[HealthCheck.too_slow])
+settings.load_profile("cosimshaft")
 
 
 @pytest.fixture(scope="session")
