@@ -3,6 +3,11 @@ import os
 from pathlib import Path
 
 import pytest
+# the installed pythonfmu (with its builder and binaries) before any pythonfmu FMU runs in
+# this process: an FMU's embedded interpreter imports pythonfmu from the front of sys.path,
+# its own resources/ folder, whose copy has neither; a test building an FMU afterwards
+# then got one without binaries (measured: 5 errors when the ecos tests ran first)
+import pythonfmu.builder  # noqa: F401
 from hypothesis import HealthCheck, settings
 
 # property tests judge the property, never the machine's speed: no per-example deadline

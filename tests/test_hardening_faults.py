@@ -142,10 +142,9 @@ CHILD = textwrap.dedent('''
 ''')
 
 
-def test_sigint_during_a_long_run_writes_what_was_computed(fmu_dir, tmp_path):
-    """`cosimshaft run` of the default system for 60 s simulated, Ctrl-C once stepping
-    has begun: exit code 130, one line saying at which time it stopped and where the
-    results are, and results.csv parseable with every recorded row up to then."""
+def signal_a_long_run(fmu_dir, tmp_path, sig):
+    """`cosimshaft run` of the default system for 60 s simulated, sent ``sig`` once
+    stepping has begun: (return code, stderr, results folder)."""
     child = tmp_path / "child.py"
     child.write_text(CHILD)
     marker, out = tmp_path / "stepping", tmp_path / "out"
@@ -153,17 +152,24 @@ def test_sigint_during_a_long_run_writes_what_was_computed(fmu_dir, tmp_path):
                           "--out", str(out), "--stop-time", "60", "--no-plots"],
                          stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     try:
-        t0 = time.time()
-        while not marker.exists() and p.poll() is None and time.time() - t0 < 300:
+        while not marker.exists() and p.poll() is None:      # bounded by the 60 s run itself
             time.sleep(0.05)
-        assert marker.exists(), p.communicate(timeout=5)
+        assert marker.exists(), p.communicate()
         time.sleep(0.5)
-        p.send_signal(signal.SIGINT)
-        stdout, stderr = p.communicate(timeout=120)
+        p.send_signal(sig)
+        _, stderr = p.communicate()
     finally:
         if p.poll() is None:
             p.kill()
-    assert p.returncode == 130, stderr
+    return p.returncode, stderr, out
+
+
+def test_sigint_during_a_long_run_writes_what_was_computed(fmu_dir, tmp_path):
+    """Ctrl-C once stepping has begun: exit code 130, one line saying at which time it
+    stopped and where the results are, and results.csv parseable with every recorded row
+    up to then."""
+    returncode, stderr, out = signal_a_long_run(fmu_dir, tmp_path, signal.SIGINT)
+    assert returncode == 130, stderr
     line = stderr.strip().splitlines()[-1]
     assert line.startswith("cosimshaft: interrupted at t = ") and "macro steps of 'default'" in line, stderr
     assert f"written to {out / 'results.csv'}" in line, line

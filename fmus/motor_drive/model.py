@@ -4,7 +4,7 @@ generic FMI 2.0 wrapper (native C, no Python at run time).
 Physics: cosimshaft.physics.motor (the same formulas its numpy MotorDrive runs: Kloss
 curve through a first-order lag, the PI speed loop with anti-windup, RK4 with
 h ≤ 0.2·tau_em, the parameter rules). Modes (String parameter ``mode``):
-``prescribed`` (phi = phi0 + omega_set·t, T_em = T_load), ``induction``, ``vfd``.
+``prescribed`` (phi = phi0 + omega_set·(t - t_start), T_em = T_load), ``induction``, ``vfd``.
 
 State S = (phi, omega, T_em, ∫(omega_set − omega) dt, s_k), s_k the Kloss breakdown slip
 fixed at initialisation.
@@ -105,7 +105,7 @@ def _update(P, p, mode, n_checks):
     x = S[0:4]
     for k in range(MAX_SUBSTEPS):
         x = ca.if_else(k < n, rk4(x, T_load, c, h), x, True)
-    prescribed = ca.vertcat(p.phi0 + c[1] * (t + dt), c[1], T_load, S[3])
+    prescribed = ca.vertcat(S[0] + c[1] * dt, c[1], T_load, S[3])     # independent of the start time
     S_next = ca.vertcat(ca.if_else(mode == 0, prescribed, x, True), S[4])
     status = ca.if_else(ca.logic_and(mode != 0, n > MAX_SUBSTEPS), n_checks + 1, 0)
     return ca.Function("update", [P, S, U, t, dt], [S_next, status])

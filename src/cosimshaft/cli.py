@@ -139,6 +139,7 @@ def main(argv=None) -> int:
     e.add_argument("--fmus", default=str(DEFAULT_FMU_DIR), help="folder of built FMUs")
     e.set_defaults(fn=cmd_export_ssp)
     _register_commands(sub)
+    ap.add_argument("--debug", action="store_true", help="show the Python traceback of an unexpected error")
     args = ap.parse_args(argv)
     from cosimshaft.cosim.master import MasterError
     from cosimshaft.cosim.system import ScenarioError
@@ -149,7 +150,12 @@ def main(argv=None) -> int:
         return 2
     except KeyboardInterrupt as exc:   # the master's RunInterrupted says when and where
         print(f"cosimshaft: {exc or 'interrupted'}", file=sys.stderr)
-        return 130
+        return 128 + getattr(exc, "signum", 2)          # 130 Ctrl-C, 143 SIGTERM
+    except Exception as exc:           # one line, the traceback only when asked
+        if args.debug:
+            raise
+        print(f"cosimshaft: error: {type(exc).__name__}: {exc} (--debug shows the traceback)", file=sys.stderr)
+        return 1
 
 
 def entry() -> None:

@@ -57,12 +57,14 @@ class StepDiscarded(MasterError):
 
 
 class RunInterrupted(KeyboardInterrupt):
-    """Ctrl-C (SIGINT) during a run: a KeyboardInterrupt whose message says when, and
-    ``result`` holds what was recorded up to then (also written to the results file)."""
+    """Ctrl-C (SIGINT) or SIGTERM during a run: a KeyboardInterrupt whose message says
+    when, ``result`` holds what was recorded up to then (also written to the results
+    file) and ``signum`` which signal it was."""
 
-    def __init__(self, message: str, result: Result | None = None):
+    def __init__(self, message: str, result: Result | None = None, signum: int = signal.SIGINT):
         super().__init__(message)
         self.result = result
+        self.signum = int(signum)
 
 
 @dataclass
@@ -124,9 +126,13 @@ def _extracted(path: Path):
     shared by every instance and every run, as FMI intends."""
     key = (path, path.stat().st_mtime)
     if key not in _EXTRACTED:
+        try:
+            md = read_model_description(str(path))
+        except Exception as exc:        # not a zip, no or a broken modelDescription.xml
+            raise ScenarioError(f"{path}: not a readable FMU ({type(exc).__name__}: {exc})") from None
         tmp = tempfile.mkdtemp(prefix="cosimshaft_")
         atexit.register(shutil.rmtree, tmp, True)
-        _EXTRACTED[key] = (extract(str(path), unzipdir=tmp), read_model_description(str(path)))
+        _EXTRACTED[key] = (extract(str(path), unzipdir=tmp), md)
     return _EXTRACTED[key]
 
 
@@ -492,10 +498,12 @@ class Master:
         wall0 = time.perf_counter()
         result = None
         self._states = None
-        self._sigint, self._t_interrupt = False, None
-        previous = None
+        self._sigint, self._t_interrupt, self.signal_received = False, None, None
+        previous = {}
         if threading.current_thread() is threading.main_thread():
-            previous = signal.signal(signal.SIGINT, self._on_sigint)
+            # SIGTERM (a batch scheduler, `timeout`) is taken like Ctrl-C: what was
+            # computed is written, then RunInterrupted (the command leaves with 143)
+            previous = {sig: signal.signal(sig, self._on_sigint) for sig in (signal.SIGINT, signal.SIGTERM)}
         try:
             self.initialize()
             result = self._new_result()
@@ -512,10 +520,11 @@ class Master:
                 if written:
                     exc.args = (f"{exc.args[0]} (results up to the failure written to {written})",)
                 raise
-            raise RunInterrupted(self._interrupted_message(result, written), result) from None
+            raise RunInterrupted(self._interrupted_message(result, written), result,
+                                 self.signal_received or signal.SIGINT) from None
         finally:
-            if previous is not None:
-                signal.signal(signal.SIGINT, previous)
+            for sig, handler in previous.items():
+                signal.signal(sig, handler)
             if self._states is not None:
                 self._states.free()
                 self._states = None
@@ -525,15 +534,20 @@ class Master:
         return result
 
     def _on_sigint(self, signum, frame):
-        """First Ctrl-C: stop at the next FMU call boundary; a second one: at once."""
+        """First Ctrl-C (or SIGTERM): stop at the next FMU call boundary; a second one: at once."""
+        self.signal_received = signum
         if self._sigint:
             raise KeyboardInterrupt
         self._sigint = True
+
+    signal_received: int | None = None
 
     def _interrupted_message(self, result: Result | None, written) -> str:
         if result is None or result.n == 0:
             return f"interrupted during initialisation of {self.system.name!r}; nothing computed yet"
         at = f" at t = {self._t_interrupt:.6g} s" if self._t_interrupt is not None else ""
+        if self.signal_received == signal.SIGTERM:
+            at = f" by SIGTERM{at}"
         where = f"written to {written}" if written else "kept in the exception's result"
         return (f"interrupted{at} after {result.macro_steps} macro steps of {self.system.name!r}; "
                 f"results up to t = {result.time[-1]:.6g} s {where}")

@@ -44,6 +44,7 @@ Scenario file format (all keys shown; units SI)::
 """
 from __future__ import annotations
 
+import math
 import re
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -64,6 +65,11 @@ ROLLBACK_ALGORITHMS = ("iterative", "variable-step")
 
 class ScenarioError(ValueError):
     """A scenario file or System definition is invalid; the message names file, line and key."""
+
+
+#: most macro steps of one run: beyond, the run (and its record) is refused before
+#: anything is allocated (--stop-time 1e12 asked for 1e16 steps and a 3 EiB record)
+MAX_MACRO_STEPS = 10**9
 
 
 @dataclass
@@ -114,10 +120,28 @@ class Experiment:
                 raise ScenarioError(f"{where}: {key} = {v!r}; must be > 0")
         if self.extrapolation not in EXTRAPOLATIONS:
             raise ScenarioError(f"{where}: extrapolation = {self.extrapolation!r}; allowed: 0, 1")
+        for key in ("start_time", "stop_time", "step_size", "record_interval", "step_min", "step_max"):
+            v = getattr(self, key)
+            if v is not None and (isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v)):
+                raise ScenarioError(f"{where}: {key} = {v!r}; must be a finite number")
         if not self.step_size > 0:
             raise ScenarioError(f"{where}: step_size = {self.step_size!r}; must be > 0")
         if not self.stop_time > self.start_time:
             raise ScenarioError(f"{where}: stop_time = {self.stop_time!r}; must be > start_time = {self.start_time!r}")
+        length = self.stop_time - self.start_time
+        if self.step_size > length * (1 + 1e-9):
+            raise ScenarioError(f"{where}: step_size = {self.step_size!r} s is longer than the run "
+                                f"(stop_time - start_time = {length!r} s)")
+        steps = length / self.step_size
+        if steps > MAX_MACRO_STEPS:
+            raise ScenarioError(f"{where}: stop_time = {self.stop_time!r} s at step_size = {self.step_size!r} s "
+                                f"asks {steps:.3g} macro steps (at most {MAX_MACRO_STEPS:.0e})")
+        if self.algorithm != "variable-step" and abs(steps - round(steps)) > 1e-6 * max(steps, 1.0):
+            raise ScenarioError(f"{where}: stop_time - start_time = {length!r} s is not a multiple of "
+                                f"step_size = {self.step_size!r} s (the FMUs' stopTime would be passed)")
+        if self.record_interval is not None and self.record_interval > length * (1 + 1e-9):
+            raise ScenarioError(f"{where}: record_interval = {self.record_interval!r} s is longer than the run "
+                                f"({length!r} s): nothing would be recorded after the start")
         if self.record_interval is not None:
             k = self.record_interval / self.step_size
             if not self.record_interval > 0 or abs(k - round(k)) > 1e-9 * k or round(k) < 1:
@@ -275,17 +299,23 @@ class System:
     @classmethod
     def from_toml(cls, path: str | Path) -> "System":
         path = Path(path)
-        try:
-            text = path.read_text()
-        except OSError as exc:
-            raise ScenarioError(f"{path}: cannot read scenario file: {exc.strerror}") from None
+        text = _read_scenario_text(path)
         try:
             data = tomllib.loads(text)
         except tomllib.TOMLDecodeError as exc:
             raise ScenarioError(f"{path}: {exc}") from None
         base_ref = data.get("scenario", {}).get("extends") if isinstance(data.get("scenario"), dict) else None
         if base_ref is not None:
-            data = _extend(path, data, str(base_ref), _Locator(str(path), text))
+            here = path.resolve()
+            if here in _EXTENDING:
+                chain = " -> ".join(p.name for p in _EXTENDING[_EXTENDING.index(here):] + [here])
+                raise ScenarioError(f"{_Locator(str(path), text).at('extends', 'scenario')}: extends = "
+                                    f"{base_ref!r} closes a cycle: {chain}")
+            _EXTENDING.append(here)
+            try:
+                data = _extend(path, data, str(base_ref), _Locator(str(path), text))
+            finally:
+                _EXTENDING.pop()
         return cls.from_dict(data, source=str(path), text=text)
 
     @classmethod
@@ -377,6 +407,21 @@ class System:
         }
 
 
+#: the scenario files whose ``extends`` chain is being resolved (a cycle check)
+_EXTENDING: list[Path] = []
+
+
+def _read_scenario_text(path: Path) -> str:
+    try:
+        return path.read_bytes().decode("utf-8")
+    except OSError as exc:
+        raise ScenarioError(f"{path}: cannot read scenario file: {exc.strerror}") from None
+    except UnicodeDecodeError as exc:
+        line = exc.object[:exc.start].count(b"\n") + 1
+        raise ScenarioError(f"{path}:{line}: not UTF-8 text (byte 0x{exc.object[exc.start]:02x}); "
+                            "save the scenario as UTF-8") from None
+
+
 def _extend(path: Path, data: dict, base_ref: str, loc: "_Locator") -> dict:
     """Merge a scenario onto the one it ``extends`` (a sibling file's stem or a path):
     experiment keys and component parameters override, components and connections add."""
@@ -390,7 +435,7 @@ def _extend(path: Path, data: dict, base_ref: str, loc: "_Locator") -> dict:
     if not base_path.exists():
         raise ScenarioError(f"{loc.at('extends', 'scenario')}: extends = {base_ref!r}: no file {base_path}")
     System.from_toml(base_path)                      # the base must be valid on its own
-    base = tomllib.loads(base_path.read_text())
+    base = tomllib.loads(_read_scenario_text(base_path))
     if "extends" in base.get("scenario", {}):
         base = _extend(base_path, base, str(base["scenario"]["extends"]), _Locator(str(base_path), ""))
     merged = {k: v for k, v in base.items()}

@@ -250,7 +250,25 @@ class CosimSlave(Fmi2Slave):
                 raise FloatingPointError(
                     f"{type(self).__name__}: output {var.name} = {v!r} at t = {t:.6g} s is not finite")
 
+    # the communication point this instance is at (FMI 2.0: each step starts where the
+    # last one ended, or where a restored FMU state was); part of the FMU state
+    _time: float = 0.0
+
+    def setup_experiment(self, start_time, stop_time=None, tolerance=None):
+        self._time = float(start_time)
+
     def do_step(self, current_time: float, step_size: float) -> bool:
+        if self._initialized and math.isfinite(current_time) and \
+                abs(current_time - self._time) > 1e-9 * (1.0 + abs(self._time)):
+            self.log(f"{type(self).__name__}: fmi2DoStep from t = {current_time:.12g} s but the FMU is at "
+                     f"t = {self._time:.12g} s", Fmi2Status.error)
+            return False
+        ok = self._do_step(current_time, step_size)
+        if ok:
+            self._time = current_time + step_size
+        return ok
+
+    def _do_step(self, current_time: float, step_size: float) -> bool:
         if not self._initialized:
             why = f" failed: {self._failed}" if self._failed else " has not been completed"
             self.log(f"{type(self).__name__}: fmi2DoStep refused, initialisation{why}", Fmi2Status.error)
@@ -364,7 +382,7 @@ class CosimSlave(Fmi2Slave):
     # ---- state ----------------------------------------------------------------------
     def _get_fmu_state(self) -> dict[str, Any]:
         state = super()._get_fmu_state()
-        for name in self.state_attrs + ("_initialized",):
+        for name in self.state_attrs + ("_initialized", "_time"):
             v = getattr(self, name)
             state[name] = v.tolist() if isinstance(v, np.ndarray) else v
         return state

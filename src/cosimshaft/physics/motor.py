@@ -5,7 +5,7 @@ SI units. Angles and speeds positive in the direction of rotation.
 Modes
 -----
 ``prescribed``
-    Speed imposed (the paper's ADAMS motion on the motor rotor): phi = phi0 + omega*t,
+    Speed imposed (the paper's ADAMS motion on the motor rotor): phi = phi0 + omega*(t - t0),
     and the electromagnetic torque is whatever the shaft demands (T_em = T_load).
 ``induction``
     Rotor inertia J driven by the Kloss slip-torque characteristic with an optional
@@ -194,7 +194,9 @@ class MotorDrive:
         p = self.p
         self.T_load = T_load
         if p.mode == "prescribed":
-            self.state[0] = p.phi0 + self.omega_set * (t + dt)
+            # advanced by the step, not phi0 + omega·t: the angle must not depend on the
+            # experiment's start time (a run from t = -0.01 s started 1.5 rad out of phase)
+            self.state[0] = self.state[0] + self.omega_set * dt
             self.state[1] = self.omega_set
             self.state[2] = T_load
             return

@@ -1,0 +1,143 @@
+"""Bad input, second round: each case failed before (a silent wrong answer, a success that
+meant nothing, or a traceback) and is now one clear line or the right answer.
+
+References: the same run started at t = 0 (start time), and the experiment's own numbers
+(the messages name the key and its value)."""
+import math
+import signal
+
+import numpy as np
+import pytest
+
+from cosimshaft.cli import DATA, main
+from cosimshaft.cosim.master import Master
+from cosimshaft.cosim.results import Result
+from cosimshaft.cosim.system import ScenarioError, System
+
+
+def _ideal(start, stop):
+    s = System.from_toml(DATA / "ideal.toml")
+    s.experiment.start_time, s.experiment.stop_time = start, stop
+    return s
+
+
+def test_a_run_from_a_negative_start_time_is_the_run_from_zero_shifted(fmu_dir):
+    """Before: a run from t = -0.01 s reported a motor-end peak of 1292 kN·m (the motor's
+    angle was omega·t of absolute time, the crank train started at angle 0)."""
+    ref = Master(_ideal(0.0, 0.02), fmu_dir, progress=False).run()
+    got = Master(_ideal(-0.01, 0.01), fmu_dir, progress=False).run()
+    np.testing.assert_allclose(got.time, ref.time - 0.01, rtol=0, atol=1e-12)
+    np.testing.assert_array_equal(got.data, ref.data)
+    assert np.abs(ref["crank.T_motor_end"]).max() < 2e4          # a few kN·m, not MN·m
+
+
+def test_a_run_from_a_positive_start_time_is_summarised(fmu_dir):
+    from cosimshaft.analysis.summary import summarize
+
+    ref = summarize(Master(_ideal(0.0, 0.5), fmu_dir, progress=False).run(), "ideal")
+    got = summarize(Master(_ideal(0.25, 0.75), fmu_dir, progress=False).run(), "ideal")
+    assert got["peak_T_crank_end"] == pytest.approx(ref["peak_T_crank_end"], rel=1e-12)
+
+
+@pytest.mark.parametrize("key, value, says", [
+    ("step_size", 0.5, "step_size = 0.5 s is longer than the run"),
+    ("record_interval", 0.5, "record_interval = 0.5 s is longer than the run"),
+    ("stop_time", 0.01005, "is not a multiple of step_size"),
+    ("step_size", math.inf, "step_size = inf; must be a finite number"),
+    ("stop_time", math.inf, "stop_time = inf; must be a finite number"),
+    ("stop_time", 1e12, "asks 1e+16 macro steps (at most 1e+09)"),
+])
+def test_experiments_that_cannot_mean_anything_are_refused(key, value, says):
+    s = _ideal(0.0, 0.02)
+    setattr(s.experiment, key, value)
+    with pytest.raises(ScenarioError, match=".*" + "".join("\\" + c if c in ".+()[]" else c for c in says)):
+        s.validate()
+
+
+@pytest.mark.parametrize("stop", ["1e-9", "inf", "1e12", "nan"])
+def test_cli_stop_time_out_of_reason_is_one_line(fmu_dir, tmp_path, capsys, stop):
+    rc = main(["run", "ideal", "--fmus", str(fmu_dir), "--out", str(tmp_path), "--stop-time", stop, "--no-plots"])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert rc == 2 and len(err) == 1 and err[0].startswith("cosimshaft: error: experiment: "), err
+    assert not (tmp_path / "results.csv").exists()
+
+
+def test_an_extends_cycle_is_one_line_naming_the_chain(tmp_path, capsys):
+    (tmp_path / "a.toml").write_text('[scenario]\nextends = "b"\n')
+    (tmp_path / "b.toml").write_text('[scenario]\nextends = "a"\n')
+    with pytest.raises(ScenarioError, match=r"a\.toml:2: extends = 'b' closes a cycle: a\.toml -> b\.toml -> a\.toml"):
+        System.from_toml(tmp_path / "a.toml")
+    assert main(["run", str(tmp_path / "a.toml")]) == 2
+    assert len(capsys.readouterr().err.strip().splitlines()) == 1
+
+
+def test_a_scenario_that_is_not_utf8_is_one_line_with_its_line(tmp_path):
+    p = tmp_path / "latin1.toml"
+    p.write_bytes(b'[scenario]\nname = "x"\ndescription = "Verdichter f\xfcr Gas"\n')
+    with pytest.raises(ScenarioError, match=r"latin1\.toml:3: not UTF-8 text \(byte 0xfc\)"):
+        System.from_toml(p)
+
+
+@pytest.mark.parametrize("content", [b"", b"PK\x03\x04 truncated", b"not a zip at all"])
+def test_a_broken_fmu_file_is_one_line_naming_it(fmu_dir, tmp_path, capsys, content):
+    fmus = tmp_path / "fmus"
+    fmus.mkdir()
+    for f in fmu_dir.glob("*.fmu"):
+        (fmus / f.name).symlink_to(f)
+    (fmus / "GasForce.fmu").unlink()
+    (fmus / "GasForce.fmu").write_bytes(content)
+    rc = main(["run", "ideal", "--fmus", str(fmus), "--out", str(tmp_path / "out"), "--stop-time", "0.01"])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert rc == 2 and len(err) == 1 and "GasForce.fmu: not a readable FMU" in err[0], err
+
+
+def test_an_unexpected_error_is_one_line_and_the_traceback_only_with_debug(monkeypatch, capsys):
+    from cosimshaft import cli
+
+    def boom(args):
+        raise RuntimeError("something nobody foresaw")
+    monkeypatch.setattr(cli, "cmd_build", boom)
+    assert cli.main(["build"]) == 1
+    err = capsys.readouterr().err.strip().splitlines()
+    assert err == ["cosimshaft: error: RuntimeError: something nobody foresaw (--debug shows the traceback)"]
+    with pytest.raises(RuntimeError, match="nobody foresaw"):
+        cli.main(["--debug", "build"])
+
+
+@pytest.mark.parametrize("model", ["GasForce", "CrankTrain", "MotorDrive", "OilFilmBearing"])
+def test_a_step_from_another_time_than_the_fmus_is_refused(fmu_dir, tmp_path, model):
+    """FMI 2.0: a step starts where the previous one ended. Before, the pythonfmu FMUs
+    accepted t = -5 after a step from 0; the native ones refused it. Now all refuse."""
+    from fmpy import extract, read_model_description
+    from fmpy.fmi1 import FMICallException
+    from fmuhost import logging_slave
+
+    path = str(fmu_dir / f"{model}.fmu")
+    md = read_model_description(path)
+    s, log, cb = logging_slave(md, extract(path, unzipdir=tmp_path / "unz"), "time")
+    s.enterInitializationMode()
+    s.exitInitializationMode()
+    s.doStep(0.0, 1e-4)
+    with pytest.raises(FMICallException):
+        s.doStep(-5.0, 1e-4)
+    assert any(st == 3 and "fmi2DoStep from t = -5 s but the FMU is at t = 0.0001 s" in m for st, m in log), log
+    s.doStep(1e-4, 1e-4)                     # the right time still steps
+    s.terminate()
+    s.fmi2FreeInstance(s.component)
+    del cb
+
+
+def test_sigterm_during_a_long_run_writes_what_was_computed(fmu_dir, tmp_path):
+    """SIGTERM (what `timeout` and batch schedulers send) is taken like Ctrl-C: exit code
+    143, one line saying when, and every recorded row in results.csv. Before: rc 143 and
+    nothing written."""
+    from test_hardening_faults import signal_a_long_run
+
+    returncode, stderr, out = signal_a_long_run(fmu_dir, tmp_path, signal.SIGTERM)
+    assert returncode == 143, stderr
+    line = stderr.strip().splitlines()[-1]
+    assert line.startswith("cosimshaft: interrupted by SIGTERM at t = "), stderr
+    r = Result.from_csv(out / "results.csv")
+    t_last = float(line.split("results up to t = ")[1].split(" s")[0])
+    assert r.time[-1] == pytest.approx(t_last, abs=1e-9) and 0.005 < t_last < 60
+    assert np.isfinite(r.data).all()
