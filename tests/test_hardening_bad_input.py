@@ -4,7 +4,9 @@ meant nothing, or a traceback) and is now one clear line or the right answer.
 References: the same run started at t = 0 (start time), and the experiment's own numbers
 (the messages name the key and its value)."""
 import math
+import os
 import signal
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -141,3 +143,50 @@ def test_sigterm_during_a_long_run_writes_what_was_computed(fmu_dir, tmp_path):
     t_last = float(line.split("results up to t = ")[1].split(" s")[0])
     assert r.time[-1] == pytest.approx(t_last, abs=1e-9) and 0.005 < t_last < 60
     assert np.isfinite(r.data).all()
+
+
+@pytest.mark.parametrize("where, says", [("file", "exists and is not a folder"),
+                                         ("/proc/cosimshaft-out", "cannot create the results folder"),
+                                         ("readonly", "cannot write there")])
+def test_an_unusable_results_folder_is_one_line_before_the_run(fmu_dir, tmp_path, capsys, where, says):
+    """Before: a traceback before the run."""
+    if where == "file":
+        out = tmp_path / "results.txt"
+        out.write_text("not a folder")
+    elif where == "readonly":
+        if os.geteuid() == 0:
+            pytest.skip("root writes into read-only folders")
+        out = tmp_path / "ro"
+        out.mkdir(mode=0o500)
+    else:
+        out = Path(where)
+    rc = main(["run", "ideal", "--fmus", str(fmu_dir), "--out", str(out), "--stop-time", "0.01", "--no-plots"])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert rc == 2 and len(err) == 1 and err[0].startswith(f"cosimshaft: error: --out {out}: "), err
+    assert says in err[0], err
+
+
+def test_a_boolean_for_a_real_parameter_is_refused(fmu_dir):
+    """Before: `r = true` was read as 1.0 and the error then blamed l."""
+    s = _ideal(0.0, 0.01)
+    s.set("crank.r", True)
+    with pytest.raises(ScenarioError, match=r"crank\.r = True; expected a Real"):
+        Master(s, fmu_dir, progress=False).run()
+
+
+def test_ctrl_c_during_initialisation_keeps_the_old_results_file(fmu_dir, tmp_path):
+    """Before: the old results.csv was replaced by a one-row file."""
+    from cosimshaft.cosim.master import RunInterrupted
+
+    out = tmp_path / "results.csv"
+    Master(_ideal(0.0, 0.01), fmu_dir, progress=False).run(out)
+    before = out.read_bytes()
+
+    class CtrlCInInit(Master):
+        def initialize(self):
+            super().initialize()
+            self._on_sigint(signal.SIGINT, None)      # Ctrl-C arrives while initialising
+
+    with pytest.raises(RunInterrupted, match="during initialisation .* left as it was"):
+        CtrlCInInit(_ideal(0.0, 0.02), fmu_dir, progress=False).run(out)
+    assert out.read_bytes() == before

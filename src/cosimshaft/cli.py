@@ -69,6 +69,27 @@ def cmd_build(a):
     return 0
 
 
+def results_folder(path: str) -> Path:
+    """``--out``, created and checked writable before anything runs."""
+    import os
+
+    from cosimshaft.cosim.system import ScenarioError
+    out = Path(path)
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except FileExistsError:
+        raise ScenarioError(f"--out {out}: exists and is not a folder") from None
+    except OSError as exc:
+        raise ScenarioError(f"--out {out}: cannot create the results folder: {exc.strerror}") from None
+    probe = out / f".cosimshaft-write-test-{os.getpid()}"
+    try:
+        probe.write_bytes(b"")
+        probe.unlink()
+    except OSError as exc:
+        raise ScenarioError(f"--out {out}: cannot write there: {exc.strerror}") from None
+    return out
+
+
 def cmd_run(a):
     from cosimshaft.analysis.plots import run_plots
     from cosimshaft.analysis.summary import human, summarize
@@ -77,8 +98,7 @@ def cmd_run(a):
     system = load_system(a.scenario)
     if a.stop_time is not None:
         system.experiment.stop_time = a.stop_time
-    out = Path(a.out)
-    out.mkdir(parents=True, exist_ok=True)
+    out = results_folder(a.out)
     if getattr(a, "monolithic", False):
         from cosimshaft.cosim.monolithic import run_monolithic
         try:

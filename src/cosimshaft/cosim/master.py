@@ -261,6 +261,8 @@ class Master:
                                     f"parameters: {', '.join(allowed)}")
             vr = [var.valueReference]
             try:
+                if isinstance(value, bool) and var.type != "Boolean":   # r = true is no 1.0
+                    raise TypeError(value)
                 if var.type == "Real":
                     inst.fmu.setReal(vr, [float(value)])
                 elif var.type in ("Integer", "Enumeration"):
@@ -513,7 +515,9 @@ class Master:
             written = None
             if result is not None:
                 self._finish(result, wall0)
-                if out_csv:
+                # only the start point: an interruption during initialisation keeps
+                # an existing results file rather than replacing it with one row
+                if out_csv and (result.n > 1 or isinstance(exc, MasterError)):
                     written = self._write(result, out_csv, keep_going=True)
             if isinstance(exc, MasterError):
                 exc.result = result
@@ -543,8 +547,9 @@ class Master:
     signal_received: int | None = None
 
     def _interrupted_message(self, result: Result | None, written) -> str:
-        if result is None or result.n == 0:
-            return f"interrupted during initialisation of {self.system.name!r}; nothing computed yet"
+        if result is None or result.n <= 1:
+            kept = " (the results file was left as it was)" if written is None else ""
+            return f"interrupted during initialisation of {self.system.name!r}; nothing computed yet{kept}"
         at = f" at t = {self._t_interrupt:.6g} s" if self._t_interrupt is not None else ""
         if self.signal_received == signal.SIGTERM:
             at = f" by SIGTERM{at}"
