@@ -83,3 +83,22 @@ def test_console_entry_exit_status_and_results(fmu_dir, tmp_path):
     bad = subprocess.run([sys.executable, "-c", code.format(["run", str(tmp_path / "missing.toml")])],
                          capture_output=True, text=True, timeout=300)
     assert bad.returncode == 2 and "missing.toml" in bad.stderr
+
+
+def test_console_entry_leaves_no_temporary_folders_after_an_ssp_run(fmu_dir, tmp_path):
+    """`cosimshaft run X.ssp` unpacks the SSP and extracts its FMUs into temporary folders;
+    the console entry leaves with os._exit (no atexit), so it removes them itself. Before:
+    3–4 extracted FMU folders and a cosimshaft_ssp_* folder left per run."""
+    import os
+    import subprocess
+    import sys
+    ssp = tmp_path / "rigid.ssp"
+    assert main(["export-ssp", "rigid", str(ssp), "--fmus", str(fmu_dir)]) == 0
+    temp = tmp_path / "tmpdir"
+    temp.mkdir()
+    code = "import sys; from cosimshaft.cli import entry; sys.argv[1:] = {!r}; entry()"
+    p = subprocess.run([sys.executable, "-c", code.format(["run", str(ssp), "--out", str(tmp_path / "out"),
+                                                             "--stop-time", "0.01", "--no-plots"])],
+                       capture_output=True, text=True, env={**os.environ, "TMPDIR": str(temp)})
+    assert p.returncode == 0, p.stderr
+    assert not list(temp.iterdir()), list(temp.iterdir())

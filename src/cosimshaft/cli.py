@@ -192,6 +192,9 @@ def entry() -> None:
     if master is not None and getattr(master, "_LOADED", None):
         import os
         master.remove_extracted()       # os._exit skips the atexit clean-up
+        ssp = sys.modules.get("cosimshaft.cosim.ssp")
+        if ssp is not None:
+            ssp.remove_temporary_folders()
         sys.stdout.flush()
         sys.stderr.flush()
         os._exit(int(rc or 0))

@@ -506,9 +506,11 @@ _TEMP_DIRS: list[str] = []
 
 
 @atexit.register
-def _cleanup():
-    for d in _TEMP_DIRS:
-        shutil.rmtree(d, ignore_errors=True)
+def remove_temporary_folders() -> None:
+    """Delete the folders imported SSPs were unpacked into (also called by a process that
+    leaves with ``os._exit``, which skips atexit)."""
+    while _TEMP_DIRS:
+        shutil.rmtree(_TEMP_DIRS.pop(), ignore_errors=True)
 
 
 def read_ssp(path: str | Path, fmu_dir: str | Path | None = None, validate: bool = True) -> System:
