@@ -190,3 +190,19 @@ def test_ctrl_c_during_initialisation_keeps_the_old_results_file(fmu_dir, tmp_pa
     with pytest.raises(RunInterrupted, match="during initialisation .* left as it was"):
         CtrlCInInit(_ideal(0.0, 0.02), fmu_dir, progress=False).run(out)
     assert out.read_bytes() == before
+
+
+@pytest.mark.parametrize("param, value, says", [
+    ("gas.bore_1", 1e300, "GasForce: bore_1 = 1e+300 is above its maximum 10"),
+    ("motor.rpm_set", 1e300, "parameter rpm_set = 1e+300 rpm is outside its range [0, 1e+06]"),
+])
+def test_a_parameter_beyond_its_physics_names_itself(fmu_dir, param, value, says):
+    """Before: bore_1 = 1e300 failed with "(34, 'Numerical result out of range')", naming
+    no parameter; rpm_set = 1e300 was blamed on the crank train's contact stiffness."""
+    from cosimshaft.cosim.master import MasterError
+
+    s = _ideal(0.0, 0.01)
+    s.set(param, value)
+    with pytest.raises(MasterError) as exc:
+        Master(s, fmu_dir, progress=False).run()
+    assert says in str(exc.value), str(exc.value)

@@ -14,6 +14,12 @@ from cosimshaft.physics.gas_force import (GAS_MODES, CylinderGas, GasParameterEr
                                           IndicatorCycle)
 
 N_CYL = 4
+# physical upper bounds (beyond them the cycle's powers overflow: bore_1 = 1e300 gave
+# "(34, 'Numerical result out of range')" naming no parameter)
+MAX_LENGTH = 10.0         # m: bore, rod, stroke
+MAX_PRESSURE = 1e9        # Pa: 10 000 bar
+MAX_CLEARANCE = 10.0      # clearance volume / swept volume
+MAX_EXPONENT = 2.0        # polytropic exponents (monatomic gas: 1.67)
 _SHARED = ("n_compression", "n_expansion", "loss_suction", "loss_discharge")
 _PER_CYL = ("bore", "d_rod", "Ps", "Pd", "clearance_he", "clearance_ce")
 
@@ -37,25 +43,25 @@ class GasForce(CosimSlave):
                        "Table mode: CSV of theta_deg, p_he_i, p_ce_i (i = 1..4) over one "
                        "revolution; a relative path is looked up in the working directory, "
                        "then in the FMU resources")
-        self.parameter("stroke", d.stroke, "Piston stroke (all cylinders)", "m", "mm", min=0.0)
+        self.parameter("stroke", d.stroke, "Piston stroke (all cylinders)", "m", "mm", min=0.0, max=MAX_LENGTH)
         for i in range(1, N_CYL + 1):
-            self.parameter(f"bore_{i}", d.bore, f"Cylinder {i} bore", "m", "mm", min=0.0)
+            self.parameter(f"bore_{i}", d.bore, f"Cylinder {i} bore", "m", "mm", min=0.0, max=MAX_LENGTH)
             self.parameter(f"d_rod_{i}", d.d_rod, f"Cylinder {i} piston-rod diameter", "m", "mm",
-                           min=0.0)
+                           min=0.0, max=MAX_LENGTH)
             self.parameter(f"Ps_{i}", d.Ps, f"Cylinder {i} suction pressure (absolute; indicator mode)",
-                           "Pa", "bar", min=0.0, tunable=True)
+                           "Pa", "bar", min=0.0, max=MAX_PRESSURE, tunable=True)
             self.parameter(f"Pd_{i}", d.Pd, f"Cylinder {i} discharge pressure (absolute; indicator mode)",
-                           "Pa", "bar", min=0.0, tunable=True)
+                           "Pa", "bar", min=0.0, max=MAX_PRESSURE, tunable=True)
             self.parameter(f"clearance_he_{i}", d.clearance_he,
                            f"Cylinder {i} head-end clearance volume / head-end swept volume",
-                           min=0.0)
+                           min=0.0, max=MAX_CLEARANCE)
             self.parameter(f"clearance_ce_{i}", d.clearance_ce,
                            f"Cylinder {i} crank-end clearance volume / crank-end swept volume",
-                           min=0.0)
+                           min=0.0, max=MAX_CLEARANCE)
         self.parameter("n_compression", d.n_compression, "Polytropic exponent of compression",
-                       min=1.0)
+                       min=1.0, max=MAX_EXPONENT)
         self.parameter("n_expansion", d.n_expansion,
-                       "Polytropic exponent of clearance-gas re-expansion", min=1.0)
+                       "Polytropic exponent of clearance-gas re-expansion", min=1.0, max=MAX_EXPONENT)
         self.parameter("loss_suction", d.loss_suction,
                        "Suction valve loss fraction (cylinder at Ps*(1 - loss))", min=0.0, max=1.0)
         self.parameter("loss_discharge", d.loss_discharge,
