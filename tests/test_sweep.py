@@ -79,6 +79,24 @@ def test_store_skips_half_written_and_foreign_files(tmp_path):
     assert not list((tmp_path / "cases").glob("*.tmp*"))
 
 
+@pytest.mark.parametrize("field, value, says", [
+    ("metrics", "oops", "metrics is str, not a mapping"),
+    ("metrics", {"peak_stress": "abc"}, "metric peak_stress = 'abc' is not a number"),
+    ("params", [1, 2], "params is list, not a mapping"),
+])
+def test_store_reruns_a_malformed_case_with_a_warning(tmp_path, capsys, field, value, says):
+    """Before: a stored "metrics" string was an AttributeError traceback on every rerun, a
+    metric "abc" was shown as a dash and ranked last without a word."""
+    st = sw.CaseStore(tmp_path / "cases")
+    rec = _rec("k1", peak_stress=1.0)
+    rec[field] = value
+    st.path("k1").parent.mkdir(parents=True)
+    st.path("k1").write_text(json.dumps(rec))
+    assert st.load("k1") is None                                 # so the case runs again
+    err = capsys.readouterr().err.strip().splitlines()
+    assert err == [f"sweep: {st.path('k1')}: {says}; running the case again"], err
+
+
 def test_case_key_follows_the_resolved_system(fmu_dir):
     ideal = load_system("ideal")
     a = sw.plan(ideal, [sw.Axis("pd", (2.0, 3.0))], fmu_dir, STOP)

@@ -38,6 +38,7 @@ import itertools
 import json
 import math
 import os
+import sys
 import threading
 import time
 from dataclasses import dataclass, field
@@ -403,6 +404,21 @@ def _plain(v):
 
 
 # ---- case store (resume) -------------------------------------------------------------------
+def _record_problem(rec: dict) -> str:
+    """Why a stored case cannot be used ('' when it can): ``params`` and ``metrics``
+    mappings; each metric a number, null, or a list/mapping (structured metrics)."""
+    if not isinstance(rec.get("params", {}), dict):
+        return f"params is {type(rec['params']).__name__}, not a mapping"
+    metrics = rec.get("metrics")
+    if not isinstance(metrics, dict):
+        return f"metrics is {type(metrics).__name__}, not a mapping"
+    for name, v in metrics.items():
+        if isinstance(v, bool) or not (v is None or isinstance(v, (int, float, list, dict))):
+            return f"metric {name} = {v!r} is not a number"
+    return ""
+
+
+
 class CaseStore:
     """One JSON file per finished case, ``<dir>/<key>.json``, written atomically (a
     temporary file renamed into place) so an interrupted sweep never leaves half a case."""
@@ -421,6 +437,10 @@ class CaseStore:
         except (OSError, ValueError):
             return None
         if not isinstance(rec, dict) or rec.get("key") != key or rec.get("status") not in ("ok", "failed"):
+            return None
+        problem = _record_problem(rec)
+        if problem:
+            print(f"sweep: {p}: {problem}; running the case again", file=sys.stderr)
             return None
         return rec
 
