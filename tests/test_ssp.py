@@ -436,3 +436,36 @@ def test_ecos_command_line_host_runs_the_ssp(fmu_dir, tmp_path):
         pytest.xfail("ecos CLI: results complete, but SIGSEGV at exit when Py_Finalize "
                      "garbage-collects CrankTrain's CasADi Function")
     assert r.returncode == 0, log
+
+
+def test_an_archive_member_too_large_to_read_is_refused_unread(tmp_path):
+    """A small archive whose SSD unpacks to more than MAX_SSD_BYTES: refused on the
+    declared size, before anything is read (before: 858 MB taken for a 400 MB SSD)."""
+    import zipfile
+
+    from cosimshaft.cosim import ssp as sspmod
+
+    bomb = tmp_path / "bomb.ssp"
+    with zipfile.ZipFile(bomb, "w", zipfile.ZIP_DEFLATED) as z:
+        z.writestr(sspmod.SSD_NAME, b" " * (sspmod.MAX_SSD_BYTES + 1))
+    assert bomb.stat().st_size < 2**20
+    with pytest.raises(sspmod.SSPError, match=r"SystemStructure\.ssd unpacks to 64\.0 MiB, more than the 64 MiB"):
+        sspmod.read_ssp(bomb)
+
+
+def test_two_fmus_of_one_name_in_different_folders_stay_apart(tmp_path):
+    """Before: the second overwrote the first and the error then blamed a parameter."""
+    import zipfile
+
+    from cosimshaft.cosim import ssp as sspmod
+
+    arc = tmp_path / "two.zip"
+    with zipfile.ZipFile(arc, "w") as z:
+        z.writestr("a/M.fmu", b"first")
+        z.writestr("b/M.fmu", b"second")
+    out, taken = tmp_path / "fmus", {}
+    out.mkdir()
+    with zipfile.ZipFile(arc) as z:
+        names = [sspmod._fetch(src, z, None, out, arc, taken) for src in ("a/M.fmu", "b/M.fmu", "a/M.fmu")]
+    assert names == ["M", "M_2", "M"]
+    assert (out / "M.fmu").read_bytes() == b"first" and (out / "M_2.fmu").read_bytes() == b"second"

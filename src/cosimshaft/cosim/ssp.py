@@ -485,11 +485,25 @@ def validate_ssp(path: str | Path) -> None:
         members = set(z.namelist())
         if SSD_NAME not in members:
             raise SSPError(f"{path}: no {SSD_NAME} in the archive")
-        xml = z.read(SSD_NAME)
+        xml = _read_member(z, SSD_NAME, MAX_SSD_BYTES, path)
     try:
         validate_ssd(xml, members)
     except SSPError as exc:
         raise SSPError(f"{path}: {exc}") from None
+
+
+#: the largest members read from an archive (checked on the declared size before
+#: reading: a 2.2 MB archive holding a 400 MB SSD took 858 MB before the parser refused)
+MAX_SSD_BYTES = 64 * 2**20
+MAX_FMU_BYTES = 2**30
+
+
+def _read_member(z: zipfile.ZipFile, name: str, limit: int, path: Path) -> bytes:
+    size = z.getinfo(name).file_size
+    if size > limit:
+        raise SSPError(f"{path}: {name} unpacks to {size / 2**20:.1f} MiB, more than the "
+                       f"{limit / 2**20:.0f} MiB accepted")
+    return z.read(name)
 
 
 def _open_zip(path: Path) -> zipfile.ZipFile:
@@ -537,7 +551,7 @@ def read_ssp(path: str | Path, fmu_dir: str | Path | None = None, validate: bool
         members = set(z.namelist())
         if SSD_NAME not in members:
             raise SSPError(f"{path}: no {SSD_NAME} in the archive")
-        xml = z.read(SSD_NAME)
+        xml = _read_member(z, SSD_NAME, MAX_SSD_BYTES, path)
         base = None
     try:
         if validate:
@@ -551,7 +565,8 @@ def read_ssp(path: str | Path, fmu_dir: str | Path | None = None, validate: bool
             _TEMP_DIRS.append(fmu_dir)
         fmu_dir = Path(fmu_dir)
         fmu_dir.mkdir(parents=True, exist_ok=True)
-        system = _system_from_root(root, path, lambda src: _fetch(src, z, base, fmu_dir, path))
+        taken: dict[str, str] = {}
+        system = _system_from_root(root, path, lambda src: _fetch(src, z, base, fmu_dir, path, taken))
     finally:
         if z is not None:
             z.close()
@@ -560,17 +575,24 @@ def read_ssp(path: str | Path, fmu_dir: str | Path | None = None, validate: bool
     return system
 
 
-def _fetch(src: str, z: zipfile.ZipFile | None, base: Path | None, fmu_dir: Path, path: Path) -> str:
-    """Copy the FMU ``src`` (relative to the SSD) into ``fmu_dir``; return its model name."""
+def _fetch(src: str, z: zipfile.ZipFile | None, base: Path | None, fmu_dir: Path, path: Path,
+           taken: dict[str, str]) -> str:
+    """Copy the FMU ``src`` (relative to the SSD) into ``fmu_dir``; return its model name.
+    ``taken`` maps the file names used so far to their sources: two sources of one name
+    in different folders get different names, not one file overwriting the other."""
     if "://" in src or src.startswith("/") or ".." in Path(src).parts:
         raise SSPError(f"{path}: component source {src!r}: only relative paths inside the SSP are supported")
     name = Path(src).name
     if not name.endswith(".fmu"):
         raise SSPError(f"{path}: component source {src!r} is not an .fmu")
+    k = 1
+    while taken.setdefault(name, src) != src:
+        k += 1
+        name = f"{Path(src).stem}_{k}.fmu"
     target = fmu_dir / name
     if z is not None:
         try:
-            data = z.read(src)
+            data = _read_member(z, src, MAX_FMU_BYTES, path)
         except KeyError:
             raise SSPError(f"{path}: component source {src!r} is not in the archive") from None
         if not target.exists() or target.read_bytes() != data:
