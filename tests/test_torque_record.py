@@ -137,3 +137,26 @@ def test_generic_reader_reports_line_numbers(tmp_path):
     np.testing.assert_array_equal(cols.lines, [4, 6])
     np.testing.assert_allclose(cols.data["b"], [2e5, 4e5])
     assert cols.units == {"a": "", "b": "bar"}
+
+
+def test_reading_a_long_record_takes_memory_of_the_order_of_the_file(tmp_path):
+    """100 000 rows: the reader's peak allocation (tracemalloc: the Python and numpy heaps,
+    independent of the machine) stays within 3x the file's size. Before: the whole text
+    and a list of floats per row, ≈ 400 B a row (968 MB for 2 million rows)."""
+    import tracemalloc
+
+    from cosimshaft.physics.torque_record import read_csv_columns
+
+    p = tmp_path / "long.csv"
+    n = 100_000
+    t = np.arange(n) * 1e-4
+    with open(p, "w") as fh:
+        fh.write("time [s],T_meas [N.m],omega_meas [rad/s]\n")
+        np.savetxt(fh, np.column_stack([t, 3000 + 500 * np.sin(t), 155.6 + np.cos(t)]), delimiter=",", fmt="%.9g")
+    size = p.stat().st_size
+    tracemalloc.start()
+    cols = read_csv_columns(p, required=("time", "T_meas"))
+    peak = tracemalloc.get_traced_memory()[1]
+    tracemalloc.stop()
+    assert cols.data["T_meas"].size == n and cols.lines[-1] == n + 1
+    assert peak <= 3 * size, (peak, size)

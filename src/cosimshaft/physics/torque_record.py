@@ -56,8 +56,8 @@ from __future__ import annotations
 
 import math
 import re
+from array import array
 from dataclasses import dataclass
-from pathlib import Path
 from typing import Mapping, Sequence
 
 import numpy as np
@@ -115,21 +115,30 @@ def read_csv_columns(path, units: Mapping[str, Mapping[str, float]] | None = Non
     default_units = dict(default_units or {})
     name = str(path)
     try:
-        text = Path(path).read_text(encoding="utf-8-sig")
-    except UnicodeDecodeError as exc:
-        raise ValueError(f"{name}: {what} file is not UTF-8 text ({exc.reason})") from exc
+        fh = open(path, encoding="utf-8-sig", newline=None)
     except OSError as exc:
         raise ValueError(f"{name}: cannot read {what} file ({exc.strerror or exc})") from exc
+    with fh:
+        try:
+            return _read_csv_lines(fh, name, units, required, default_units)
+        except UnicodeDecodeError as exc:
+            raise ValueError(f"{name}: {what} file is not UTF-8 text ({exc.reason})") from exc
+
+
+def _read_csv_lines(fh, name: str, units, required, default_units) -> CsvColumns:
+    """The parse of :func:`read_csv_columns`, line by line from an open file: the values
+    go into flat typed arrays (8 bytes a number; measured before with the whole text and
+    a list per row: ≈ 400 B a row, 968 MB for 2 million rows)."""
 
     header_line = 0
     names: list[str] = []
     col_units: dict[str, str] = {}
     factors: list[float] = []
-    rows: list[list[float]] = []
-    lines: list[int] = []
+    values = array("d")
+    lines = array("q")
     comments: list[str] = []
     last_line = 0
-    for lineno, raw in enumerate(text.splitlines(), start=1):
+    for lineno, raw in enumerate(fh, start=1):
         last_line = lineno
         line = raw.strip()
         if line.startswith("#"):
@@ -181,7 +190,6 @@ def read_csv_columns(path, units: Mapping[str, Mapping[str, float]] | None = Non
         if len(cells) > len(names):
             raise ValueError(f"{name}, line {lineno}: too many columns ({len(cells)}; "
                              f"the header has {len(names)})")
-        values = []
         for cname, cell, factor in zip(names, cells, factors):
             if cell.lower() in MISSING_TOKENS:
                 raise ValueError(f"{name}, line {lineno}: missing value "
@@ -195,14 +203,13 @@ def read_csv_columns(path, units: Mapping[str, Mapping[str, float]] | None = Non
                 raise ValueError(f"{name}, line {lineno}: cell {cell!r} in column {cname!r} "
                                  "is not finite")
             values.append(v * factor)
-        rows.append(values)
         lines.append(lineno)
     if not header_line:
         raise ValueError(f"{name}, line {last_line}: no header line (file has no data)")
-    arr = np.array(rows, dtype=float).reshape(len(rows), len(names))
+    arr = np.frombuffer(values, dtype=float).reshape(len(lines), len(names))
     return CsvColumns(path=name, header_line=header_line, names=tuple(names), units=col_units,
                       data={n: arr[:, k].copy() for k, n in enumerate(names)},
-                      lines=np.array(lines, dtype=int), comments=tuple(comments))
+                      lines=np.frombuffer(lines, dtype=np.int64).astype(int), comments=tuple(comments))
 
 
 class TorqueRecord:
