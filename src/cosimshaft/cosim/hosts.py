@@ -257,8 +257,9 @@ def run_ecos_cli(ssp: str | Path, step_size: float, stop_time: float, signals: l
     Ecos writes one row per communication point from t = 0 up to the stop time (the last
     one included or not, as its accumulated time rounds), with 6 decimals (fixed point: values below 5e-7 in magnitude are 0). ``stats``
     holds the host's exit code and whether it crashed only *after* writing a complete
-    CSV: pythonfmu's Py_Finalize at process exit can crash in libcasadi (SIGSEGV) once the
-    results are on disk; that is reported, not treated as a failed run. ``env``: the
+    CSV: pythonfmu's Py_Finalize at process exit can crash in libcasadi (SIGSEGV, or
+    SIGABRT on a corrupted heap) once the results are on disk; that is reported, not
+    treated as a failed run. ``env``: the
     host's environment (default :func:`c_host_python_env`, which the pythonfmu FMUs need;
     native FMUs run with an empty one)."""
     import subprocess
@@ -299,8 +300,11 @@ def run_ecos_cli(ssp: str | Path, step_size: float, stop_time: float, signals: l
     if len(rows) not in (n_steps, n_steps + 1):
         raise EcosCliError(f"{csv_path.name}: {len(rows)} rows, expected {n_steps} "
                            f"(exit code {p.returncode}): {log}")
-    if p.returncode not in (0, -11):
+    # SIGSEGV or SIGABRT ("corrupted double-linked list") once the CSV is complete:
+    # pythonfmu's teardown at the host's exit (seen for every pythonfmu FMU alone, rarely)
+    crashed_at_exit = p.returncode in (-11, -6)
+    if p.returncode != 0 and not crashed_at_exit:
         raise EcosCliError(f"ecos exit code {p.returncode}: {log}")
     r = _result("ecos-cli", signals, rows, times, wall, n_steps)
-    r.stats = {"returncode": p.returncode, "crashed_at_exit": p.returncode == -11, "log": log}
+    r.stats = {"returncode": p.returncode, "crashed_at_exit": crashed_at_exit, "log": log}
     return r
