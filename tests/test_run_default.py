@@ -4,6 +4,7 @@ Reference: the paper's fundamental f0 = 24.77 Hz (1486 rpm) and the keys promise
 for summary.json.
 """
 import json
+import textwrap
 
 import pytest
 
@@ -102,3 +103,30 @@ def test_console_entry_leaves_no_temporary_folders_after_an_ssp_run(fmu_dir, tmp
                        capture_output=True, text=True, env={**os.environ, "TMPDIR": str(temp)})
     assert p.returncode == 0, p.stderr
     assert not list(temp.iterdir()), list(temp.iterdir())
+
+
+@pytest.mark.parametrize("native_only", [True, False])
+def test_console_entry_leaves_normally_when_only_native_fmus_ran(fmu_dir, tmp_path, native_only):
+    """The os._exit guard (pythonfmu 0.7.0's unsafe teardown) is taken only after a
+    pythonfmu FMU was loaded: a run of native FMUs alone leaves through the normal exit,
+    so the interpreter's atexit handlers run (the child prints from one)."""
+    import subprocess
+    import sys
+    scenario = tmp_path / "s.toml"
+    scenario.write_text(textwrap.dedent(f"""
+        [experiment]
+        stop_time = 0.01
+        step_size = 1e-4
+        [components.motor]
+        fmu = "MotorDrive"
+        [components.bearing]
+        fmu = "OilFilmBearing"
+        {'' if native_only else '[components.gas]' + chr(10) + 'fmu = "GasForce"'}
+    """))
+    code = ("import atexit, sys; atexit.register(print, 'normal exit'); from cosimshaft.cli import entry; "
+            "sys.argv[1:] = {!r}; entry()")
+    p = subprocess.run([sys.executable, "-c", code.format(["run", str(scenario), "--fmus", str(fmu_dir), "--out",
+                                                             str(tmp_path / "out"), "--no-plots"])],
+                       capture_output=True, text=True)
+    assert p.returncode == 0, p.stderr
+    assert ("normal exit" in p.stdout) == native_only, p.stdout[-500:]

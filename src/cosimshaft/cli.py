@@ -92,7 +92,7 @@ def results_folder(path: str) -> Path:
 
 def cmd_run(a):
     from cosimshaft.analysis.plots import run_plots
-    from cosimshaft.analysis.summary import human, summarize
+    from cosimshaft.analysis.summary import has_train, human, run_facts, summarize
     from cosimshaft.cosim.master import Master, MasterError
 
     system = load_system(a.scenario)
@@ -110,6 +110,13 @@ def cmd_run(a):
         if getattr(system, "fmu_dir", None):
             fmu_dir = system.fmu_dir
         result = Master(system, fmu_dir).run(out / "results.csv")
+    if not has_train(result):            # e.g. a motor and a bearing alone: no train to summarise
+        summary = run_facts(result, system.name)
+        (out / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
+        print(f"scenario {system.name}: {summary['sim_time_s']:.3g} s simulated in {summary['wall_time_s']:.2f} s "
+              f"({summary['macro_steps']} steps); no crank train, so no torsional summary or plots")
+        print(f"results in {out}/: results.csv, summary.json")
+        return 0
     summary = summarize(result, system.name)
     (out / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
     if not a.no_plots:
@@ -181,15 +188,16 @@ def main(argv=None) -> int:
 def entry() -> None:
     """Console-script entry point: ``main()``, then leave.
 
-    Once pythonfmu FMU libraries were loaded in this process, leave with the exit status
-    without C-level finalisers: pythonfmu 0.7.0's teardown at process exit, after many
-    instances, intermittently corrupts the heap (seen as "corrupted double-linked list" /
-    SIGABRT after a study had written everything), which would turn a finished run's exit
-    status into 134. Every result file is closed by then; Dask clusters are closed by the
-    commands that start them."""
+    Once pythonfmu FMU libraries (GasForce, CrankTrain, TorqueReplay) were loaded in this
+    process, leave with the exit status without C-level finalisers: pythonfmu 0.7.0's
+    teardown at process exit, after many instances, intermittently corrupts the heap (seen
+    as "corrupted double-linked list" / SIGABRT after a study had written everything),
+    which would turn a finished run's exit status into 134. Every result file is closed by
+    then; Dask clusters are closed by the commands that start them. A process that loaded
+    only native FMUs (MotorDrive, OilFilmBearing) leaves normally."""
     rc = main()
     master = sys.modules.get("cosimshaft.cosim.master")
-    if master is not None and getattr(master, "_LOADED", None):
+    if master is not None and master.PYTHONFMU_LOADED[0]:
         import os
         master.remove_extracted()       # os._exit skips the atexit clean-up
         ssp = sys.modules.get("cosimshaft.cosim.ssp")

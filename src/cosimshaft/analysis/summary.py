@@ -11,6 +11,19 @@ T_MOTOR = "crank.T_motor_end"
 T_CRANK = "crank.T_crank_end"
 
 
+def has_train(result) -> bool:
+    """Whether the result holds the crank train's signals the summary is made of."""
+    return all(n in result for n in (OMEGA, T_MOTOR, T_CRANK))
+
+
+def run_facts(result, scenario: str) -> dict:
+    """What every run has: its name, the simulated and wall time, steps, time per FMU."""
+    t = result.time
+    return {"scenario": scenario, "sim_time_s": float(t[-1] - t[0]), "wall_time_s": float(result.wall_time_s),
+            "macro_steps": int(result.macro_steps),
+            "fmu_seconds": {k: float(v) for k, v in result.fmu_seconds.items()}}
+
+
 def summarize(result, scenario: str, n_rev: int = 10, max_order: int = 10) -> dict:
     t = result.time
     om = result[OMEGA]
@@ -18,7 +31,6 @@ def summarize(result, scenario: str, n_rev: int = 10, max_order: int = 10) -> di
     n = int(round((t_u[-1] - t_u[0]) * f0)) or 1
     om_w = om[mask]
     out = {
-        "scenario": scenario,
         "f0_hz": f0,
         "window_revolutions": n,
         "omega_mean": float(np.mean(om_w)),
@@ -30,12 +42,9 @@ def summarize(result, scenario: str, n_rev: int = 10, max_order: int = 10) -> di
         "mean_T_crank_end": float(np.mean(result[T_CRANK][mask])),
         "harmonics": {str(k): v for k, v in
                       metrics.harmonics(t, result[T_CRANK], f0, n, max_order, t_u=t_u).items()},
-        "sim_time_s": float(t[-1] - t[0]),
-        "wall_time_s": float(result.wall_time_s),
-        "macro_steps": int(result.macro_steps),
-        "fmu_seconds": {k: float(v) for k, v in result.fmu_seconds.items()},
     }
-    return out
+    facts = run_facts(result, scenario)
+    return {"scenario": facts.pop("scenario"), **out, **facts}
 
 
 def human(s: dict) -> str:

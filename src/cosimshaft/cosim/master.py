@@ -96,6 +96,8 @@ class _Instance:
 
 _EXTRACTED: dict[tuple[Path, float], tuple[str, object]] = {}
 _LOADED: list[int] = []          # library handles of every FMU2Slave created here
+#: whether a pythonfmu FMU was loaded in this process (its teardown at exit is unsafe)
+PYTHONFMU_LOADED = [False]
 
 
 @atexit.register
@@ -230,6 +232,8 @@ class Master:
             fmu = FMU2Slave(guid=md.guid, unzipDirectory=unzip,
                             modelIdentifier=md.coSimulation.modelIdentifier, instanceName=comp.name)
             _LOADED.append(fmu.dll._handle)
+            if (md.generationTool or "").lower().startswith("pythonfmu"):
+                PYTHONFMU_LOADED[0] = True
             inst = _Instance(comp.name, path, md, fmu, log)
             inst.variables = {v.name: v for v in md.modelVariables}
             # own callbacks per instance, keeping its log messages (fmpy's default is global)
