@@ -115,6 +115,18 @@ def _unload_libraries():
             pass
 
 
+#: rows of the record allocated before the run (beyond, it grows as it fills)
+PREALLOCATED_ROWS = 1 << 20
+
+
+def _physical_memory() -> int:
+    """Bytes of memory of this machine (a bound for the record; inf where unknown)."""
+    try:
+        return os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES")
+    except (ValueError, OSError, AttributeError):
+        return 2**63
+
+
 def remove_extracted() -> None:
     """Delete the folders FMUs were unzipped into (their libraries stay mapped). For a
     process that leaves with ``os._exit``, which skips the atexit clean-up."""
@@ -581,7 +593,14 @@ class Master:
         ex = self.system.experiment
         n_steps = int(round((ex.stop_time - ex.start_time) / ex.step_size))
         rec_every = 1 if ex.record_interval is None else max(1, int(round(ex.record_interval / ex.step_size)))
-        result = Result(self.system.name, self.out_names, self.out_units, n_steps // rec_every + 1)
+        rows = n_steps // rec_every + 1
+        need = rows * (len(self.out_names) + 1) * 8
+        if need > _physical_memory():
+            raise ScenarioError(f"{self.system.name}: the record would need {need / 2**30:.3g} GiB "
+                                f"({rows} rows of {len(self.out_names)} outputs), more than this machine's "
+                                "memory; raise experiment.record_interval or shorten the run")
+        # preallocated up to a bound; a longer record grows as it fills (Result doubles)
+        result = Result(self.system.name, self.out_names, self.out_units, min(rows, PREALLOCATED_ROWS))
         result.record(ex.start_time, self.Y)
         return result
 
