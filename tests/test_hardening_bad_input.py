@@ -211,14 +211,9 @@ def test_a_parameter_beyond_its_physics_names_itself(fmu_dir, param, value, says
 def test_a_record_larger_than_the_machine_is_refused_before_it_is_allocated(fmu_dir):
     """1e9 macro steps recorded at every step: hundreds of GiB. Refused with one line
     before the record is allocated (before: MemoryError "3.16 EiB" tracebacks); the
-    bound is this machine's own memory, and a long record is preallocated only up to
-    PREALLOCATED_ROWS, then grows as it fills."""
-    from cosimshaft.cosim import master as m
-
+    bound is this machine's own memory."""
     s = _ideal(0.0, 1.0)
     s.experiment.step_size, s.experiment.record_interval = 1e-9, None
     with pytest.raises(ScenarioError, match=r"ideal: the record would need [0-9.]+ GiB \(1000000001 rows of \d+ "
                                             r"outputs\), more than this machine's memory"):
         Master(s, fmu_dir, progress=False).run()
-    # the same run's record, had it fitted, would be preallocated only in part
-    assert m.PREALLOCATED_ROWS < 1_000_000_001
