@@ -260,23 +260,33 @@ def test_unwritable_results_path_keeps_the_results(flaky, tmp_path):
         alt.unlink(missing_ok=True)
 
 
-@pytest.mark.parametrize("param, value, named", [
-    ("k_coupling", 1e300, "stiffest section k_coupling = 1e+300"),   # ~1e146 substeps asked
-    ("max_substep", 1e-12, "max_substep = 1e-12 s asks 1e+08"),      # 1e8 substeps asked
+@pytest.mark.parametrize("params, named", [
+    # within every bound, yet a torsional mode of 3e10 rad/s: ~3e6 substeps asked
+    ({"k_coupling": 1e12, "J_hub_motor": 1e-9}, "stiffest section k_coupling = 1e+12"),
+    ({"max_substep": 1e-12}, "max_substep = 1e-12 s asks 1e+08"),      # 1e8 substeps asked
 ])
-def test_crank_train_refuses_more_substeps_than_its_cap_naming_the_cause(fmu_dir, tmp_path, param, value, named):
-    """A parameter asking more RK4 substeps per step than MAX_SUBSTEPS: fmi2Error at the
-    first step, naming the parameter; before, k_coupling = 1e300 froze the train with rc 0
-    (ctypes truncated the count to 0) and max_substep = 1e-12 hung in the C call."""
+def test_crank_train_refuses_more_substeps_than_its_cap_naming_the_cause(fmu_dir, tmp_path, params, named):
+    """Parameters asking more RK4 substeps per step than MAX_SUBSTEPS: fmi2Error at the
+    first step, naming the cause; before, k_coupling = 1e300 froze the train with rc 0
+    (ctypes truncated the count to 0; now beyond its upper bound, refused at
+    initialisation) and max_substep = 1e-12 hung in the C call."""
     from cosimshaft.physics.crank_train import MAX_SUBSTEPS
 
     s = System(name="substeps")
     s.experiment.stop_time, s.experiment.step_size = 0.01, 1e-4
     s.add("motor", "MotorDrive", mode="prescribed")
-    s.add("crank", "CrankTrain", journal_support="rigid", **{param: value})
+    s.add("crank", "CrankTrain", journal_support="rigid", **params)
     s.connect("motor.phi", "crank.phi_motor")
     s.connect("motor.omega", "crank.omega_motor")
     with pytest.raises(MasterError) as exc:
         Master(s, fmu_dir, progress=False).run(tmp_path / "r.csv")
     msg = str(exc.value)
     assert named in msg and f"at most {MAX_SUBSTEPS}" in msg and "t = 0" in msg, msg
+
+
+def test_crank_train_parameter_beyond_its_upper_bound_is_refused_at_initialisation(fmu_dir, tmp_path):
+    s = System(name="bound")
+    s.experiment.stop_time, s.experiment.step_size = 0.01, 1e-4
+    s.add("crank", "CrankTrain", journal_support="rigid", k_coupling=1e300)
+    with pytest.raises(MasterError, match=r"CrankTrain: k_coupling = 1e\+300 is above its maximum 1e\+12"):
+        Master(s, fmu_dir, progress=False).run(tmp_path / "r.csv")

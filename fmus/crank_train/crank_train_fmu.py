@@ -58,6 +58,19 @@ _ARRAYS = [
     ("restitution", None, None, "Coefficient of restitution of pin contact {i}, in (0, 1]", 0.0, 4),
     ("m_small_end", "kg", None, "Conrod small-end share of m_rec_{i} (moves with the bushing)", 0.0, 4),
 ]
+# physical upper bounds by unit (beyond them the train is no compressor and its numbers
+# overflow: k_coupling = 1e300 asked 1e146 substeps), and of the dimensionless ones
+_MAX_BY_UNIT = {"m": 10.0, "kg": 1e6, "kg.m2": 1e6, "N.m/rad": 1e12, "N.m.s/rad": 1e9, "m/s2": 1e3,
+                "rad/s": 1e4, "N.m": 1e9, "s": 1.0, "Pa": 1e13, "N.s/m": 1e12, "N/m": 1e14, "m/s": 1e3,
+                "deg": 720.0}
+_MAX_BY_NAME = {"nu_pin": 0.5, "nu_bush": 0.5, "mu_s": 2.0, "mu_d": 2.0, "mu_rub": 2.0,
+                "blowup_factor": 1e6}
+
+
+def _upper(name: str, unit: str | None) -> float | None:
+    return _MAX_BY_NAME.get(name, _MAX_BY_UNIT.get(unit))
+
+
 _BEARING_UNITS = {"F": ("N", "kN", "Film force on journal {j}, {a} (bearing frame)"),
                   "K": ("N/m", None, "Film stiffness {a} of bearing {j}, dF = -K dx"),
                   "C": ("N.s/m", None, "Film damping {a} of bearing {j}, dF = -C dv")}
@@ -93,11 +106,11 @@ class CrankTrain(CosimSlave):
         super().__init__(**kwargs)
         d = ct.CrankTrainParams()
         for name, unit, disp, desc, lo in _SCALARS:
-            self.parameter(name, float(getattr(d, name)), desc, unit, disp, min=lo)
+            self.parameter(name, float(getattr(d, name)), desc, unit, disp, min=lo, max=_upper(name, unit))
         for name, unit, disp, desc, lo, n in _ARRAYS:
             for i in range(n):
                 self.parameter(f"{name}_{i + 1}", float(getattr(d, name)[i]),
-                               desc.format(i=i + 1), unit, disp, min=lo)
+                               desc.format(i=i + 1), unit, disp, min=lo, max=_upper(name, unit))
         self.parameter("journal_support", d.journal_support,
                        "Main journals: film (lateral DOFs on the bearing inputs) | rigid (held centred)")
         self.parameter("shaft_model", d.shaft_model,

@@ -211,9 +211,9 @@ class CosimSlave(Fmi2Slave):
                     raise ParameterError(f"{type(self).__name__}: {var.name} = {v!r} is not finite")
                 meta = self._meta[var.name]
                 if meta["min"] is not None and v < meta["min"]:
-                    raise ParameterError(f"{type(self).__name__}: {var.name} = {v!r} is below its minimum {meta['min']}")
+                    raise ParameterError(f"{type(self).__name__}: {var.name} = {v!r} is below its minimum {meta['min']:g}")
                 if meta["max"] is not None and v > meta["max"]:
-                    raise ParameterError(f"{type(self).__name__}: {var.name} = {v!r} is above its maximum {meta['max']}")
+                    raise ParameterError(f"{type(self).__name__}: {var.name} = {v!r} is above its maximum {meta['max']:g}")
 
     def exit_initialization_mode(self):
         try:

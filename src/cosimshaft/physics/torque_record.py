@@ -127,14 +127,15 @@ def read_csv_columns(path, units: Mapping[str, Mapping[str, float]] | None = Non
 
 def _read_csv_lines(fh, name: str, units, required, default_units) -> CsvColumns:
     """The parse of :func:`read_csv_columns`, line by line from an open file: the values
-    go into flat typed arrays (8 bytes a number; measured before with the whole text and
-    a list per row: ≈ 400 B a row, 968 MB for 2 million rows)."""
+    go into one typed array per column (8 bytes a number, handed to numpy without a copy;
+    measured before with the whole text and a list per row: ≈ 400 B a row, 968 MB for 2
+    million rows)."""
 
     header_line = 0
     names: list[str] = []
     col_units: dict[str, str] = {}
     factors: list[float] = []
-    values = array("d")
+    columns: list[array] = []          # one typed array per column: no copy at the end
     lines = array("q")
     comments: list[str] = []
     last_line = 0
@@ -190,7 +191,9 @@ def _read_csv_lines(fh, name: str, units, required, default_units) -> CsvColumns
         if len(cells) > len(names):
             raise ValueError(f"{name}, line {lineno}: too many columns ({len(cells)}; "
                              f"the header has {len(names)})")
-        for cname, cell, factor in zip(names, cells, factors):
+        if not columns:
+            columns = [array("d") for _ in names]
+        for cname, cell, factor, column in zip(names, cells, factors, columns):
             if cell.lower() in MISSING_TOKENS:
                 raise ValueError(f"{name}, line {lineno}: missing value "
                                  f"{'(empty cell)' if not cell else repr(cell)} in column {cname!r}")
@@ -202,13 +205,13 @@ def _read_csv_lines(fh, name: str, units, required, default_units) -> CsvColumns
             if not math.isfinite(v):
                 raise ValueError(f"{name}, line {lineno}: cell {cell!r} in column {cname!r} "
                                  "is not finite")
-            values.append(v * factor)
+            column.append(v * factor)
         lines.append(lineno)
     if not header_line:
         raise ValueError(f"{name}, line {last_line}: no header line (file has no data)")
-    arr = np.frombuffer(values, dtype=float).reshape(len(lines), len(names))
+    columns = columns or [array("d") for _ in names]
     return CsvColumns(path=name, header_line=header_line, names=tuple(names), units=col_units,
-                      data={n: arr[:, k].copy() for k, n in enumerate(names)},
+                      data={n: np.frombuffer(c, dtype=float) for n, c in zip(names, columns)},
                       lines=np.frombuffer(lines, dtype=np.int64).astype(int), comments=tuple(comments))
 
 
