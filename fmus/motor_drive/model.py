@@ -96,15 +96,15 @@ def _update(P, p, mode, n_checks):
     S, U, t, dt = ca.MX.sym("S", N_STATE), ca.MX.sym("U", 1), ca.MX.sym("t"), ca.MX.sym("dt")
     c = ca.vertcat(*_coefficients(p, mode, S[4]))
     T_load = U[0]
-    # one RK4 substep as a function of its own: called, not inlined, by the masked loop
-    xs, Ts, hs = ca.MX.sym("x", 4), ca.MX.sym("T"), ca.MX.sym("h")
-    cs = ca.MX.sym("c", len(mo.COEFFICIENTS))
-    rk4 = ca.Function("rk4", [xs, Ts, cs, hs], [mo.rk4_step(ca, xs, Ts, cs, hs)])
     n = mo.substeps(ca, dt, p.tau_em)
-    h = dt / n
-    x = S[0:4]
-    for k in range(MAX_SUBSTEPS):
-        x = ca.if_else(k < n, rk4(x, T_load, c, h), x, True)
+    # the substeps as a loop in C (CasADi fold): state (x, k), the RK4 step taken while
+    # k < n; unrolled, 256 substeps were 1.5 MB of C
+    xk, aux = ca.MX.sym("xk", 5), ca.MX.sym("aux", 3 + len(mo.COEFFICIENTS))
+    x, k, T_s, h_s, n_s, c_s = xk[0:4], xk[4], aux[0], aux[1], aux[2], aux[3:]
+    substep = ca.Function("substep", [xk, aux], [ca.vertcat(
+        ca.if_else(k < n_s, mo.rk4_step(ca, x, T_s, c_s, h_s), x, True), k + 1)])
+    loop = substep.fold(MAX_SUBSTEPS)
+    x = loop(ca.vertcat(S[0:4], 0.0), ca.repmat(ca.vertcat(T_load, dt / n, n, c), 1, MAX_SUBSTEPS))[0:4]
     prescribed = ca.vertcat(S[0] + c[1] * dt, c[1], T_load, S[3])     # independent of the start time
     S_next = ca.vertcat(ca.if_else(mode == 0, prescribed, x, True), S[4])
     status = ca.if_else(ca.logic_and(mode != 0, n > MAX_SUBSTEPS), n_checks + 1, 0)
