@@ -193,14 +193,22 @@ def test_sigint_in_python_raises_run_interrupted_with_the_result(flaky):
                 os.kill(os.getpid(), signal.SIGINT)
             super().do_step(t, h)
 
-    with pytest.raises(KeyboardInterrupt) as exc:
-        Interrupting(s, progress=False).run()
+    # whatever the process inherited (a shell's background job has SIGINT ignored)
+    before = {sig: signal.getsignal(sig) for sig in (signal.SIGINT, signal.SIGTERM)}
+    signal.signal(signal.SIGINT, signal.default_int_handler)      # Ctrl-C as in a session
+    try:
+        with pytest.raises(KeyboardInterrupt) as exc:
+            Interrupting(s, progress=False).run()
+        assert signal.getsignal(signal.SIGINT) is signal.default_int_handler    # handler restored
+        assert signal.getsignal(signal.SIGTERM) is before[signal.SIGTERM]
+    finally:
+        for sig, handler in before.items():
+            signal.signal(sig, handler)
     assert isinstance(exc.value, RunInterrupted)
     assert str(exc.value).startswith("interrupted at t = 0.003"), str(exc.value)
     r = exc.value.result
     assert r.time[-1] == pytest.approx(0.003)
     np.testing.assert_allclose(r["probe.y"], 2.0 * r.time, rtol=1e-12, atol=1e-15)
-    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler   # handler restored
 
 
 def _files_system(record, table):
