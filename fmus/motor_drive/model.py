@@ -11,7 +11,6 @@ fixed at initialisation.
 """
 from __future__ import annotations
 
-import math
 from pathlib import Path
 from types import SimpleNamespace
 
@@ -58,20 +57,10 @@ def variables() -> list[Variable]:
 
 
 def _params(P, names) -> SimpleNamespace:
-    """MotorParams' attributes and properties on the parameter vector's symbols."""
+    """MotorParams' attributes (the parameter vector's symbols) and derived quantities."""
     p = SimpleNamespace(**{n: P[k] for k, n in enumerate(names)})
-    p.omega_sync = 2.0 * math.pi * p.f_grid / (p.poles / 2.0)
-    p.omega_rated = p.rpm_rated * 2.0 * math.pi / 60.0
-    p.s_rated = 1.0 - p.omega_rated / p.omega_sync
-    p.T_rated = p.P_rated / p.omega_rated
+    mo.derived(p)
     return p
-
-
-def _coefficients(p, mode, s_k) -> list:
-    """The COEFFICIENTS vector of physics.motor.derivatives (as MotorDrive.coefficients)."""
-    omega_set = p.rpm_set * 2.0 * math.pi / 60.0
-    return [mode, omega_set, p.J_rotor, p.tau_em, p.breakdown_ratio * p.T_rated, s_k, p.a_stator,
-            p.omega_sync, p.Kp, p.Ki, p.T_max, p.efficiency]
 
 
 def messages(checks) -> tuple[str, ...]:
@@ -86,15 +75,14 @@ def _init(P, p, mode, checks):
         status = ca.if_else(checks[k][0], k + 1, status)
     induction = mode == 1
     s_k = ca.if_else(induction, mo.breakdown_slip_bisection(ca, p.s_rated, p.breakdown_ratio, p.a_stator), 1.0)
-    omega_set = _coefficients(p, mode, s_k)[1]
-    S0 = ca.vertcat(p.phi0, ca.if_else(induction, p.omega_rated, omega_set),
+    S0 = ca.vertcat(p.phi0, ca.if_else(induction, p.omega_rated, mo.set_speed(p)),
                     ca.if_else(induction, p.T_rated, 0.0), 0.0, s_k)
     return ca.Function("init", [P], [S0, status])
 
 
 def _update(P, p, mode, n_checks):
     S, U, t, dt = ca.MX.sym("S", N_STATE), ca.MX.sym("U", 1), ca.MX.sym("t"), ca.MX.sym("dt")
-    c = ca.vertcat(*_coefficients(p, mode, S[4]))
+    c = ca.vertcat(*mo.coefficient_vector(p, mode, S[4]))
     T_load = U[0]
     n = mo.substeps(ca, dt, p.tau_em)
     # the substeps as a loop in C (CasADi fold): state (x, k), the RK4 step taken while

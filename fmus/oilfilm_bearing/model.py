@@ -27,7 +27,7 @@ puts the bearing of the paper's Table 2 (L 48.2 mm, D 89 mm, c 0.10 mm, η 0.018
 1486 rpm) at the table's operating point ε = 0.6 (short-bearing theory: 1776 N). The
 crankshaft's own loads are not in the paper.
 
-``build_bearing_fmu(out_dir)`` builds ``OilFilmBearing.fmu`` (the tables come from the
+``build_fmu(out_dir)`` builds ``OilFilmBearing.fmu`` (the tables come from the
 cache under build/tables, built there on first use).
 """
 from __future__ import annotations
@@ -184,9 +184,7 @@ def build_fmu(out_dir: Path) -> Path:
     return build_native_fmu(make_model(), Path(out_dir))
 
 
-build_bearing_fmu = build_fmu
-
 
 if __name__ == "__main__":  # pragma: no cover
     import sys
-    print(build_bearing_fmu(Path(sys.argv[1] if len(sys.argv) > 1 else "build/fmus")))
+    print(build_fmu(Path(sys.argv[1] if len(sys.argv) > 1 else "build/fmus")))

@@ -46,6 +46,7 @@ WRAPPER_C = C_DIR / "fmi2_cs_wrapper.c"
 WRAPPER_H = C_DIR / "fmi2_cs_wrapper.h"
 CFLAGS = ["-O2", "-fPIC", "-shared", "-std=c99", "-fvisibility=hidden", "-Wall"]
 WIN64_CC = "x86_64-w64-mingw32-gcc"
+WIN64_CFLAGS = ["-O2", "-shared", "-std=c99", "-Wall", "-s", "-static-libgcc"]
 _GUID_NS = uuid.UUID("5b1f0a4e-7c55-4a53-9a7e-0c0511fa2f01")
 
 
@@ -250,9 +251,9 @@ def fmi_headers_dir() -> Path:
 
 
 def compile_shared(sources: Sequence[Path], include_dirs: Sequence[Path], out: Path,
-                   cc: str = "gcc", libs: Sequence[str] = ("-lm",)) -> Path:
-    """gcc -O2 -fPIC -shared ... -lm; raises RuntimeError with the compiler output."""
-    cmd = [cc, *CFLAGS, *[f"-I{d}" for d in include_dirs], *map(str, sources), "-o", str(out), *libs]
+                   cc: str = "gcc", libs: Sequence[str] = ("-lm",), flags: Sequence[str] = CFLAGS) -> Path:
+    """cc -O2 -fPIC -shared ... -lm; raises RuntimeError with the compiler output."""
+    cmd = [cc, *flags, *[f"-I{d}" for d in include_dirs], *map(str, sources), "-o", str(out), *libs]
     proc = subprocess.run(cmd, capture_output=True, text=True)
     if proc.returncode != 0:
         raise RuntimeError(f"compilation failed:\n{' '.join(cmd)}\n{proc.stderr}")
@@ -268,12 +269,7 @@ def compile_win64(sources: Sequence[Path], include_dirs: Sequence[Path], out: Pa
     if cc is None:
         return []
     out.parent.mkdir(parents=True, exist_ok=True)
-    cmd = [cc, "-O2", "-shared", "-std=c99", "-Wall", "-s", "-static-libgcc",
-           *[f"-I{d}" for d in include_dirs], *map(str, sources), "-o", str(out)]
-    proc = subprocess.run(cmd, capture_output=True, text=True)
-    if proc.returncode != 0:
-        raise RuntimeError(f"win64 compilation failed:\n{' '.join(cmd)}\n{proc.stderr}")
-    return [out]
+    return [compile_shared(sources, include_dirs, out, cc=cc, libs=(), flags=WIN64_CFLAGS)]
 
 
 # ---- modelDescription ---------------------------------------------------------------------
@@ -423,4 +419,4 @@ def build_bearing_fmu(out_dir: Path) -> Path:
     """Build ``OilFilmBearing.fmu`` into ``out_dir`` (definition in
     ``fmus/oilfilm_bearing/model.py``, installed as ``cosimshaft.fmu_definitions``)."""
     from cosimshaft import fmu_definitions
-    return load_definition(fmu_definitions.SOURCES / "oilfilm_bearing" / "model.py").build_bearing_fmu(out_dir)
+    return load_definition(fmu_definitions.SOURCES / "oilfilm_bearing" / "model.py").build_fmu(out_dir)

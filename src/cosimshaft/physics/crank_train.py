@@ -1098,7 +1098,7 @@ class CrankTrain:
             raise SubstepLimit(f"max_substep = {p.max_substep:g} s asks {math.ceil(n_accuracy):.3g} RK4 "
                                f"substeps for a step of {dt:g} s (at most {MAX_SUBSTEPS})")
         if not n_stability <= MAX_SUBSTEPS:
-            raise SubstepLimit(f"{driver} ask {n_stability:.3g} RK4 substeps for a step of {dt:g} s "
+            raise SubstepLimit(f"{n_stability:.3g} RK4 substeps needed for a step of {dt:g} s by {driver} "
                                f"(h·λ ≤ 1 with λ = {lam:.3g} 1/s; at most {MAX_SUBSTEPS})")
         return max(1, math.ceil(n_accuracy), math.ceil(n_stability))
 

@@ -88,7 +88,7 @@ def parameter_checks(ops, p, mode):
     The native FMU reports the first violated rule at initialisation."""
     rules = [(ops.logic_not(getattr(p, name) > 0), name, "must be > 0")
              for name in ("P_rated", "rpm_rated", "f_grid", "J_rotor", "tau_em", "T_max", "efficiency")]
-    s_rated = 1.0 - p.rpm_rated * (2.0 * math.pi / 60.0) / (2.0 * math.pi * p.f_grid / (p.poles / 2.0))
+    s_rated = p.s_rated
     return rules + [
         (p.efficiency > 1, "efficiency", "must be <= 1"),
         (ops.logic_or(p.poles < 2, ops.fmod(p.poles, 2) != 0), "poles", "must be an even number >= 2"),
@@ -118,6 +118,30 @@ def breakdown_slip(s_n: float, m: float, a: float = 0.0) -> float:
         return s_n * (m + math.sqrt(m * m - 1.0))
     f = lambda sk: kloss_torque(s_n, 1.0, sk, a) - 1.0 / m
     return brentq(f, s_n * (1.0 + 1e-9), 1.0e3 * s_n)
+
+
+def set_speed(p):
+    """omega_set [rad/s] of the prescribed and vfd modes, from rpm_set."""
+    return p.rpm_set * 2.0 * math.pi / 60.0
+
+
+def breakdown_torque(p):
+    """Kloss pull-out torque T_k [N·m] = breakdown_ratio · T_rated."""
+    return p.breakdown_ratio * p.T_rated
+
+
+def coefficient_vector(p, mode, s_k) -> list:
+    """The COEFFICIENTS of :func:`derivatives` from MotorParams' attributes and properties
+    (``p`` a MotorParams or the FMU's symbols), the mode's index and the breakdown slip."""
+    return [mode, set_speed(p), p.J_rotor, p.tau_em, breakdown_torque(p), s_k, p.a_stator, p.omega_sync,
+            p.Kp, p.Ki, p.T_max, p.efficiency]
+
+
+def derived(p) -> None:
+    """Give ``p`` (a namespace of MotorParams' fields, e.g. CasADi symbols) MotorParams'
+    derived quantities, computed by MotorParams' own properties."""
+    for name in ("omega_sync", "omega_rated", "s_rated", "T_rated"):
+        setattr(p, name, getattr(MotorParams, name).fget(p))
 
 
 def derivatives(ops, s, T_load, c):
@@ -173,9 +197,9 @@ class MotorDrive:
 
     def __init__(self, p: MotorParams):
         self.p = p
-        self.T_k = p.breakdown_ratio * p.T_rated
+        self.T_k = breakdown_torque(p)
         self.s_k = breakdown_slip(p.s_rated, p.breakdown_ratio, p.a_stator) if p.mode == "induction" else 0.0
-        self.omega_set = p.rpm_set * 2.0 * math.pi / 60.0
+        self.omega_set = set_speed(p)
         w0 = self.omega_set if p.mode != "induction" else p.omega_rated
         # start at steady state: rated torque (induction) / zero (others)
         self.state = [p.phi0, w0, p.T_rated if p.mode == "induction" else 0.0, 0.0]
@@ -184,10 +208,7 @@ class MotorDrive:
     @property
     def coefficients(self) -> np.ndarray:
         """The COEFFICIENTS vector of :func:`derivatives` (s_k = 1 where unused)."""
-        p = self.p
-        return np.array([MODES.index(p.mode), self.omega_set, p.J_rotor, p.tau_em, self.T_k,
-                         self.s_k if self.s_k > 0 else 1.0, p.a_stator, p.omega_sync, p.Kp, p.Ki,
-                         p.T_max, p.efficiency])
+        return np.array(coefficient_vector(self.p, MODES.index(self.p.mode), self.s_k if self.s_k > 0 else 1.0))
 
     def step(self, t: float, dt: float, T_load: float) -> None:
         """Advance by dt with the load torque held constant (zero-order hold)."""
