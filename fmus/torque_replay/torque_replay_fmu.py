@@ -1,5 +1,7 @@
 """TorqueReplay FMU: plays a measured torque (and speed) record, for comparison with the
-crank train's coupling torque. Thin adapter over cosimshaft.physics.torque_record."""
+crank train's coupling torque. Thin adapter over cosimshaft.physics.torque_record; the
+record is a CSV or its binary form (.npz, read without parsing text: what ``cosimshaft
+validate`` hands it)."""
 
 from cosimshaft.fmubuild.slave import CosimSlave, default_experiment
 from cosimshaft.physics.torque_record import (END_BEHAVIOURS, INTERPOLATIONS, RecordRangeError,
@@ -7,16 +9,17 @@ from cosimshaft.physics.torque_record import (END_BEHAVIOURS, INTERPOLATIONS, Re
 
 
 class TorqueReplay(CosimSlave):
-    description = ("Replays a measured shaft-torque record (CSV: time, T_meas, optional "
-                   "omega_meas) with linear/cubic/hold interpolation, time offset and "
+    description = ("Replays a measured shaft-torque record (CSV or .npz: time, T_meas, "
+                   "optional omega_meas) with linear/cubic/hold interpolation, time offset and "
                    "hold/repeat/error end behaviour")
     default_experiment = default_experiment(stop_time=0.5, step_size=1e-4)
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
         self.parameter("file", "", "Record CSV (header: time [s], T_meas [N.m], optional "
-                       "omega_meas [rad/s]); a relative path is looked up in the working "
-                       "directory, then in the FMU resources")
+                       "omega_meas [rad/s]) or its binary form .npz (arrays time [s], T_meas "
+                       "[N.m], optional omega_meas [rad/s]); a relative path is looked up in "
+                       "the working directory, then in the FMU resources")
         self.parameter("interpolation", "linear",
                        f"Interpolation between samples: {' | '.join(INTERPOLATIONS)}")
         self.parameter("end", "hold", "Outside the record: hold (last/first value) | "
@@ -41,8 +44,8 @@ class TorqueReplay(CosimSlave):
         self.require(bool(self.file.strip()), "file", "no torque record file given")
         try:
             path = self.resolve_file(self.file)
-            self._record = TorqueRecord.from_csv(path, interpolation=self.interpolation,
-                                                 end=self.end, time_offset=self.time_offset)
+            self._record = TorqueRecord.from_file(path, interpolation=self.interpolation,
+                                                  end=self.end, time_offset=self.time_offset)
         except (OSError, ValueError) as exc:
             self.require(False, "file", f"cannot use torque record: {exc}")
         try:

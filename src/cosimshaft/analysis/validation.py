@@ -351,27 +351,30 @@ def check_units(record, omega_sim: float, T_mean_sim: float | None = None) -> No
     record with the run; raises ``ValueError("<file>, line <header line>: …")``.
 
     ``record`` is a :class:`~cosimshaft.physics.torque_record.TorqueRecord` read from a
-    file. The speed and the time base are checked against ``omega_sim`` [rad/s] (before a
+    file, or its :class:`~cosimshaft.physics.torque_record.RecordSummary` (all this needs).
+    The speed and the time base are checked against ``omega_sim`` [rad/s] (before a
     run: the scenario's set speed), the mean torque against ``T_mean_sim`` [N·m] when given.
     Bounds: a factor 2 on the speed, 5 on the mean torque, ≥ 8 samples and ≥ 1 revolution
     -- far wider than any model error, far narrower than the unit factors 9.55 and 1000.
     """
+    if hasattr(record, "summary"):
+        record = record.summary()
     where = f"{record.source}, line {record.header_line}"
     if record.has_omega:
-        w = float(np.mean(record.omega_meas))
+        w = record.omega_mean
         if not (0.5 <= w / omega_sim <= 2.0):
             raise ValueError(f"{where}: the record's mean speed {w:.6g} rad/s (column omega_meas "
                              f"[{record.units.get('omega_meas', 'rad/s')}]) is {w / omega_sim:.3g}× the "
                              f"simulated {omega_sim:.6g} rad/s: wrong unit in the header?")
     T0 = 2 * math.pi / omega_sim
-    dt = float(np.median(np.diff(record.time)))
+    dt = record.interval_median
     if dt > T0 / 8 or record.duration < T0:
         raise ValueError(f"{where}: the record's time column [{record.units.get('time', 's')}] gives a "
                          f"sample interval {dt:.6g} s and a length {record.duration:.6g} s against a "
                          f"revolution of {T0:.4g} s (need ≥ 8 samples per revolution and ≥ 1 "
                          "revolution): wrong unit in the header?")
     if T_mean_sim is not None and T_mean_sim != 0:
-        T_mean = float(np.mean(record.T_meas))
+        T_mean = record.T_mean
         if not (0.2 <= abs(T_mean) / abs(T_mean_sim) <= 5.0):
             raise ValueError(f"{where}: the record's mean torque {T_mean:.6g} N·m (column T_meas "
                              f"[{record.units.get('T_meas', 'N.m')}]) is {abs(T_mean / T_mean_sim):.3g}× "

@@ -49,6 +49,16 @@ Outside the record span ``[t_first, t_last]`` the ``end`` behaviour decides:
   equal to the first one for a seamless loop);
 * ``error``  -- :class:`RecordRangeError` naming the time and the record span.
 
+Binary form
+-----------
+:meth:`TorqueRecord.save_npz` writes a record (or the rows of it a replay plays,
+:meth:`TorqueRecord.rows_covering`) as an uncompressed ``.npz`` holding the arrays
+``time`` [s], ``T_meas`` [N·m], optionally ``omega_meas`` [rad/s] (already SI, 8 bytes a
+sample) and ``source`` (the file it was read from, for messages);
+:meth:`TorqueRecord.from_npz` reads it back without parsing text, and
+:meth:`TorqueRecord.from_file` takes either form by the file name's suffix. ``cosimshaft
+validate`` hands the TorqueReplay FMU its record this way, so the CSV is parsed once.
+
 :func:`read_csv_columns` is the generic reader behind this format; the gas-pressure
 table of :mod:`cosimshaft.physics.gas_force` uses it too.
 """
@@ -56,8 +66,10 @@ from __future__ import annotations
 
 import math
 import re
+import zipfile
 from array import array
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Mapping, Sequence
 
 import numpy as np
@@ -76,6 +88,20 @@ RECORD_UNITS: dict[str, dict[str, float]] = {
 }
 #: cells read as a missing value (compared lower-case)
 MISSING_TOKENS = ("", "na", "n/a", "null", "none", "-")
+#: file-name suffix of the binary form (:meth:`TorqueRecord.save_npz`)
+NPZ_SUFFIX = ".npz"
+#: samples kept beyond either end of a span by :meth:`TorqueRecord.rows_covering`. Where a
+#: cubic (not-a-knot) spline's rows start, its end condition reaches into it shrinking by a
+#: factor of at least 2 a sample (1 / (2 - √3) ≈ 3.7 evenly sampled), so over the span the
+#: spline of the kept rows is the whole record's. Measured: on the shipped sample (0.4 s
+#: span) and 300 000 rows (0.3 s) up to 1.7e-12 of the range apart with 16 samples of
+#: margin, bit-identical from 32 on; on 200 random records sampled unevenly (up to 10:1)
+#: 2 apart with 32, none with 64 or more.
+SPAN_MARGIN = 256
+#: arrays of the binary form: (name, required)
+_NPZ_ARRAYS = (("time", True), ("T_meas", True), ("omega_meas", False))
+#: the first bytes of a zip archive (an .npz), with members and empty
+_ZIP_MAGIC = (b"PK\x03\x04", b"PK\x05\x06")
 
 _HEADER_CELL = re.compile(r"^([A-Za-z_][A-Za-z0-9_]*)\s*(?:\[\s*([^\]]*?)\s*\])?$")
 
@@ -127,9 +153,9 @@ def read_csv_columns(path, units: Mapping[str, Mapping[str, float]] | None = Non
 
 def _read_csv_lines(fh, name: str, units, required, default_units) -> CsvColumns:
     """The parse of :func:`read_csv_columns`, line by line from an open file: the values
-    go into one typed array per column (8 bytes a number, handed to numpy without a copy;
-    measured before with the whole text and a list per row: ≈ 400 B a row, 968 MB for 2
-    million rows)."""
+    go into one typed array per column, the line numbers into one more (8 bytes a number
+    each, handed to numpy without a copy; measured before with the whole text and a list
+    per row: ≈ 400 B a row, 968 MB for 2 million rows)."""
 
     header_line = 0
     names: list[str] = []
@@ -212,7 +238,87 @@ def _read_csv_lines(fh, name: str, units, required, default_units) -> CsvColumns
     columns = columns or [array("d") for _ in names]
     return CsvColumns(path=name, header_line=header_line, names=tuple(names), units=col_units,
                       data={n: np.frombuffer(c, dtype=float) for n, c in zip(names, columns)},
-                      lines=np.frombuffer(lines, dtype=np.int64).astype(int), comments=tuple(comments))
+                      lines=np.frombuffer(lines, dtype=np.int64), comments=tuple(comments))
+
+
+def _step_scan(t: np.ndarray, chunk: int = 1 << 16) -> tuple[int, float]:
+    """Scan the sample times ``t`` [s] for the first one not greater than the one before.
+
+    Parameters
+    ----------
+    t : ndarray
+        Sample times [s], at least 2.
+    chunk : int
+        Intervals differenced at a time: the scan's scratch memory is ``chunk`` numbers,
+        not a copy of the column.
+
+    Returns
+    -------
+    (int, float)
+        The index of the first sample not greater than the previous (-1 when they all
+        rise; a NaN counts as not greater) and the smallest interval [s] (exactly
+        ``min(diff(t))``).
+    """
+    step_min = math.inf
+    for i in range(0, t.size - 1, chunk):
+        d = np.diff(t[i:i + chunk + 1])
+        rising = d > 0
+        if not rising.all():
+            return i + 1 + int(np.argmin(rising)), float(np.min(d))
+        step_min = min(step_min, float(d.min()))
+    return -1, step_min
+
+
+def _load_npz(name: str) -> dict[str, np.ndarray]:
+    """Every array of the ``.npz`` file ``name`` (no pickled objects); ValueError naming
+    the file when it cannot be read."""
+    try:
+        with open(name, "rb") as fh:
+            if fh.read(4) not in _ZIP_MAGIC:
+                raise ValueError("not an .npz archive")
+        with np.load(name, allow_pickle=False) as z:
+            return {key: z[key] for key in z.files}
+    except (OSError, ValueError, EOFError, zipfile.BadZipFile) as exc:
+        reason = exc.strerror if isinstance(exc, OSError) and exc.strerror else exc
+        raise ValueError(f"{name}: cannot read torque record file ({reason})") from None
+
+
+def _check_npz_array(name: str, key: str, values: np.ndarray) -> None:
+    """A binary-form column: 1-D, real numbers, all finite; ValueError naming the array
+    and the first bad sample (0-based)."""
+    if values.ndim != 1 or values.dtype.kind not in "fiu":
+        raise ValueError(f"{name}: array {key!r} is not a 1-D array of numbers "
+                         f"(shape {values.shape}, dtype {values.dtype})")
+    bad = np.flatnonzero(~np.isfinite(values))
+    if bad.size:
+        raise ValueError(f"{name}: array {key!r}, sample {int(bad[0])}: "
+                         f"{float(values[bad[0]])!r} is not finite")
+
+
+@dataclass(frozen=True)
+class RecordSummary:
+    """What :meth:`TorqueRecord.summary` keeps of a record: its numbers and labels without
+    its columns (a few hundred bytes whatever its length)."""
+
+    source: str
+    header_line: int                 # 1-based line of the CSV header (0: not from a CSV)
+    units: dict[str, str]            # unit per column as the file gave it
+    comments: tuple[str, ...]
+    samples: int
+    t_first: float                   # s
+    t_last: float                    # s
+    interval_median: float           # s, the median sample interval
+    T_mean: float                    # N·m
+    omega_mean: float | None         # rad/s; None without an omega_meas column
+
+    @property
+    def duration(self) -> float:
+        """``t_last - t_first`` [s]."""
+        return self.t_last - self.t_first
+
+    @property
+    def has_omega(self) -> bool:
+        return self.omega_mean is not None
 
 
 class TorqueRecord:
@@ -237,7 +343,8 @@ class TorqueRecord:
             raise ValueError(f"{source}: a torque record needs at least 2 samples")
         if T.shape != t.shape:
             raise ValueError(f"{source}: T_meas has {T.size} samples, time has {t.size}")
-        if not np.all(np.diff(t) > 0):
+        not_rising, step_min = _step_scan(t)
+        if not_rising >= 0:
             raise ValueError(f"{source}: time is not strictly increasing")
         self.source = source
         self.time = t
@@ -255,7 +362,7 @@ class TorqueRecord:
         self.units: dict[str, str] = {}
         self.lines: np.ndarray | None = None
         # tolerance for "at a sample" / "at the end" against round-off of t - offset
-        self._tol = 1e-9 * float(np.min(np.diff(t)))
+        self._tol = 1e-9 * step_min
         self._splines = None
         if interpolation == "cubic":
             ys = [T] if self.omega_meas is None else [T, self.omega_meas]
@@ -274,9 +381,8 @@ class TorqueRecord:
             raise ValueError(f"{cols.path}, line {int(where)}: {n} data row(s); a torque record "
                              "needs at least 2")
         t = cols.data["time"]
-        bad = np.nonzero(np.diff(t) <= 0)[0]
-        if bad.size:
-            k = int(bad[0]) + 1
+        k = _step_scan(t)[0]
+        if k >= 0:
             raise cols.line_error(k, f"time {t[k]:.9g} s is not greater than the previous "
                                      f"{t[k - 1]:.9g} s")
         rec = cls(t, cols.data["T_meas"], cols.data.get("omega_meas"),
@@ -287,6 +393,123 @@ class TorqueRecord:
         rec.units = dict(cols.units)
         rec.lines = cols.lines
         return rec
+
+    @classmethod
+    def from_npz(cls, path, *, interpolation: str = "linear", end: str = "hold",
+                 time_offset: float = 0.0) -> "TorqueRecord":
+        """Read a record in its binary form (module docstring), as :meth:`save_npz` writes it.
+
+        Parameters
+        ----------
+        path : str or Path
+            The ``.npz`` file.
+        interpolation, end : str
+            As for :class:`TorqueRecord`.
+        time_offset : float
+            [s], as for :class:`TorqueRecord`.
+
+        Returns
+        -------
+        TorqueRecord
+            Its :attr:`source` is the file the arrays were first read from.
+
+        Raises
+        ------
+        ValueError
+            Naming the file: unreadable, an array missing, not 1-D numbers, not finite,
+            or a record the constructor refuses.
+        """
+        name = str(path)
+        arrays = _load_npz(name)
+        for key, required in _NPZ_ARRAYS:
+            if key in arrays:
+                _check_npz_array(name, key, arrays[key])
+            elif required:
+                raise ValueError(f"{name}: torque record file lacks the array {key!r} "
+                                 f"(has {', '.join(sorted(arrays)) or 'none'})")
+        source = arrays.get("source")
+        source = str(source) if source is not None and source.dtype.kind == "U" else name
+        return cls(arrays["time"], arrays["T_meas"], arrays.get("omega_meas"),
+                   interpolation=interpolation, end=end, time_offset=time_offset, source=source)
+
+    @classmethod
+    def from_file(cls, path, **options) -> "TorqueRecord":
+        """Read a record file in either form.
+
+        Parameters
+        ----------
+        path : str or Path
+            :meth:`from_npz` reads it when its name ends in ``.npz``, else :meth:`from_csv`.
+        **options
+            ``interpolation``, ``end``, ``time_offset`` (as for :class:`TorqueRecord`).
+        """
+        if str(path).lower().endswith(NPZ_SUFFIX):
+            return cls.from_npz(path, **options)
+        return cls.from_csv(path, **options)
+
+    def summary(self) -> RecordSummary:
+        """The record's numbers without its columns (:class:`RecordSummary`): the means
+        and the median interval as numpy computes them on the columns, so a caller that
+        drops the record afterwards gets the same values. Scratch memory: one interval
+        per sample (8 B a row), sorted in place."""
+        interval = float(np.median(np.diff(self.time), overwrite_input=True))
+        omega = None if self.omega_meas is None else float(np.mean(self.omega_meas))
+        return RecordSummary(source=self.source, header_line=self.header_line,
+                             units=dict(self.units), comments=self.comments,
+                             samples=int(self.time.size), t_first=self.t_first,
+                             t_last=self.t_last, interval_median=interval,
+                             T_mean=float(np.mean(self.T_meas)), omega_mean=omega)
+
+    # ---- the binary form ---------------------------------------------------------------
+    def rows_covering(self, tau0: float, tau1: float, margin: int = SPAN_MARGIN) -> slice:
+        """The rows an evaluation over record times ``tau0`` … ``tau1`` [s] reads, with
+        ``margin`` samples more beyond either end.
+
+        Parameters
+        ----------
+        tau0, tau1 : float
+            Record times [s] (simulation time minus ``time_offset``), ``tau0 <= tau1``.
+        margin : int
+            Samples kept beyond the samples bracketing the span (:data:`SPAN_MARGIN`).
+
+        Returns
+        -------
+        slice
+            Rows of :attr:`time`; a record built from them (any interpolation, end
+            ``hold`` or ``error``) evaluates as this one over the span: bit-identical
+            for cubic with the default margin (measured, :data:`SPAN_MARGIN`) and for
+            linear; for ``hold`` up to the "at a sample" tolerance (1e-9 of the shortest
+            interval, then taken over the rows instead of the whole record).
+        """
+        lo = int(np.searchsorted(self.time, tau0, side="right")) - 1 - int(margin)
+        hi = int(np.searchsorted(self.time, tau1, side="left")) + 1 + int(margin)
+        return slice(max(lo, 0), min(hi, self.time.size))
+
+    def save_npz(self, path, rows: slice = slice(None)) -> Path:
+        """Write ``rows`` of the record in its binary form (module docstring).
+
+        Parameters
+        ----------
+        path : str or Path
+            The file to write; its name must end in ``.npz``.
+        rows : slice
+            The rows written (default all), e.g. from :meth:`rows_covering`.
+
+        Returns
+        -------
+        Path
+            ``path``. Written uncompressed from views of the arrays: 8 bytes a sample and
+            column (24 B a row with ``omega_meas``).
+        """
+        path = Path(path)
+        if path.suffix.lower() != NPZ_SUFFIX:
+            raise ValueError(f"{path}: the binary form of a torque record is a {NPZ_SUFFIX} file")
+        arrays = {"time": self.time[rows], "T_meas": self.T_meas[rows],
+                  "source": np.array(self.source)}
+        if self.omega_meas is not None:
+            arrays["omega_meas"] = self.omega_meas[rows]
+        np.savez(path, **arrays)
+        return path
 
     # ---- properties -------------------------------------------------------------------
     @property
