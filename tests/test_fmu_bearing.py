@@ -74,8 +74,11 @@ def test_model_description(unzipped):
     v = {x.name: x for x in md.modelVariables}
     assert md.coSimulation.canGetAndSetFMUstate and md.coSimulation.canSerializeFMUstate
     assert md.coSimulation.canHandleVariableCommunicationStepSize
+    # outputs are computed when initialisation ends: calculated, no start, initial unknowns
+    initial_unknowns = {u.variable.name for u in md.initialUnknowns}
     for name in OUTS:
-        assert v[name].causality == "output" and v[name].initial == "exact"
+        assert v[name].causality == "output" and v[name].initial == "calculated" and v[name].start is None
+        assert name in initial_unknowns
     for name in list(DEF) + ["mode", "method"]:
         assert v[name].causality == "parameter" and v[name].variability == "fixed"
     assert v["attitude"].unit == "rad" and v["attitude"].displayUnit == "deg"

@@ -15,12 +15,13 @@ from fmpy.fmi2 import (FMU2Slave, fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFr
                        fmi2CallbackFunctions, fmi2CallbackLoggerTYPE)
 from fmpy.validation import validate_fmu  # noqa: E402
 
+from cosimshaft.fmubuild.native import load_definition  # noqa: E402
 from cosimshaft.fmubuild.pyfmu import build_python_fmu  # noqa: E402
 from cosimshaft.physics.gas_force import CylinderGas, GasTable, IndicatorCycle, slider_crank  # noqa: E402
 from cosimshaft.physics.torque_record import TorqueRecord  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
-GAS_SCRIPT = ROOT / "fmus" / "gas_force" / "gas_force_fmu.py"
+GAS_DEFINITION = ROOT / "fmus" / "gas_force" / "model.py"
 REPLAY_SCRIPT = ROOT / "fmus" / "torque_replay" / "torque_replay_fmu.py"
 NOT_OK = (3, 4)  # fmi2Error or fmi2Fatal (pythonfmu reports init failures as fatal)
 OMEGA = 1486 * 2 * math.pi / 60
@@ -38,7 +39,7 @@ def fmus(tmp_path_factory):
     out = tmp_path_factory.mktemp("fmus")
     rec = out / "bundled_record.csv"
     rec.write_text(RECORD)
-    gas = build_python_fmu(GAS_SCRIPT, out)
+    gas = load_definition(GAS_DEFINITION).build_fmu(out)
     # the record travels in the replay FMU's resources (file lookup falls back to them)
     replay = build_python_fmu(REPLAY_SCRIPT, out / "replay", project_files=[rec])
     return {"gas": gas, "replay": replay, "dir": out}
@@ -250,7 +251,7 @@ def test_gas_table_mode_matches_physics(fmus, tmp_path, monkeypatch):
 
 def test_gas_simulate_fmu_with_input(fmus, tmp_path):
     # Reference: the physics at the input values; fmpy sets the input at t and the output
-    # recorded at t + dt is the response to it (pythonfmu outputs update in doStep).
+    # recorded at t + dt (after the step, before the next input) is the response to it.
     dt = 2e-4
     t = np.arange(0, 0.02 + dt / 2, dt)
     th, x = _kinematics(t)
@@ -272,7 +273,7 @@ def test_gas_simulate_fmu_with_input(fmus, tmp_path):
 
 @pytest.mark.parametrize("params, names", [
     ({"Pd_2": 0.9e6}, ["Pd_2", "Ps"]),
-    ({"mode": "polytropic"}, ["mode", "indicator | table"]),
+    ({"mode": "polytropic"}, ["mode", "indicator, table"]),
     ({"mode": "table", "table_file": "no_such_table.csv"}, ["table_file", "no_such_table.csv"]),
     ({"d_rod_1": 0.2}, ["d_rod_1"]),
     ({"loss_suction": 1.0}, ["loss_suction"]),
@@ -293,6 +294,158 @@ def test_gas_bad_table_file_names_line(fmus, tmp_path):
     status, msg = failed_init(fmus["gas"], {"mode": "table", "table_file": str(bad)}, tmp_path)
     assert status in NOT_OK
     assert "table_file" in msg and "broken_table.csv, line 4" in msg, msg
+
+
+# ---- GasForce table mode: the native reader against GasTable.from_csv -------------------
+def _table_text(theta, units=("bar", "bar"), header_extra="", row_extra=None, bom=False, comment=True):
+    """A valid table over ``theta`` [deg] (smooth periodic pressures; ``units`` of p_he, p_ce)."""
+    scale = {"Pa": 1.0, "kPa": 1e-3, "bar": 1e-5, "MPa": 1e-6}
+    rad = np.radians(np.asarray(theta, dtype=float))
+    cols = []
+    for i in range(1, 5):
+        cols.append((f"p_he_{i} [{units[0]}]", (17e5 + 8e5 * np.sin(rad + 0.2 * i) + 1e5 * np.cos(3 * rad)) * scale[units[0]]))
+        cols.append((f"p_ce_{i} [{units[1]}]", (16e5 - 7e5 * np.sin(rad - 0.1 * i)) * scale[units[1]]))
+    head = "theta_deg [deg], " + ", ".join(n for n, _ in cols) + header_extra
+    rows = [", ".join([f"{a:.10g}"] + [f"{v[k]:.15g}" for _, v in cols]) + (row_extra or "")
+            for k, a in enumerate(theta)]
+    text = ("# measured indicator diagrams\n\n" if comment else "") + head + "\n" + "\n".join(rows) + "\n"
+    return ("\ufeff" if bom else "") + text
+
+
+def _with_row(text, theta, edit):
+    """``text`` with the data row of angle ``theta`` replaced by ``edit(cells)``."""
+    lines = text.split("\n")
+    k = next(k for k, line in enumerate(lines) if line.startswith(f"{theta:g}, "))
+    lines[k] = ", ".join(edit(lines[k].split(", ")))
+    return "\n".join(lines)
+
+
+def _cell(j, value):
+    return lambda cells: cells[:j] + [value] + cells[j + 1:]
+
+
+_T = np.arange(0.0, 360.0, 10.0)
+_GOOD = _table_text(_T)                 # line 1 comment, 2 blank, 3 header, 4.. rows (theta 0, 10, ...)
+BAD_TABLES = {
+    "header cell": _GOOD.replace("p_he_2 [bar]", "p he_2 [bar]"),
+    "duplicate column": _GOOD.replace("p_ce_4 [bar]", "p_he_1 [bar]"),
+    "pressure unit": _GOOD.replace("p_ce_3 [bar]", "p_ce_3 [psi]"),
+    "angle unit": _GOOD.replace("theta_deg [deg]", "theta_deg [rad]"),
+    "case of theta": _GOOD.replace("theta_deg [deg]", "Theta_deg"),
+    "too few cells": _with_row(_GOOD, 20, lambda cells: cells[:-1]),
+    "too many cells": _with_row(_GOOD, 30, lambda cells: cells + ["1.0"]),
+    "empty cell": _with_row(_GOOD, 40, _cell(1, "")),
+    "NA cell": _with_row(_GOOD, 50, _cell(2, "NA")),
+    "text cell": _with_row(_GOOD, 60, _cell(3, "oops")),
+    "infinite cell": _with_row(_GOOD, 70, _cell(4, "inf")),
+    "no header": "# nothing but a comment\n\n",
+    "missing column": _GOOD.replace(", p_ce_3 [bar]", ", extra"),
+    "two rows": "\n".join(_GOOD.split("\n")[:5]) + "\n",
+    "angle not increasing": _with_row(_GOOD, 80, _cell(0, "65")),
+    "span over 360": _GOOD + ", ".join(["365"] + _GOOD.split("\n")[4].split(", ")[1:]) + "\n",
+    "negative pressure": _with_row(_GOOD, 90, _cell(5, "-1.5")),
+    "closing row differs": _GOOD + ", ".join(["360"] + ["1.0"] * 8) + "\n",
+    "two distinct angles": "theta_deg, " + ", ".join(f"p_he_{i}, p_ce_{i}" for i in range(1, 5)) + "\n"
+                           + "0, " + ", ".join(["1e6"] * 8) + "\n180, " + ", ".join(["2e6"] * 8) + "\n"
+                           + "360, " + ", ".join(["1e6"] * 8) + "\n",
+}
+
+
+def _python_message(path) -> str:
+    with pytest.raises(ValueError) as exc:
+        GasTable.from_csv(path, n_cylinders=4)
+    return str(exc.value)
+
+
+@pytest.mark.parametrize("case", sorted(BAD_TABLES))
+def test_gas_table_reader_refuses_what_python_refuses_with_its_message(fmus, tmp_path, case):
+    # Reference: GasTable.from_csv's message on the same file, word for word.
+    path = tmp_path / f"{case.replace(' ', '_')}.csv"
+    text = BAD_TABLES[case]
+    path.write_text(text)
+    want = _python_message(path)
+    status, msg = failed_init(fmus["gas"], {"mode": "table", "table_file": str(path)}, tmp_path)
+    assert status in NOT_OK
+    assert "parameter table_file: cannot use gas pressure table: " + want in msg, (want, msg)
+
+
+def test_gas_table_reader_refuses_a_missing_and_a_non_utf8_file(fmus, tmp_path):
+    missing = tmp_path / "nowhere.csv"
+    want = _python_message(missing)
+    status, msg = failed_init(fmus["gas"], {"mode": "table", "table_file": str(missing)}, tmp_path)
+    assert status in NOT_OK and want in msg, (want, msg)
+    latin = tmp_path / "latin1.csv"
+    latin.write_bytes(_GOOD.replace("# measured", "# gemessen bei 20 \u00b0C:").encode("latin-1"))
+    assert "not UTF-8 text" in _python_message(latin)
+    status, msg = failed_init(fmus["gas"], {"mode": "table", "table_file": str(latin)}, tmp_path)
+    assert status in NOT_OK and "latin1.csv: gas pressure table file is not UTF-8 text (line 1)" in msg, msg
+
+
+@pytest.mark.parametrize("variant", ["uniform bar", "BOM, units, extra column, closing row", "non-uniform from -30 deg"])
+def test_gas_table_native_spline_equals_scipy(fmus, tmp_path, variant):
+    # Reference: GasTable (scipy CubicSpline, bc_type="periodic") on the same file, at
+    # angles over three revolutions, negative ones included.
+    if variant == "uniform bar":
+        text = _table_text(_T)
+    elif variant.startswith("BOM"):
+        text = _table_text(np.append(np.arange(0.0, 360.0, 7.5), 360.0), units=("kPa", "MPa"),
+                           header_extra=", T_suction [K]", row_extra=", 300", bom=True)
+        first = text.split("\n")[3]
+        last = ", ".join(["360"] + first.split(", ")[1:])
+        text = text.replace(text.split("\n")[-2], last)   # closing row = first row
+    else:
+        rng = np.random.default_rng(7)
+        text = _table_text(np.sort(rng.uniform(-30.0, 329.0, 90)), units=("Pa", "bar"), comment=False)
+    path = tmp_path / "table.csv"
+    path.write_text(text)
+    tab = GasTable.from_csv(path, n_cylinders=4)
+    s = Slave(fmus["gas"])
+    s.init(mode="table", table_file=str(path))
+    vr_in = [s.vr[f"theta_{i}"] for i in range(1, 5)]
+    names = [f"p_{e}_{i}" for e in ("he", "ce") for i in range(1, 5)]
+    worst = 0.0
+    for k, base in enumerate(np.linspace(-2 * math.pi, 4 * math.pi, 401)):
+        th = base + np.array([0.0, 0.5, 1.0, 1.5]) * math.pi + 1e-3 * k
+        s.fmu.setReal(vr_in, list(th))
+        got = np.array(s.get(*names))
+        he, ce = tab.pressures(th)
+        want = np.concatenate([he, ce])
+        worst = max(worst, float(np.max(np.abs(got - want) / np.abs(want))))
+    s.close()
+    assert worst < 1e-10, worst
+
+
+def test_gas_table_found_in_the_resources_of_an_fmu_unzipped_under_an_awkward_path(fmus, tmp_path):
+    # The host hands the resources folder as a file URI (spaces, %, non-ASCII escaped);
+    # a relative table_file not in the working directory is looked up there.
+    folder = tmp_path / "an FMU 100% unzipped \u00e9"
+    extract(str(fmus["gas"]), str(folder))
+    (folder / "resources").mkdir(exist_ok=True)
+    (folder / "resources" / "diagram.csv").write_text(_GOOD)
+    md = read_model_description(str(fmus["gas"]))
+    vr = {v.name: v.valueReference for v in md.modelVariables}
+    log = []
+    cb = fmi2CallbackFunctions()
+    cb.logger = fmi2CallbackLoggerTYPE(lambda env, inst, st, cat, msg: log.append(msg.decode()))
+    cb.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
+    cb.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
+    fmu = FMU2Slave(guid=md.guid, unzipDirectory=str(folder), modelIdentifier="GasForce", instanceName="res")
+    fmu.instantiate(callbacks=cb)
+    _KEEP.append((fmu, cb))
+    old = os.getcwd()
+    os.chdir(tmp_path)
+    try:
+        fmu.setupExperiment(startTime=0.0)
+        fmu.setString([vr["mode"], vr["table_file"]], ["table", "diagram.csv"])
+        fmu.enterInitializationMode()
+        fmu.exitInitializationMode()
+    finally:
+        os.chdir(old)
+    fmu.setReal([vr["theta_1"]], [0.3])
+    got = fmu.getReal([vr["p_he_1"]])[0]
+    fmu.fmi2FreeInstance(fmu.component)
+    assert got == pytest.approx(float(GasTable.from_csv(folder / "resources" / "diagram.csv").pressures(
+        np.array([0.3, 0.0, 0.0, 0.0]))[0][0]), rel=1e-10), log
 
 
 # ---- TorqueReplay -----------------------------------------------------------------------

@@ -22,8 +22,8 @@ def test_fmu_validates_with_units_and_descriptions(fmu_dir, model):
     assert md.defaultExperiment is not None and md.defaultExperiment.stepSize
     for v in md.modelVariables:
         assert v.description, f"{model}.{v.name} has no description"
-        if v.causality == "output":
-            assert v.initial == "exact", f"{model}.{v.name}"
+        if v.causality == "output":   # computed when initialisation ends (pythonfmu: exact)
+            assert v.initial == ("exact" if model == "TorqueReplay" else "calculated"), f"{model}.{v.name}"
         if v.causality == "parameter":
             assert v.variability in ("fixed", "tunable"), f"{model}.{v.name}"
     units = {u.name for u in md.unitDefinitions}
@@ -195,6 +195,8 @@ def test_every_output_declares_its_direct_dependencies_truthfully(fmu_dir, tmp_p
     if model == "OilFilmBearing":                     # the state-dependent film
         s.setString([vr["mode"], vr["method"]], ["nonlinear", "short"])
     s.exitInitializationMode()
+    if model == "GasForce":                 # head end compressing, on its polytrope
+        s.setReal([vr[f"{q}_{i}"] for q in ("theta", "x") for i in range(1, 5)], [4.0] * 4 + [0.03] * 4)
     s.doStep(0.0, 1e-4)
     outs = list(declared)
     before = s.getReal([vr[n] for n in outs])
@@ -209,6 +211,10 @@ def test_every_output_declares_its_direct_dependencies_truthfully(fmu_dir, tmp_p
         before = s.getReal([vr[n] for n in outs])
     if model == "OilFilmBearing":         # its declared feedthrough is real: the film force moves
         assert {"Fx", "Fy"} <= moved_by["x"], moved_by
+    elif model == "GasForce":             # algebraic in its inputs, cylinder by cylinder
+        for i in range(1, 5):
+            assert declared[f"F_gas_{i}"] == {f"theta_{i}", f"x_{i}"}, declared
+        assert {"F_gas_1", "p_he_1", "dFdx_1"} <= moved_by["x_1"], moved_by
     else:                                 # the others have none
         assert not any(declared.values()), declared
     s.terminate()

@@ -193,7 +193,7 @@ def test_ctrl_c_during_initialisation_keeps_the_old_results_file(fmu_dir, tmp_pa
 
 
 @pytest.mark.parametrize("param, value, says", [
-    ("gas.bore_1", 1e300, "GasForce: bore_1 = 1e+300 is above its maximum 10"),
+    ("gas.bore_1", 1e300, "GasForce: parameter bore_1 = 1e+300 m is outside its range [0, 10]"),
     ("motor.rpm_set", 1e300, "parameter rpm_set = 1e+300 rpm is outside its range [0, 1e+06]"),
 ])
 def test_a_parameter_beyond_its_physics_names_itself(fmu_dir, param, value, says):
@@ -217,3 +217,191 @@ def test_a_record_larger_than_the_machine_is_refused_before_it_is_allocated(fmu_
     with pytest.raises(ScenarioError, match=r"ideal: the record would need [0-9.]+ GiB \(1000000001 rows of \d+ "
                                             r"outputs\), more than this machine's memory"):
         Master(s, fmu_dir, progress=False).run()
+
+
+# ---- a very long record through `validate` ----------------------------------------------------
+#: the child that measures one `cosimshaft validate --record FILE`: the peak of its resident
+#: set (VmHWM, restarted from the current RSS through /proc/self/clear_refs) over the RSS just
+#: before; with warm = 1 after one validate of the shipped sample, which loads what does not
+#: depend on the record (the FMU libraries, matplotlib, the fonts)
+_VALIDATE_MEMORY_CHILD = r"""
+import json, os, sys
+from cosimshaft.cli import main
+import cosimshaft.analysis.validation, cosimshaft.commands.validate  # noqa: F401
+
+
+def status(key):
+    with open("/proc/self/status") as fh:
+        for line in fh:
+            if line.startswith(key + ":"):
+                return int(line.split()[1]) * 1024      # the kernel gives kB
+
+
+record, fmus, out, warm = sys.argv[1:5]
+common = ["--fmus", fmus, "--stop-time", "0.3"]
+rc_warm = main(["validate", "--out", out + "_warm"] + common) if warm == "1" else 0
+with open("/proc/self/clear_refs", "w") as fh:
+    fh.write("5")
+base = status("VmRSS")
+rc = main(["validate", "--record", record, "--out", out] + common)
+print(json.dumps({"rc": [rc_warm, rc], "growth": status("VmHWM") - base}))
+sys.stdout.flush()
+os._exit(0)
+"""
+
+
+def _long_record(path: Path, rows: int) -> int:
+    """``rows`` samples at 2 kHz of a torque with orders 1, 2, 4, 6 at 1470 rpm, written as
+    the shipped sample is (≈ 27 B a row). Returns the file's size [B]."""
+    t = 7.3125 + np.arange(rows) / 2000.0
+    theta = 1470.0 * math.pi / 30.0 * (t - t[0])
+    T = (2000.0 + 300.0 * np.sin(theta + 0.3) + 800.0 * np.sin(2 * theta + 1.1)
+         + 500.0 * np.sin(4 * theta - 0.7) + 120.0 * np.sin(6 * theta + 2.0))
+    with open(path, "w") as fh:
+        fh.write("# a long record (orders 1, 2, 4, 6 at 1470 rpm)\n"
+                 "time [s], T_meas [N.m], omega_meas [rpm]\n")
+        np.savetxt(fh, np.column_stack([t, T, np.full(rows, 1470.0)]), fmt="%.4f, %.2f, %.3f")
+    return path.stat().st_size
+
+
+def _validate_peak_growth(fmu_dir, tmp_path, rows: int, warm: bool) -> tuple[int, int]:
+    """(peak RSS growth of one validate of a ``rows``-row record [B], the file's size [B]),
+    measured in a fresh child process (a long test process hides growth in memory it
+    freed before)."""
+    import json
+    import subprocess
+    import sys
+
+    if not os.access("/proc/self/clear_refs", os.W_OK):
+        pytest.skip("needs Linux /proc/self/clear_refs to restart the peak RSS")
+    rec = tmp_path / "long.csv"
+    size = _long_record(rec, rows)
+    p = subprocess.run([sys.executable, "-c", _VALIDATE_MEMORY_CHILD, str(rec), str(fmu_dir),
+                        str(tmp_path / "val"), "1" if warm else "0"],
+                       capture_output=True, text=True, timeout=600)
+    assert p.returncode == 0, p.stderr[-3000:]
+    rep = json.loads(p.stdout.strip().splitlines()[-1])
+    assert rep["rc"] == [0, 0], p.stdout[-3000:] + p.stderr[-3000:]
+    return rep["growth"], size
+
+
+def test_validate_on_a_long_record_takes_memory_of_the_order_of_the_file(fmu_dir, tmp_path):
+    """500 000 rows: the peak memory the whole `validate --record` adds, beyond what a
+    validate of the shipped sample has loaded, stays within 3x the record file's size.
+    Before: the CSV parsed again by the TorqueReplay FMU and two cubic splines over the
+    whole record there. Measured: 9.7x before, 1.6x after (the parse; the run keeps only
+    the record's summary)."""
+    growth, size = _validate_peak_growth(fmu_dir, tmp_path, 500_000, warm=True)
+    assert growth <= 3 * size, (growth, size)
+
+
+@pytest.mark.slow
+def test_validate_on_two_million_rows_within_three_times_the_file(fmu_dir, tmp_path):
+    """The issue's case, everything counted from the imports on (FMU libraries and
+    matplotlib as well): 2 million rows. Measured: 9.3x the file before, 1.4x after."""
+    growth, size = _validate_peak_growth(fmu_dir, tmp_path, 2_000_000, warm=False)
+    assert growth <= 3 * size, (growth, size)
+
+
+def test_validate_parses_the_record_once_and_the_replay_gets_the_parsed_rows(fmu_dir, tmp_path,
+                                                                            monkeypatch):
+    """One CSV parse per validate (before: two, the TorqueReplay FMU parsed the file again);
+    the FMU reads the played rows in binary form from a temporary file removed after the
+    run. The pythonfmu FMU runs in this interpreter, so its calls are counted here too."""
+    from cosimshaft.commands.validate import SAMPLE_RECORD
+    from cosimshaft.physics import torque_record as tr
+
+    parsed, loaded = [], []
+    read_csv, from_npz = tr.read_csv_columns, tr.TorqueRecord.from_npz.__func__
+
+    def counting_read_csv(path, *args, **kwargs):
+        parsed.append(str(path))
+        return read_csv(path, *args, **kwargs)
+
+    def counting_from_npz(cls, path, **kwargs):
+        loaded.append(str(path))
+        return from_npz(cls, path, **kwargs)
+
+    monkeypatch.setattr(tr, "read_csv_columns", counting_read_csv)
+    monkeypatch.setattr(tr.TorqueRecord, "from_npz", classmethod(counting_from_npz))
+    rc = main(["validate", "--fmus", str(fmu_dir), "--out", str(tmp_path / "val"), "--stop-time", "0.3"])
+    assert rc == 0
+    assert parsed == [str(SAMPLE_RECORD)]
+    assert len(loaded) == 1 and loaded[0].endswith(".npz"), loaded
+    assert not Path(loaded[0]).exists()
+
+
+def test_the_replay_plays_the_parsed_rows_bit_for_bit_as_the_csv(fmu_dir, tmp_path):
+    """TorqueReplay given the binary form of the rows a 0.3 s run plays (what validate
+    hands it: 0.3 s of the 1 s shipped sample and the margin) and given the CSV itself:
+    the same outputs, bit for bit, for every interpolation."""
+    from cosimshaft.commands.validate import SAMPLE_RECORD
+    from cosimshaft.physics.torque_record import TorqueRecord
+
+    rec = TorqueRecord.from_csv(SAMPLE_RECORD)
+    s = System(name="replays")
+    s.experiment.stop_time = 0.3
+    offset = 0.3 - rec.t_last
+    rows = rec.rows_covering(-offset, 0.3 - offset)
+    assert 0 < rows.start and rows.stop == rec.time.size          # a part of the record
+    played = rec.save_npz(tmp_path / "played.npz", rows)
+    for interp in ("cubic", "linear", "hold"):
+        for name, file in (("csv", SAMPLE_RECORD), ("npz", played)):
+            s.add(f"{name}_{interp}", "TorqueReplay", file=str(file), interpolation=interp,
+                  end="hold", time_offset=offset)
+    r = Master(s, fmu_dir, progress=False).run()
+    for interp in ("cubic", "linear", "hold"):
+        for out in ("T_meas", "omega_meas"):
+            np.testing.assert_array_equal(r[f"npz_{interp}.{out}"], r[f"csv_{interp}.{out}"])
+    assert np.ptp(r["npz_cubic.T_meas"]) > 1000.0
+
+
+@pytest.mark.parametrize("arrays, says", [
+    ({"T_meas": [1.0, 2.0]}, "lacks the array 'time'"),
+    ({"time": [0.0, 1.0], "T_meas": [1.0, np.nan]}, "array 'T_meas', sample 1: nan is not finite"),
+    ({"time": [[0.0, 1.0]], "T_meas": [1.0, 2.0]}, "array 'time' is not a 1-D array of numbers"),
+    ({"time": [0.0, 0.0], "T_meas": [1.0, 2.0]}, "time is not strictly increasing"),
+    (None, "cannot read torque record file (not an .npz archive)"),
+])
+def test_a_bad_binary_record_is_one_line_naming_the_file(tmp_path, arrays, says):
+    from cosimshaft.physics.torque_record import TorqueRecord
+
+    p = tmp_path / "bad.npz"
+    if arrays is None:
+        p.write_text("time,T_meas\n0,1\n1,2\n")
+    else:
+        np.savez(p, **{k: np.array(v) for k, v in arrays.items()})
+    with pytest.raises(ValueError) as exc:
+        TorqueRecord.from_file(p)
+    msg = str(exc.value)
+    assert msg.startswith(str(p)) and says in msg and "\n" not in msg, msg
+
+
+def test_the_rows_covering_a_span_evaluate_bit_for_bit_as_the_whole_record():
+    """Property behind handing the replay only the rows it plays: on random records
+    (uneven sampling up to 10:1, any values) and random spans, a record built from
+    ``rows_covering(span)`` evaluates over the span exactly as the whole record, cubic
+    (the not-a-knot end condition of the shorter rows has died out within the margin)
+    and linear."""
+    from hypothesis import given, strategies as st
+
+    from cosimshaft.physics.torque_record import TorqueRecord
+
+    @given(n=st.integers(600, 3000), seed=st.integers(0, 2**32 - 1),
+           span=st.tuples(st.floats(0.0, 1.0), st.floats(0.0, 0.3)))
+    def check(n, seed, span):
+        rng = np.random.default_rng(seed)
+        t = np.cumsum(rng.uniform(0.1, 1.0, n)) * 1e-3
+        T = rng.normal(2000.0, 500.0, n)
+        w = rng.normal(155.0, 1.0, n)
+        tau0 = t[0] + span[0] * (t[-1] - t[0])
+        tau1 = min(tau0 + span[1] * (t[-1] - t[0]), t[-1])
+        tau = np.linspace(tau0, tau1, 257)
+        for interp in ("cubic", "linear"):
+            whole = TorqueRecord(t, T, w, interpolation=interp)
+            rows = whole.rows_covering(tau0, tau1)
+            part = TorqueRecord(t[rows], T[rows], w[rows], interpolation=interp)
+            np.testing.assert_array_equal(part.torque(tau), whole.torque(tau))
+            np.testing.assert_array_equal(part.omega(tau), whole.omega(tau))
+
+    check()

@@ -14,10 +14,9 @@ the same process, so that the verdicts hold on any machine (allocator, page size
     cost measured beside it in the same process: a bare pythonfmu slave cycled as often
     (pythonfmu's runtime alone) plus the FMU's own slave module compiled and evaluated in
     a fresh, kept namespace as often (pythonfmu's per-instance compile of this source).
-    Measured (150 cycles, kB per cycle, FMU / bare + compile): GasForce 19.0 / 5.8 + 28.2,
-    TorqueReplay 9.2 / 5.8 + 13.6, CrankTrain 12.7 / 5.8 + 41.2 (ratios 0.27–0.56, the same
-    to 0.1 kB in repeated runs; MotorDrive, pythonfmu before it went native: 15.7 / 5.8 +
-    16.7); the bound is the
+    Measured (150 cycles, kB per cycle, FMU / bare + compile): TorqueReplay 9.2 / 5.8 + 13.6
+    (the same to 0.1 kB in repeated runs; before they went native: GasForce 19.0 / 5.8 + 28.2,
+    CrankTrain 12.7 / 5.8 + 41.2, MotorDrive 15.7 / 5.8 + 16.7); the bound is the
     reference itself: an instance of ours that stayed alive would add its arrays and
     variables on top. Growth that keeps rising is checked apart: the slope over the
     second half of the cycles may exceed the first half's by no more than one reference
@@ -25,7 +24,7 @@ the same process, so that the verdicts hold on any machine (allocator, page size
     grows in 132 kB steps, so halves of 75 cycles scatter by a few kB per cycle).
     CI runs 150 cycles each and ``pytest -m slow`` the full 10 000. The strict xfail
     below documents the cause and turns into a failure once pythonfmu stops.
-  - The native FMUs (bearing, motor drive): 10 000 cycles; their growth per cycle must
+  - The native FMUs (bearing, motor drive, gas force, crank train): 10 000 cycles; their growth per cycle must
     stay below 1 % of the bare pythonfmu slave's measured in the same process (measured:
     no growth at all).
 * a 60 s simulated run (motor, crank train, gas force, bearing at 1 ms): between t = 10 s
@@ -50,8 +49,8 @@ HERE = Path(__file__).parent
 sys.path.insert(0, str(HERE))
 from cycles_driver import Cycler, rss_mb  # noqa: E402
 
-PYTHON_FMUS = ["GasForce", "TorqueReplay", "CrankTrain"]
-NATIVE_FMUS = ["OilFilmBearing", "MotorDrive"]
+PYTHON_FMUS = ["TorqueReplay"]
+NATIVE_FMUS = ["OilFilmBearing", "MotorDrive", "GasForce", "CrankTrain"]
 NATIVE_FRACTION = 0.01       # native FMU growth per cycle / bare pythonfmu slave's
 
 
@@ -122,7 +121,7 @@ def test_python_fmu_10000_cycles(fmu_dir, tmp_path, model, bare_fmu):
 @pytest.mark.xfail(strict=True, reason="pythonfmu 0.7.0 compiles the slave module's source for "
                    "every fmi2Instantiate and prepends the resources folder to sys.path each time")
 def test_a_second_instance_compiles_nothing(fmu_dir, tmp_path):
-    c = Cycler(fmu_dir / "GasForce.fmu", tmp_path)
+    c = Cycler(fmu_dir / "TorqueReplay.fmu", tmp_path)
     _LOADED.append(c.s.dll._handle)   # unloaded once at exit, as the master does
     c.cycle()
     compiled = []

@@ -270,8 +270,8 @@ def test_unwritable_results_path_keeps_the_results(flaky, tmp_path):
 
 @pytest.mark.parametrize("params, named", [
     # within every bound, yet a torsional mode of 3e10 rad/s: ~3e6 substeps asked
-    ({"k_coupling": 1e12, "J_hub_motor": 1e-9}, "stiffest section k_coupling = 1e+12"),
-    ({"max_substep": 1e-12}, "max_substep = 1e-12 s asks 1e+08"),      # 1e8 substeps asked
+    ({"k_coupling": 1e12, "J_hub_motor": 1e-9}, "by the torsional chain (its stiffest section among"),
+    ({"max_substep": 1e-12}, "max_substep asks more RK4 substeps"),      # 1e8 substeps asked
 ])
 def test_crank_train_refuses_more_substeps_than_its_cap_naming_the_cause(fmu_dir, tmp_path, params, named):
     """Parameters asking more RK4 substeps per step than MAX_SUBSTEPS: fmi2Error at the
@@ -296,5 +296,6 @@ def test_crank_train_parameter_beyond_its_upper_bound_is_refused_at_initialisati
     s = System(name="bound")
     s.experiment.stop_time, s.experiment.step_size = 0.01, 1e-4
     s.add("crank", "CrankTrain", journal_support="rigid", k_coupling=1e300)
-    with pytest.raises(MasterError, match=r"CrankTrain: k_coupling = 1e\+300 is above its maximum 1e\+12"):
+    with pytest.raises(MasterError, match=r"CrankTrain: parameter k_coupling = 1e\+300 N.m/rad is outside its "
+                       r"range \[0, 1e\+12\]"):
         Master(s, fmu_dir, progress=False).run(tmp_path / "r.csv")

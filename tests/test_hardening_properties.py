@@ -91,7 +91,7 @@ def test_calls_in_the_wrong_state_are_errors_with_a_message(fmu_dir, tmp_path, m
     del cb
 
 
-@pytest.mark.parametrize("model, status", [("OilFilmBearing", 2), ("MotorDrive", 2), ("GasForce", 3)])
+@pytest.mark.parametrize("model, status", [("OilFilmBearing", 2), ("MotorDrive", 2), ("GasForce", 2), ("CrankTrain", 2)])
 def test_status_queries_not_provided_say_so(fmu_dir, tmp_path, model, status):
     """fmi2GetStatus (asynchronous steps are not supported): fmi2Discard from the native
     wrapper, fmi2Error from pythonfmu — each with a message, like every non-OK status."""

@@ -32,7 +32,7 @@ from cosimshaft.cosim.system import System
 from test_ssp import host_initial_inputs
 
 ABS, REL = 5.1e-7, 1e-9
-NATIVE = ("MotorDrive", "OilFilmBearing")
+NATIVE = ("MotorDrive", "OilFilmBearing", "GasForce", "CrankTrain")
 EXIT_CRASH = ("ecos CLI: results complete and equal, then SIGSEGV or SIGABRT at process exit "
               "(seen for GasForce and TorqueReplay alone, once for CrankTrain as 'corrupted "
               "double-linked list'; tests/test_ssp.py traces the system's to pythonfmu's Py_Finalize)")

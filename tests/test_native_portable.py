@@ -1,4 +1,4 @@
-"""The native FMUs (OilFilmBearing, MotorDrive) travel: a win64 DLL cross-compiled with
+"""The native FMUs (OilFilmBearing, MotorDrive, GasForce, CrankTrain) travel: a win64 DLL cross-compiled with
 mingw-w64 beside the linux64 binary, exporting the same FMI functions, and C sources
 listed in <SourceFiles> from which ``fmpy compile`` (CMake) rebuilds the platform binary.
 References: the linux64 binary's own export list, and the shipped binary's outputs."""
@@ -11,7 +11,10 @@ import numpy as np
 import pytest
 from fmpy import simulate_fmu
 
-NATIVE = {"OilFilmBearing": {"mode": "nonlinear", "method": "short"}, "MotorDrive": {"mode": "vfd"}}
+NATIVE = {"OilFilmBearing": {"mode": "nonlinear", "method": "short"}, "MotorDrive": {"mode": "vfd"},
+          "GasForce": {"Pd_2": 2.8e6}, "CrankTrain": {"clearance_1": 1e-4, "journal_support": "rigid"}}
+# the crank train's generated C takes ~40 s to compile: its rebuild from sources runs with -m slow
+REBUILT = [pytest.param(m, marks=pytest.mark.slow) if m == "CrankTrain" else m for m in NATIVE]
 
 
 def _exports(cmd) -> set[str]:
@@ -40,7 +43,7 @@ def test_win64_dll_exports_what_the_linux_binary_exports(fmu_dir, tmp_path, mode
     assert dlls <= {"KERNEL32.dll", "msvcrt.dll"}, dlls           # no mingw runtime DLL needed
 
 
-@pytest.mark.parametrize("model", NATIVE)
+@pytest.mark.parametrize("model", REBUILT)
 def test_fmpy_compile_from_the_shipped_sources_gives_the_same_outputs(fmu_dir, tmp_path, model):
     if shutil.which("cmake") is None:
         pytest.skip("fmpy compile needs cmake")

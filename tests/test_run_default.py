@@ -113,6 +113,8 @@ def test_console_entry_leaves_normally_when_only_native_fmus_ran(fmu_dir, tmp_pa
     import subprocess
     import sys
     scenario = tmp_path / "s.toml"
+    record = tmp_path / "record.csv"               # TorqueReplay: the set's pythonfmu FMU
+    record.write_text("time,T_meas\n0,1000\n0.02,1100\n")
     scenario.write_text(textwrap.dedent(f"""
         [experiment]
         stop_time = 0.01
@@ -121,7 +123,8 @@ def test_console_entry_leaves_normally_when_only_native_fmus_ran(fmu_dir, tmp_pa
         fmu = "MotorDrive"
         [components.bearing]
         fmu = "OilFilmBearing"
-        {'' if native_only else '[components.gas]' + chr(10) + 'fmu = "GasForce"'}
+        {'' if native_only else '[components.replay]' + chr(10) + 'fmu = "TorqueReplay"' + chr(10)
+         + '[components.replay.parameters]' + chr(10) + f'file = "{record}"'}
     """))
     code = ("import atexit, sys; atexit.register(print, 'normal exit'); from cosimshaft.cli import entry; "
             "sys.argv[1:] = {!r}; entry()")

@@ -251,32 +251,12 @@ N_GAS = 11 * N_CYL
 
 
 def indicator_sx(theta, x, G):
-    """The indicator cycle of :meth:`IndicatorCycle.force_scalar` in CasADi:
-    (F_gas, p_he, p_ce, dF_gas/dx) per cylinder from parameters G (:func:`indicator_vector`);
-    the slope as :meth:`IndicatorCycle.force_slope_scalar`."""
-    F, Ph, Pc, S = [], [], [], []
-    for i in range(N_CYL):
-        stroke, A_he, A_ce, lo, hi, nc, ne, v0h, v1h, v0c, v1c = [G[11 * i + k] for k in range(11)]
-        head_comp = _mod2pi(theta[i]) > math.pi
-        Vh_raw = A_he * (stroke - x[i]) + v0h
-        Vh = ca.fmin(ca.fmax(Vh_raw, v0h), v1h)
-        ph_c, ph_e = lo * (v1h / Vh) ** nc, hi * (v0h / Vh) ** ne
-        ph = ca.if_else(head_comp, ca.fmin(ph_c, hi), ca.fmax(ph_e, lo))
-        nh = ca.if_else(head_comp, ca.if_else(ph_c < hi, nc, 0.0), ca.if_else(ph_e > lo, ne, 0.0))
-        Vc_raw = A_ce * x[i] + v0c
-        Vc = ca.fmin(ca.fmax(Vc_raw, v0c), v1c)
-        pc_e, pc_c = hi * (v0c / Vc) ** ne, lo * (v1c / Vc) ** nc
-        pc = ca.if_else(head_comp, ca.fmax(pc_e, lo), ca.fmin(pc_c, hi))
-        ncn = ca.if_else(head_comp, ca.if_else(pc_e > lo, ne, 0.0), ca.if_else(pc_c < hi, nc, 0.0))
-        inside_h = ca.logic_and(Vh_raw > v0h, Vh_raw < v1h)
-        inside_c = ca.logic_and(Vc_raw > v0c, Vc_raw < v1c)
-        dph = ca.if_else(inside_h, nh * ph * A_he / Vh, 0.0)
-        dpc = ca.if_else(inside_c, -ncn * pc * A_ce / Vc, 0.0)
-        F.append(pc * A_ce - ph * A_he)
-        Ph.append(ph)
-        Pc.append(pc)
-        S.append(A_ce * dpc - A_he * dph)
-    return F, Ph, Pc, S
+    """The indicator cycle of :func:`cosimshaft.physics.gas_force.cylinder_force_slope` in
+    CasADi: (F_gas, p_he, p_ce, dF_gas/dx) per cylinder from parameters G
+    (:func:`indicator_vector`)."""
+    rows = [gf.cylinder_force_slope(ca, theta[i], x[i], [G[11 * i + k] for k in range(11)])
+            for i in range(N_CYL)]
+    return tuple(list(col) for col in zip(*rows))
 
 
 def table_sx(theta, table: gf.GasTable, A_he, A_ce):
@@ -388,8 +368,8 @@ class MonolithicModel:
         raise ScenarioError(f"{self.top.gas}.table_file: {name!r} not found")
 
     def _names(self):
-        crank_mod = _load_fmu_module("crank_train/crank_train_fmu.py", "cosimshaft_monolithic_crank_train_fmu")
-        meta = crank_mod._OUT_META
+        crank_mod = _load_fmu_module("crank_train/model.py", "cosimshaft_crank_train_model")
+        meta = crank_mod.OUT_META
         t = self.top
         names, units = [], []
         for n in ct.OUTPUT_NAMES[:-2]:                    # energy, max_pen_ratio: not FMU outputs

@@ -53,7 +53,8 @@ _GUID_NS = uuid.UUID("5b1f0a4e-7c55-4a53-9a7e-0c0511fa2f01")
 @dataclass(frozen=True)
 class Variable:
     """One FMI scalar variable. ``start`` is a float, or a str for a String parameter
-    whose allowed values are ``choices``. Parameters default to ``fixed``."""
+    whose allowed values are ``choices`` (no choices: free text, e.g. a file name; fixed,
+    read by the model's own C code). Parameters default to ``fixed``."""
     name: str
     causality: str                      # "parameter" | "input" | "output"
     start: float | str
@@ -70,6 +71,10 @@ class Variable:
     def is_string(self) -> bool:
         return isinstance(self.start, str)
 
+    @property
+    def is_text(self) -> bool:
+        return self.is_string and not self.choices
+
 
 @dataclass
 class NativeModel:
@@ -84,6 +89,21 @@ class NativeModel:
     version: str = "0.1.0"
     author: str = "cosimshaft"
     extra_sources: dict[str, str] = field(default_factory=dict)  # name -> text, shipped in sources/
+    #: the model's own C (name -> text), compiled with the wrapper; it may include
+    #: "fmu_params.h" (P_<name>/S_<name> positions, ``c_defines``, MODEL_N_DATA)
+    c_sources: dict[str, str] = field(default_factory=dict)
+    c_defines: dict[str, int] = field(default_factory=dict)
+    #: model data D (see c/fmi2_cs_wrapper.h): its length and the C function that fills it;
+    #: the CasADi functions then take D as their last argument
+    data_size: int = 0
+    data_loader: str | None = None
+    #: init takes the inputs: init(P, U[, D])
+    init_inputs: bool = False
+    #: fmi2DoStep in the model's own C (name of a function with CasADi's calling convention
+    #: and a <name>_work; ``update`` then stays None); ``n_state`` then from ``init``
+    c_update: str | None = None
+    #: further CasADi functions generated beside the model's (called by its own C)
+    extra_functions: list = field(default_factory=list)
 
     # ---- layouts of P, U, Y ----
     def reals(self) -> list[Variable]:
@@ -130,7 +150,10 @@ def check_model(m: NativeModel) -> None:
             raise ValueError(f"{v.name}: unknown unit {v.unit!r}")
         if v.display_unit is not None and v.display_unit not in UNITS[v.unit][1]:
             raise ValueError(f"{v.name}: {v.display_unit!r} is no display unit of {v.unit!r}")
-        if v.is_string:
+        if v.is_text:
+            if v.causality != "parameter" or (v.variability or "fixed") != "fixed" or not v.start.isascii():
+                raise ValueError(f"{v.name}: a free-text String is a fixed parameter with an ASCII start")
+        elif v.is_string:
             if v.causality != "parameter" or v.start not in v.choices:
                 raise ValueError(f"{v.name}: String variables must be parameters with start in choices")
             if any("%" in c or '"' in c for c in v.choices):
@@ -141,17 +164,22 @@ def check_model(m: NativeModel) -> None:
             raise ValueError(f"{v.name}: an Integer has an integral start, no unit and is no output")
         elif (v.min is not None and v.start < v.min) or (v.max is not None and v.start > v.max):
             raise ValueError(f"{v.name}: start {v.start} outside [{v.min}, {v.max}]")
+    if (m.data_size > 0) != (m.data_loader is not None):
+        raise ValueError(f"{m.identifier}: data_size and data_loader go together")
     nP, nU, nY, nS = len(m.param_names()), len(m.input_names()), len(m.output_names()), m.n_state
-    expect = {"init": (m.init, [nP], [nS, 1]),
-              "output": (m.output, [nP, nS, nU, 1], [nY, 1])}
+    D = [m.data_size] if m.data_size else []
+    expect = {"init": (m.init, [nP, *([nU] if m.init_inputs else []), *D], [nS, 1]),
+              "output": (m.output, [nP, nS, nU, 1, *D], [nY, 1])}
+    if m.update is not None and m.c_update:
+        raise ValueError(f"{m.identifier}: update or c_update, not both")
     if m.update is not None:
-        expect["update"] = (m.update, [nP, nS, nU, 1, 1], [nS, 1])
+        expect["update"] = (m.update, [nP, nS, nU, 1, 1, *D], [nS, 1])
     for key, (f, ins, outs) in expect.items():
         got_in = [f.numel_in(i) for i in range(f.n_in())]
         got_out = [f.numel_out(i) for i in range(f.n_out())]
         if got_in != ins or got_out != outs:
             raise ValueError(f"{m.identifier}.{key}: inputs {got_in} / outputs {got_out}, "
-                             f"expected {ins} / {outs} (P, S, U, t[, dt]) -> (.., status)")
+                             f"expected {ins} / {outs} (P, S, U, t[, dt][, D]) -> (.., status)")
     if any("%" in s for s in m.messages):
         raise ValueError("messages may not contain %")
 
@@ -184,7 +212,7 @@ def generate_c(m: NativeModel, build_dir: Path) -> tuple[Path, Path]:
     """CasADi C code for the model functions: ``<id>_model.c`` and ``.h``."""
     fns = [_renamed_dense(getattr(m, key), f"{m.identifier}_{key}")
            for key in ("init", "output", "update") if getattr(m, key) is not None]
-    return casadi_c(f"{m.identifier}_model.c", fns, build_dir)
+    return casadi_c(f"{m.identifier}_model.c", fns + list(m.extra_functions), build_dir)
 
 
 def _c_str(s: str) -> str:
@@ -195,6 +223,26 @@ def _c_num(x: float | None, default: str) -> str:
     return default if x is None else repr(float(x))
 
 
+def params_header(m: NativeModel) -> str:
+    """Text of ``fmu_params.h``: where each parameter sits in P (``P_<name>``), each String
+    among the Strings (``S_<name>``), the model's own constants and its data function;
+    for the model's own C (``c_sources``) as well as the wrapper."""
+    lines = [f"/* {m.identifier}: parameter layout (generated by cosimshaft.fmubuild.native). */",
+             "#ifndef FMU_PARAMS_H", "#define FMU_PARAMS_H", '#include "fmi2_cs_wrapper.h"', ""]
+    lines += [f"#define P_{n} {k}" for k, n in enumerate(m.param_names()) if n.isidentifier()]
+    lines += [f"#define S_{v.name} {j}" for j, v in enumerate(m.strings()) if v.name.isidentifier()]
+    lines += [f"#define {k} {int(v)}" for k, v in m.c_defines.items()]
+    if m.c_update:
+        lines += [f'#include "{m.identifier}_model.h"', f"#define MODEL_UPDATE {m.c_update}",
+                  f"int {m.c_update}(const casadi_real **arg, casadi_real **res, casadi_int *iw, casadi_real *w, int mem);",
+                  f"int {m.c_update}_work(casadi_int *sz_arg, casadi_int *sz_res, casadi_int *sz_iw, casadi_int *sz_w);"]
+    if m.data_loader:
+        lines += [f"#define MODEL_N_DATA {m.data_size}", f"#define MODEL_LOAD_DATA {m.data_loader}",
+                  f"int {m.data_loader}(const double *P, const char *const *strings, const char *resource_dir,",
+                  "                  double *D, char *err, size_t n_err);"]
+    return "\n".join(lines + ["#endif", ""])
+
+
 def glue_header(m: NativeModel, guid: str) -> str:
     """Text of ``fmu_model.h``: the variable tables the generic wrapper reads."""
     reals, strings = m.reals(), m.strings()
@@ -203,11 +251,12 @@ def glue_header(m: NativeModel, guid: str) -> str:
         f"/* {m.identifier}: variable tables for the generic FMI 2.0 CS wrapper (generated by",
         " * cosimshaft.fmubuild.native; value reference of a Real = its index here). */",
         "#ifndef FMU_MODEL_H", "#define FMU_MODEL_H", "#include <math.h>",
-        '#include "fmi2_cs_wrapper.h"', f'#include "{m.identifier}_model.h"', "",
+        '#include "fmi2_cs_wrapper.h"', '#include "fmu_params.h"', f'#include "{m.identifier}_model.h"', "",
         f"#define MODEL_IDENTIFIER {_c_str(m.identifier)}",
         f"#define MODEL_GUID {_c_str(guid)}",
         f"#define MODEL_N_REALS {len(reals)}",
         f"#define MODEL_N_STRINGS {len(strings)}",
+        f"#define MODEL_N_TEXTS {sum(v.is_text for v in strings)}",
         f"#define MODEL_N_PARAMS {sum(v.causality == 'parameter' for v in reals)}",
         f"#define MODEL_N_INPUTS {len(m.input_names())}",
         f"#define MODEL_N_OUTPUTS {len(m.output_names())}",
@@ -217,6 +266,8 @@ def glue_header(m: NativeModel, guid: str) -> str:
     ]
     if m.update is not None:
         lines.append(f"#define MODEL_UPDATE {m.identifier}_update")
+    if m.init_inputs:
+        lines.append("#define MODEL_INIT_INPUTS 1")
     lines += ["", "static const fmu_real_var MODEL_REALS[MODEL_N_REALS] = {"]
     for v in reals:
         fixed = int(v.causality == "parameter" and (v.variability or "fixed") == "fixed")
@@ -225,17 +276,19 @@ def glue_header(m: NativeModel, guid: str) -> str:
                      f"{int(v.integer)}}},")
     lines.append("};")
     for j, v in enumerate(strings):
-        lines.append(f"static const char *const MODEL_CHOICES_{j}[] = {{"
-                     + ", ".join(_c_str(c) for c in v.choices) + ", 0};")
+        if v.choices:
+            lines.append(f"static const char *const MODEL_CHOICES_{j}[] = {{"
+                         + ", ".join(_c_str(c) for c in v.choices) + ", 0};")
     if strings:
         lines.append("static const fmu_string_var MODEL_STRINGS[MODEL_N_STRINGS] = {")
         for j, v in enumerate(strings):
             fixed = int((v.variability or "fixed") == "fixed")
-            lines.append(f"    {{{_c_str(v.name)}, {len(reals) + j}, {fixed}, "
-                         f"{v.choices.index(v.start)}, MODEL_CHOICES_{j}}},")
+            choices = (f"{v.choices.index(v.start)}, MODEL_CHOICES_{j}, 0" if v.choices
+                       else f"0, 0, {_c_str(v.start)}")
+            lines.append(f"    {{{_c_str(v.name)}, {len(reals) + j}, {fixed}, {choices}}},")
         lines.append("};")
     else:
-        lines.append("static const fmu_string_var MODEL_STRINGS[1] = {{0, 0, 0, 0, 0}};")
+        lines.append("static const fmu_string_var MODEL_STRINGS[1] = {{0, 0, 0, 0, 0, 0}};")
     msgs = m.messages or ("(no message)",)
     lines.append(f"#define MODEL_N_MESSAGES {len(m.messages)}")
     lines.append("static const char *const MODEL_MESSAGES[] = {")
@@ -253,10 +306,19 @@ def fmi_headers_dir() -> Path:
 def compile_shared(sources: Sequence[Path], include_dirs: Sequence[Path], out: Path,
                    cc: str = "gcc", libs: Sequence[str] = ("-lm",), flags: Sequence[str] = CFLAGS) -> Path:
     """cc -O2 -fPIC -shared ... -lm; raises RuntimeError with the compiler output."""
+    return _wait(_start_compile(sources, include_dirs, out, cc, libs, flags))
+
+
+def _start_compile(sources, include_dirs, out: Path, cc: str, libs, flags):
     cmd = [cc, *flags, *[f"-I{d}" for d in include_dirs], *map(str, sources), "-o", str(out), *libs]
-    proc = subprocess.run(cmd, capture_output=True, text=True)
+    return cmd, out, subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+
+
+def _wait(job) -> Path:
+    cmd, out, proc = job
+    _, err = proc.communicate()
     if proc.returncode != 0:
-        raise RuntimeError(f"compilation failed:\n{' '.join(cmd)}\n{proc.stderr}")
+        raise RuntimeError(f"compilation failed:\n{' '.join(cmd)}\n{err}")
     return out
 
 
@@ -265,11 +327,28 @@ def compile_win64(sources: Sequence[Path], include_dirs: Sequence[Path], out: Pa
     package gcc-mingw-w64-x86-64; libgcc linked statically, so the DLL needs only
     KERNEL32 and msvcrt): ``[out]``, or ``[]`` without that compiler (the FMU then ships,
     and so declares, linux64 only)."""
+    job = _start_win64(sources, include_dirs, out)
+    return [_wait(job)] if job else []
+
+
+def _start_win64(sources, include_dirs, out: Path):
     cc = shutil.which(WIN64_CC)
     if cc is None:
-        return []
+        return None
     out.parent.mkdir(parents=True, exist_ok=True)
-    return [compile_shared(sources, include_dirs, out, cc=cc, libs=(), flags=WIN64_CFLAGS)]
+    return _start_compile(sources, include_dirs, out, cc, (), WIN64_CFLAGS)
+
+
+def _built_guid(fmu: Path) -> str | None:
+    """GUID of an existing FMU and whether it ships what a build here would (win64 too)."""
+    try:
+        with zipfile.ZipFile(fmu) as z:
+            names = set(z.namelist())
+            guid = etree.fromstring(z.read("modelDescription.xml")).get("guid")
+    except (OSError, KeyError, zipfile.BadZipFile, etree.XMLSyntaxError):
+        return None
+    has_win64 = any(n.startswith("binaries/win64/") for n in names)
+    return guid if has_win64 == (shutil.which(WIN64_CC) is not None) else None
 
 
 # ---- modelDescription ---------------------------------------------------------------------
@@ -314,7 +393,8 @@ def model_description(m: NativeModel, guid: str, source_files: Sequence[str]) ->
         else:
             attrs["variability"] = "continuous"
         if v.causality == "output":
-            attrs["initial"] = "exact"
+            # computed when initialisation ends (fmi2ExitInitializationMode), so no start
+            attrs["initial"] = "calculated"
             outputs.append(idx)
         sv = etree.SubElement(mv, "ScalarVariable", **attrs)
         if v.is_string:
@@ -335,7 +415,8 @@ def model_description(m: NativeModel, guid: str, source_files: Sequence[str]) ->
             typ.set("min", _fmt(v.min))
         if v.max is not None:
             typ.set("max", _fmt(v.max))
-        typ.set("start", _fmt(v.start))
+        if v.causality != "output":
+            typ.set("start", _fmt(v.start))
     ms = etree.SubElement(root, "ModelStructure")
     out = etree.SubElement(ms, "Outputs")
     index = {v.name: k for k, v in enumerate(ordered, start=1)}
@@ -343,6 +424,11 @@ def model_description(m: NativeModel, guid: str, source_files: Sequence[str]) ->
     for idx, deps in zip(outputs, output_dependencies(m)):
         etree.SubElement(out, "Unknown", index=str(idx),
                          dependencies=" ".join(str(index[inputs[j]]) for j in deps))
+    # every output is calculated during initialisation, from all parameters and inputs
+    # (no dependencies attribute: depends on every known)
+    initial = etree.SubElement(ms, "InitialUnknowns")
+    for idx in outputs:
+        etree.SubElement(initial, "Unknown", index=str(idx))
     return root
 
 
@@ -380,23 +466,30 @@ def _build(m: NativeModel, out_dir: Path, build_dir: Path, cc: str) -> Path:
     model_c, _ = generate_c(m, src)
     shutil.copy(WRAPPER_C, src / WRAPPER_C.name)
     shutil.copy(WRAPPER_H, src / WRAPPER_H.name)
-    for name, text in m.extra_sources.items():
+    for name, text in {**m.extra_sources, **m.c_sources}.items():
         (src / name).write_text(text)
+    own_c = [src / name for name in m.c_sources]
+    (src / "fmu_params.h").write_text(params_header(m))
     # content-derived GUID: the same model always gives the same FMU
     digest = hashlib.sha256()
-    for p in (model_c, src / WRAPPER_C.name, src / WRAPPER_H.name):
+    for p in (model_c, src / WRAPPER_C.name, src / WRAPPER_H.name, src / "fmu_params.h", *own_c):
         digest.update(p.read_bytes())
-    digest.update(repr([(v, m.messages, m.default_experiment) for v in m.variables]).encode())
+    digest.update(repr([(v, m.messages, m.default_experiment, m.c_defines) for v in m.variables]).encode())
+    digest.update(repr((CFLAGS, WIN64_CFLAGS)).encode())
     guid = "{" + str(uuid.uuid5(_GUID_NS, digest.hexdigest())) + "}"
+    fmu = out_dir / f"{m.identifier}.fmu"
+    if _built_guid(fmu) == guid:        # the same sources: the FMU is up to date
+        return fmu
     (src / "fmu_model.h").write_text(glue_header(m, guid))
     binary = build_dir / "binaries" / "linux64" / f"{m.identifier}.so"
     binary.parent.mkdir(parents=True)
-    sources, includes = [src / WRAPPER_C.name, model_c], [src, fmi_headers_dir()]
-    compile_shared(sources, includes, binary, cc=cc)
-    binaries = [binary] + compile_win64(sources, includes, build_dir / "binaries" / "win64" / f"{m.identifier}.dll")
-    md = model_description(m, guid, [WRAPPER_C.name, model_c.name])
+    sources, includes = [src / WRAPPER_C.name, model_c, *own_c], [src, fmi_headers_dir()]
+    # both platforms at once (the crank train's generated C takes ~40 s per compiler)
+    jobs = [_start_compile(sources, includes, binary, cc, ("-lm",), CFLAGS),
+            _start_win64(sources, includes, build_dir / "binaries" / "win64" / f"{m.identifier}.dll")]
+    binaries = [_wait(j) for j in jobs if j]
+    md = model_description(m, guid, [p.name for p in sources])
     md_bytes = etree.tostring(md, pretty_print=True, xml_declaration=True, encoding="UTF-8")
-    fmu = out_dir / f"{m.identifier}.fmu"
     with zipfile.ZipFile(fmu, "w", zipfile.ZIP_DEFLATED) as z:
         z.writestr("modelDescription.xml", md_bytes)
         for b in binaries:

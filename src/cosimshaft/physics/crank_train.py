@@ -96,6 +96,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field, fields
+from types import SimpleNamespace
 
 import casadi as ca
 import numpy as np
@@ -193,55 +194,59 @@ class CrankTrainParams:
     mu_rub: float = 0.15             # rub friction coefficient
 
     def check(self) -> list[tuple[str, str]]:
+        """``[(parameter, problem), ...]``, empty when the parameters are valid."""
         bad = []
-        scalars_pos = ("r", "l", "J_hub_motor", "J_hub_crank", "k_motor_shaft", "k_coupling",
-                       "k_crank_input", "max_substep", "R_pin", "L_pin", "E_pin", "E_bush",
-                       "h_max", "v_s", "blowup_factor", "K_rub")
-        for n in scalars_pos:
-            if not getattr(self, n) > 0:
-                bad.append((n, "must be > 0"))
-        if self.l <= self.r:
-            bad.append(("l", "conrod must be longer than the crank radius"))
-        for n in ("c_motor_shaft", "c_coupling", "c_crank_input", "g", "C_max", "mu_s", "mu_d",
-                  "C_rub", "mu_rub"):
-            if getattr(self, n) < 0:
-                bad.append((n, "must be >= 0"))
-        if self.v_d <= self.v_s:
-            bad.append(("v_d", "must be > v_s"))
-        if self.mu_d > self.mu_s:
-            bad.append(("mu_d", "dynamic friction must not exceed static friction mu_s"))
-        for n in ("nu_pin", "nu_bush"):
-            if not 0 <= getattr(self, n) < 0.5:
-                bad.append((n, "Poisson ratio must be in [0, 0.5)"))
-        for n, lo in (("m_rec", 0.0), ("m_rot", 0.0), ("J_throw", 1e-300), ("k_crank", 1e-300),
-                      ("c_crank", 0.0), ("c_abs", 0.0), ("m_journal", 1e-300), ("c_bearing", 1e-300),
-                      ("clearance", 0.0)):
-            for i, v in enumerate(getattr(self, n)):
-                if not v >= lo:
-                    bad.append((f"{n}_{i + 1}", "must be > 0" if lo > 0 else "must be >= 0"))
         for i in range(N_THROWS):
-            if not 0.0 < self.restitution[i] <= 1.0:
-                bad.append((f"restitution_{i + 1}", "must be in (0, 1]"))
             if self.contact_model[i] not in pc.MODELS:
                 bad.append((f"contact_model_{i + 1}", f"allowed: {', '.join(pc.MODELS)}"))
-            if self.clearance[i] > 0 and not 0.0 < self.m_small_end[i] < self.m_rec[i]:
-                bad.append((f"m_small_end_{i + 1}", "must be in (0, m_rec) for a clearance joint"))
         if self.journal_support not in JOURNAL_SUPPORTS:
             bad.append(("journal_support", f"allowed: {', '.join(JOURNAL_SUPPORTS)}"))
         if self.shaft_model not in SHAFT_MODELS:
             bad.append(("shaft_model", f"allowed: {', '.join(SHAFT_MODELS)}"))
-        elif self.shaft_model == "fe":
-            r_fe, phases = fe_shaft_geometry()
-            if abs(self.r - r_fe) > 1e-9:
-                bad.append(("r", f"shaft_model = fe: must be the reduced shaft's crank radius {r_fe:g} m"))
-            for i in range(N_THROWS):
-                if abs((self.crank_phase_deg[i] - phases[i] + 180.0) % 360.0 - 180.0) > 1e-6:
-                    bad.append((f"crank_phase_deg_{i + 1}",
-                                f"shaft_model = fe: must be the reduced shaft's pin angle {phases[i]:g} deg"))
-        return bad
+        fe = self.shaft_model == "fe"
+        return [(name, problem) for violated, name, problem in parameter_rules(self, fe) if violated] + bad
 
     def as_dict(self) -> dict:
         return {f.name: getattr(self, f.name) for f in fields(self)}
+
+
+def parameter_rules(p, fe, ops=None) -> list[tuple]:
+    """``(violated, parameter, problem)`` of every rule on the numeric parameters ``p``
+    (CrankTrainParams' attributes: floats, or CasADi symbols with ``ops = casadi``);
+    ``fe``: shaft_model is fe. The native FMU reports the first violated rule."""
+    ops = ops or MATH_OPS
+    rules = [(ops.logic_not(getattr(p, n) > 0), n, "must be > 0")
+             for n in ("r", "l", "J_hub_motor", "J_hub_crank", "k_motor_shaft", "k_coupling", "k_crank_input",
+                       "max_substep", "R_pin", "L_pin", "E_pin", "E_bush", "h_max", "v_s", "blowup_factor",
+                       "K_rub")]
+    rules.append((p.l <= p.r, "l", "conrod must be longer than the crank radius"))
+    rules += [(getattr(p, n) < 0, n, "must be >= 0")
+              for n in ("c_motor_shaft", "c_coupling", "c_crank_input", "g", "C_max", "mu_s", "mu_d",
+                        "C_rub", "mu_rub")]
+    rules.append((p.v_d <= p.v_s, "v_d", "must be > v_s"))
+    rules.append((p.mu_d > p.mu_s, "mu_d", "dynamic friction must not exceed static friction mu_s"))
+    rules += [(ops.logic_not(ops.logic_and(0 <= getattr(p, n), getattr(p, n) < 0.5)), n,
+               "Poisson ratio must be in [0, 0.5)") for n in ("nu_pin", "nu_bush")]
+    for n, lo in (("m_rec", 0.0), ("m_rot", 0.0), ("J_throw", 1e-300), ("k_crank", 1e-300),
+                  ("c_crank", 0.0), ("c_abs", 0.0), ("m_journal", 1e-300), ("c_bearing", 1e-300),
+                  ("clearance", 0.0)):
+        rules += [(ops.logic_not(v >= lo), f"{n}_{i + 1}", "must be > 0" if lo > 0 else "must be >= 0")
+                  for i, v in enumerate(getattr(p, n))]
+    for i in range(N_THROWS):
+        e_r, m_se = p.restitution[i], p.m_small_end[i]
+        rules.append((ops.logic_not(ops.logic_and(0.0 < e_r, e_r <= 1.0)), f"restitution_{i + 1}",
+                      "must be in (0, 1]"))
+        rules.append((ops.logic_and(p.clearance[i] > 0, ops.logic_not(ops.logic_and(0.0 < m_se, m_se < p.m_rec[i]))),
+                      f"m_small_end_{i + 1}", "must be in (0, m_rec) for a clearance joint"))
+    r_fe, phases = fe_shaft_geometry()
+    rules.append((ops.logic_and(fe, ops.fabs(p.r - r_fe) > 1e-9), "r",
+                  f"shaft_model = fe: must be the reduced shaft's crank radius {r_fe:g} m"))
+    for i in range(N_THROWS):
+        off = ops.fmod(p.crank_phase_deg[i] - phases[i] + 180.0, 360.0)    # Python's %: sign of 360
+        off = ops.if_else(off < 0, off + 360.0, off) - 180.0
+        rules.append((ops.logic_and(fe, ops.fabs(off) > 1e-6), f"crank_phase_deg_{i + 1}",
+                      f"shaft_model = fe: must be the reduced shaft's pin angle {phases[i]:g} deg"))
+    return rules
 
 
 # ---- the shaft block (hub_c, throws, modes) -------------------------------------------------
@@ -922,6 +927,74 @@ def torsional_matrices(p: CrankTrainParams, motor_inertia: float | None = None):
     return Mf, Kf
 
 
+#: math backend of the ops-generic functions below for plain floats (``casadi`` serves the
+#: native FMU with the same expressions)
+MATH_OPS = SimpleNamespace(sin=math.sin, cos=math.cos, sqrt=math.sqrt, asin=math.asin, exp=math.exp,
+                           fmax=max, fabs=abs, fmod=math.fmod, if_else=lambda c, a, b: a if c else b,
+                           logic_and=lambda a, b: a and b, logic_not=lambda a: not a,
+                           solve=np.linalg.solve, vector=lambda v: np.array(v, dtype=float))
+
+
+def contact_lambda(p, codes, E_eff, ops=MATH_OPS):
+    """Fastest pin-contact mode √(k/m) + c/m [1/s] at a penetration of 20 % of the
+    clearance (the blow-up guard sits far beyond), over the clearance throws (0 without).
+    ``p``: CrankTrainParams' attributes (floats or CasADi symbols), ``codes`` each throw's
+    :data:`pin_contact.MODEL_CODE`, ``E_eff`` the pair's effective modulus [Pa]."""
+    lam = 0.0
+    for i in range(N_THROWS):
+        clear = p.clearance[i] > 0
+        c = ops.if_else(clear, p.clearance[i], 1.0)       # ideal joints: any value, unused
+        h = 0.2 * c
+        m_rec = ops.if_else(clear, p.m_rec[i], 1.0)
+        m_se = ops.if_else(clear, p.m_small_end[i], 0.5)
+        m = m_se * (m_rec - m_se) / m_rec                  # reduced mass of the pair
+        e_r, v0 = p.restitution[i], pc.V_MIN_IMPACT
+        K = pc.ln_stiffness(p.R_pin, c, E_eff, ops)
+        k_ln = 1.5 * K * ops.sqrt(h)                      # dF/dh of K·h^1.5
+        cd_ln = K * h ** 1.5 * 3 * (1 - e_r ** 2) / (4 * v0)
+        k_efm = pc.efm_stiffness(h, c, E_eff, p.L_pin, ops=ops) * 2.0    # ≈ d(K(h)·h)/dh
+        cd_efm = ops.if_else(codes[i] == pc.MODEL_CODE["hybrid"], p.C_max,
+                             0.75 * k_efm / 2 * (1 - e_r ** 2) * ops.exp(2 * (1 - e_r)) * h / v0)
+        ln = codes[i] == pc.MODEL_CODE["ln"]
+        k, cd = ops.if_else(ln, k_ln, k_efm), ops.if_else(ln, cd_ln, cd_efm)
+        lam = ops.if_else(clear, ops.fmax(lam, ops.sqrt(k / m) + cd / m), lam)
+    return lam
+
+
+def initial_state(p, Ks, ops=MATH_OPS):
+    """Rigid rotation at omega0, sections pre-twisted by T_initial, journals centred,
+    clearance joints at the ideal-joint position (pin centred in the bushing).
+
+    ``p``: CrankTrainParams' attributes (floats, or CasADi symbols with ``ops = casadi``
+    plus ``solve``/``vector``), ``Ks``: the shaft block's stiffness without the hub row
+    and column (4 × 4, :func:`shaft_matrices`)."""
+    x = [0.0] * NX
+    T = p.T_initial
+    ang = -T / p.k_motor_shaft
+    x[idx_angle(0)] = ang
+    ang = ang - T / p.k_coupling
+    x[idx_angle(1)] = ang
+    # shaft: each throw takes T / N_THROWS, hub_c carries T (the modes are not
+    # loaded statically: no boundary–mode stiffness coupling)
+    d = ops.solve(Ks, ops.vector([-T / N_THROWS] * N_THROWS))
+    for i in range(N_THROWS):
+        x[idx_angle(2 + i)] = ang + d[i]
+    for k in range(N_CHAIN):
+        x[idx_speed(k)] = p.omega0
+    for i in range(N_THROWS):
+        # math.radians(a) is a * (pi / 180)
+        th = x[idx_angle(2 + i)] + (p.crank_phase_deg[i] - p.cylinder_angle_deg[i]) * (math.pi / 180.0)
+        s = p.r * ops.cos(th) + ops.sqrt(p.l ** 2 - (p.r * ops.sin(th)) ** 2)
+        psi = -ops.asin(p.r * ops.sin(th) / p.l)
+        xp = sc.dx_dtheta(th, p.r, p.l, ops=ops)
+        ipsi, is_, idpsi, ids, _ = idx_clear(i)
+        x[ipsi], x[is_] = psi, s
+        # ψ̇ from differentiating sin ψ = −(r/l) sin θ
+        x[idpsi] = -p.r * ops.cos(th) * p.omega0 / (p.l * ops.cos(psi))
+        x[ids] = xp * p.omega0
+    return ops.vector(x)
+
+
 class CrankTrain:
     """Communication-step integrator of the crank train.
 
@@ -976,58 +1049,15 @@ class CrankTrain:
         return lam
 
     def _contact_eigen_estimate(self) -> float:
-        """Fastest pin-contact mode √(k/m) + c/m at a penetration of 20 % of the
-        clearance (the blow-up guard sits far beyond), over the clearance throws."""
-        p, lam = self.p, 0.0
+        """:func:`contact_lambda` of the parameters."""
+        p = self.p
         E_eff = pc.effective_modulus(p.E_pin, p.nu_pin, p.E_bush, p.nu_bush)
-        for i in range(N_THROWS):
-            c = p.clearance[i]
-            if c <= 0:
-                continue
-            h = 0.2 * c
-            m_se = p.m_small_end[i]
-            m = m_se * (p.m_rec[i] - m_se) / p.m_rec[i]        # reduced mass of the pair
-            e_r, v0 = p.restitution[i], pc.V_MIN_IMPACT
-            if p.contact_model[i] == "ln":
-                K = pc.ln_stiffness(p.R_pin, c, E_eff)
-                k = 1.5 * K * math.sqrt(h)                    # dF/dh of K·h^1.5
-                cd = K * h ** 1.5 * 3 * (1 - e_r ** 2) / (4 * v0)
-            else:
-                k = float(pc.efm_stiffness(h, c, E_eff, p.L_pin)) * 2.0   # ≈ d(K(h)·h)/dh
-                cd = (p.C_max if p.contact_model[i] == "hybrid"
-                      else 0.75 * k / 2 * (1 - e_r ** 2) * math.exp(2 * (1 - e_r)) * h / v0)
-            lam = max(lam, math.sqrt(k / m) + cd / m)
-        return lam
+        return contact_lambda(p, [pc.MODEL_CODE[m] for m in p.contact_model], E_eff)
 
     def initial_state(self) -> np.ndarray:
         """Rigid rotation at omega0, sections pre-twisted by T_initial, journals centred,
-        clearance joints at the ideal-joint position (pin centred in the bushing)."""
-        p = self.p
-        x = np.zeros(NX)
-        T = p.T_initial
-        ang = -T / p.k_motor_shaft
-        x[idx_angle(0)] = ang
-        ang -= T / p.k_coupling
-        x[idx_angle(1)] = ang
-        # shaft: each throw takes T / N_THROWS, hub_c carries T (the modes are not
-        # loaded statically: no boundary–mode stiffness coupling)
-        Ks = shaft_matrices(p)["K"][1:, 1:]
-        d = np.linalg.solve(Ks, np.full(N_THROWS, -T / N_THROWS))
-        for i in range(N_THROWS):
-            x[idx_angle(2 + i)] = ang + d[i]
-        for k in range(N_CHAIN):
-            x[idx_speed(k)] = p.omega0
-        for i in range(N_THROWS):
-            th = x[idx_angle(2 + i)] + math.radians(p.crank_phase_deg[i] - p.cylinder_angle_deg[i])
-            s = p.r * math.cos(th) + math.sqrt(p.l ** 2 - (p.r * math.sin(th)) ** 2)
-            psi = -math.asin(p.r * math.sin(th) / p.l)
-            xp = float(sc.dx_dtheta(th, p.r, p.l))
-            ipsi, is_, idpsi, ids, _ = idx_clear(i)
-            x[ipsi], x[is_] = psi, s
-            # ψ̇ from differentiating sin ψ = −(r/l) sin θ
-            x[idpsi] = -p.r * math.cos(th) * p.omega0 / (p.l * math.cos(psi))
-            x[ids] = xp * p.omega0
-        return x
+        clearance joints at the ideal-joint position (:func:`initial_state`)."""
+        return initial_state(self.p, shaft_matrices(self.p)["K"][1:, 1:])
 
     # CasADi functions only when needed: with a compiled library no CasADi object lives
     # in the instance (a host's interpreter shutdown then has nothing of CasADi's to free)

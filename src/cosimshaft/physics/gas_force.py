@@ -50,6 +50,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, fields
+from types import SimpleNamespace
 from typing import NamedTuple, Sequence
 
 import numpy as np
@@ -124,48 +125,51 @@ class CylinderGas:
                 out.append((name, f"{v!r} is not a finite number"))
         if out:
             return out
-        if not self.stroke > 0:
-            out.append(("stroke", "must be > 0"))
-        if not self.bore > 0:
-            out.append(("bore", "must be > 0"))
-        if not self.d_rod >= 0:
-            out.append(("d_rod", "must be >= 0"))
-        elif not self.d_rod < self.bore:
-            out.append(("d_rod", f"must be smaller than the bore ({self.bore!r} m)"))
-        if geometry_only:
-            return out
-        if not self.Ps > 0:
-            out.append(("Ps", "must be > 0 (absolute pressure)"))
-        if not self.Pd > self.Ps:
-            out.append(("Pd", f"must be greater than the suction pressure Ps = {self.Ps!r} Pa"))
-        for name in ("loss_suction", "loss_discharge"):
-            if not 0.0 <= vals[name] < 1.0:
-                out.append((name, "must be in [0, 1)"))
-        for name in ("clearance_he", "clearance_ce"):
-            if not vals[name] > 0:
-                out.append((name, "must be > 0"))
-        for name in ("n_compression", "n_expansion"):
-            if not vals[name] > 1.0:
-                out.append((name, "must be > 1"))
-        if out:
+        rules = cylinder_rules(PY_OPS, self)
+        out = [(name, problem) for violated, name, problem, group in rules
+               if violated and (group == 0 or not geometry_only) and group < 2]
+        if out or geometry_only:
             return out
         # the cycle must deliver: both polytropes must span p_lo..p_hi inside the stroke
-        ratio = self.p_hi / self.p_lo
-        n = min(self.n_compression, self.n_expansion)
-        for name in ("clearance_he", "clearance_ce"):
-            c = vals[name]
-            limit = ((1.0 + c) / c) ** n
-            if not limit > ratio:
-                out.append((name, f"too large: with pressure ratio {ratio:.4g} in the cylinder "
-                                  f"the cycle delivers no gas (volume ratio^n = {limit:.4g}); "
-                                  "lower the clearance or the pressure ratio"))
-        return out
+        return [(name, problem) for violated, name, problem, group in rules if violated and group == 2]
 
     def check(self, geometry_only: bool = False) -> None:
         """Raise :class:`GasParameterError` for the first invalid parameter."""
         probs = self.problems(geometry_only)
         if probs:
             raise GasParameterError(*probs[0])
+
+
+def cylinder_rules(ops, c) -> list[tuple]:
+    """``(violated, field, problem, group)`` of every rule on a cylinder's parameters
+    ``c`` (:class:`CylinderGas`' attributes: floats, or CasADi symbols): group 0 the
+    geometry (table mode checks only these), 1 the operating point, 2 delivery (read only
+    when groups 0 and 1 hold). The native FMU reports the first violated rule."""
+    p_lo = c.Ps * (1.0 - c.loss_suction)
+    ratio = c.Pd * (1.0 + c.loss_discharge) / ops.if_else(p_lo > 0, p_lo, 1.0)   # p_hi / p_lo
+    n = ops.fmin(c.n_compression, c.n_expansion)
+
+    def volume_ratio(clearance):             # (V0 + swept) / V0; the rules before refuse <= 0
+        safe = ops.if_else(clearance > 0, clearance, 1.0)
+        return (1.0 + safe) / safe
+    no_delivery = ("too large: the cycle delivers no gas (((1 + clearance)/clearance)^n must exceed the "
+                   "pressure ratio (Pd (1 + loss_discharge))/(Ps (1 - loss_suction))); lower the clearance "
+                   "or the pressure ratio")
+    return [
+        (ops.logic_not(c.stroke > 0), "stroke", "must be > 0", 0),
+        (ops.logic_not(c.bore > 0), "bore", "must be > 0", 0),
+        (ops.logic_not(c.d_rod >= 0), "d_rod", "must be >= 0", 0),
+        (ops.logic_not(c.d_rod < c.bore), "d_rod", "must be smaller than the bore", 0),
+        (ops.logic_not(c.Ps > 0), "Ps", "must be > 0 (absolute pressure)", 1),
+        (ops.logic_not(c.Pd > c.Ps), "Pd", "must be greater than the suction pressure Ps", 1),
+        *[(ops.logic_not(ops.logic_and(0.0 <= getattr(c, name), getattr(c, name) < 1.0)), name,
+           "must be in [0, 1)", 1) for name in ("loss_suction", "loss_discharge")],
+        *[(ops.logic_not(getattr(c, name) > 0), name, "must be > 0", 1) for name in ("clearance_he", "clearance_ce")],
+        *[(ops.logic_not(getattr(c, name) > 1.0), name, "must be > 1", 1)
+          for name in ("n_compression", "n_expansion")],
+        *[(ops.logic_not(volume_ratio(getattr(c, name)) ** n > ratio), name, no_delivery, 2)
+          for name in ("clearance_he", "clearance_ce")],
+    ]
 
 
 # ---- the pressure of one end ---------------------------------------------------------
@@ -179,6 +183,59 @@ def end_pressure(V, compressing, V_min, V_max, p_lo, p_hi, n_c, n_e):
     p_comp = np.minimum(p_lo * (V_max / V) ** n_c, p_hi)
     p_exp = np.maximum(p_hi * (V_min / V) ** n_e, p_lo)
     return np.where(compressing, p_comp, p_exp)
+
+
+#: the math backend of :func:`cylinder_force_slope` and :func:`cylinder_rules` for plain
+#: floats (``casadi`` serves the native FMU with the same expressions)
+PY_OPS = SimpleNamespace(if_else=lambda c, a, b: a if c else b, fmin=min, fmax=max, fmod=math.fmod,
+                         logic_and=lambda a, b: a and b, logic_or=lambda a, b: a or b,
+                         logic_not=lambda a: not a)
+
+#: per-cylinder constants of :func:`cylinder_force_slope`, in this order
+CYLINDER_CONSTANTS = ("stroke", "A_he", "A_ce", "p_lo", "p_hi", "n_c", "n_e",
+                      "V0_he", "V1_he", "V0_ce", "V1_ce")
+
+
+def mod_2pi(ops, theta):
+    """theta mod 2π in [0, 2π) (Python's float ``%``: fmod, then the sign corrected)."""
+    r = ops.fmod(theta, TWO_PI)
+    return ops.if_else(r < 0, r + TWO_PI, r)
+
+
+def cylinder_force_slope(ops, theta, x, k):
+    """Indicator-cycle ``(F_gas, p_he, p_ce, dF_gas/dx)`` of one cylinder at crank angle
+    ``theta`` [rad] and piston displacement ``x`` [m]; ``k`` the constants of
+    :data:`CYLINDER_CONSTANTS`. The slope is the gas-spring stiffness of the polytropic
+    phases (dp/dV = −n·p/V) at fixed θ, 0 on the constant-pressure lines and outside the
+    volume limits: it lets a crank train integrate F ≈ F_k + (dF/dx)·(x − x_k) within a
+    communication step. ``ops``: :data:`PY_OPS` or ``casadi``."""
+    stroke, A_he, A_ce, lo, hi, nc, ne, v0h, v1h, v0c, v1c = k
+    head_comp = mod_2pi(ops, theta) > math.pi   # the crank end compresses in the other half
+    Vh_raw = A_he * (stroke - x) + v0h
+    Vh = ops.fmin(ops.fmax(Vh_raw, v0h), v1h)
+    ph_c, ph_e = lo * (v1h / Vh) ** nc, hi * (v0h / Vh) ** ne
+    ph = ops.if_else(head_comp, ops.fmin(ph_c, hi), ops.fmax(ph_e, lo))
+    nh = ops.if_else(head_comp, ops.if_else(ph_c < hi, nc, 0.0), ops.if_else(ph_e > lo, ne, 0.0))
+    Vc_raw = A_ce * x + v0c
+    Vc = ops.fmin(ops.fmax(Vc_raw, v0c), v1c)
+    pc_e, pc_c = hi * (v0c / Vc) ** ne, lo * (v1c / Vc) ** nc
+    pc = ops.if_else(head_comp, ops.fmax(pc_e, lo), ops.fmin(pc_c, hi))
+    ncn = ops.if_else(head_comp, ops.if_else(pc_e > lo, ne, 0.0), ops.if_else(pc_c < hi, nc, 0.0))
+    # dp_he/dx = −n p/V · dV_he/dx = n p A_he / V;  dp_ce/dx = −n p A_ce / V
+    dph = ops.if_else(ops.logic_and(Vh_raw > v0h, Vh_raw < v1h), nh * ph * A_he / Vh, 0.0)
+    dpc = ops.if_else(ops.logic_and(Vc_raw > v0c, Vc_raw < v1c), -ncn * pc * A_ce / Vc, 0.0)
+    return pc * A_ce - ph * A_he, ph, pc, A_ce * dpc - A_he * dph
+
+
+def cylinder_constants(cyl) -> tuple:
+    """:data:`CYLINDER_CONSTANTS` of a cylinder (a :class:`CylinderGas`, or anything with
+    its attributes, e.g. CasADi symbols)."""
+    A_he = math.pi * cyl.bore ** 2 / 4.0
+    A_ce = A_he - math.pi * cyl.d_rod ** 2 / 4.0
+    sw_he, sw_ce = A_he * cyl.stroke, A_ce * cyl.stroke
+    return (cyl.stroke, A_he, A_ce, cyl.Ps * (1.0 - cyl.loss_suction), cyl.Pd * (1.0 + cyl.loss_discharge),
+            cyl.n_compression, cyl.n_expansion, cyl.clearance_he * sw_he, (1.0 + cyl.clearance_he) * sw_he,
+            cyl.clearance_ce * sw_ce, (1.0 + cyl.clearance_ce) * sw_ce)
 
 
 class IndicatorCycle:
@@ -212,62 +269,20 @@ class IndicatorCycle:
         self.Vmax_ce = a(lambda c: c.volumes("ce")[1])
 
         # per-cylinder constants for the scalar path used by the FMU step
-        self._scalar = [(c.stroke, c.A_he, c.A_ce, c.p_lo, c.p_hi, c.n_compression,
-                         c.n_expansion, *c.volumes("he"), *c.volumes("ce"))
-                        for c in self.cylinders]
+        self._scalar = [cylinder_constants(c) for c in self.cylinders]
 
     def force_scalar(self, theta, x):
         """Same as :meth:`force` for one angle and displacement per cylinder, as lists
         ``(F_gas, p_he, p_ce)``; plain-float arithmetic (no numpy call overhead), for
-        per-step use in the FMU. Agrees with :meth:`force` to round-off."""
-        F, P_he, P_ce = [], [], []
-        for (stroke, A_he, A_ce, lo, hi, nc, ne, v0h, v1h, v0c, v1c), th, xi in zip(
-                self._scalar, theta, x):
-            head_compressing = th % TWO_PI > math.pi
-            V = min(max(A_he * (stroke - xi) + v0h, v0h), v1h)
-            ph = min(lo * (v1h / V) ** nc, hi) if head_compressing else max(hi * (v0h / V) ** ne, lo)
-            V = min(max(A_ce * xi + v0c, v0c), v1c)
-            pc = max(hi * (v0c / V) ** ne, lo) if head_compressing else min(lo * (v1c / V) ** nc, hi)
-            F.append(pc * A_ce - ph * A_he)
-            P_he.append(ph)
-            P_ce.append(pc)
+        per-step use. Agrees with :meth:`force` to round-off."""
+        F, P_he, P_ce, _ = self.force_slope_scalar(theta, x)
         return F, P_he, P_ce
 
     def force_slope_scalar(self, theta, x):
-        """:meth:`force_scalar` plus the slope dF_gas/dx [N/m] at fixed θ — the gas-spring
-        stiffness of the polytropic phases (dp/dV = −n·p/V), 0 on the constant-pressure
-        lines and outside the volume limits. Lets a crank train integrate
-        F ≈ F_k + (dF/dx)·(x − x_k) within a communication step."""
-        F, P_he, P_ce, S = [], [], [], []
-        for (stroke, A_he, A_ce, lo, hi, nc, ne, v0h, v1h, v0c, v1c), th, xi in zip(
-                self._scalar, theta, x):
-            head_compressing = th % TWO_PI > math.pi
-            Vh_raw = A_he * (stroke - xi) + v0h
-            Vh = min(max(Vh_raw, v0h), v1h)
-            inside_h = v0h < Vh_raw < v1h
-            if head_compressing:
-                ph_poly = lo * (v1h / Vh) ** nc
-                ph, nh = (ph_poly, nc) if ph_poly < hi else (hi, 0.0)
-            else:
-                ph_poly = hi * (v0h / Vh) ** ne
-                ph, nh = (ph_poly, ne) if ph_poly > lo else (lo, 0.0)
-            Vc_raw = A_ce * xi + v0c
-            Vc = min(max(Vc_raw, v0c), v1c)
-            inside_c = v0c < Vc_raw < v1c
-            if head_compressing:
-                pc_poly = hi * (v0c / Vc) ** ne
-                pc, ncn = (pc_poly, ne) if pc_poly > lo else (lo, 0.0)
-            else:
-                pc_poly = lo * (v1c / Vc) ** nc
-                pc, ncn = (pc_poly, nc) if pc_poly < hi else (hi, 0.0)
-            # dp_he/dx = −n p/V · dV_he/dx = n p A_he / V;  dp_ce/dx = −n p A_ce / V
-            dph = nh * ph * A_he / Vh if inside_h else 0.0
-            dpc = -ncn * pc * A_ce / Vc if inside_c else 0.0
-            F.append(pc * A_ce - ph * A_he)
-            P_he.append(ph)
-            P_ce.append(pc)
-            S.append(A_ce * dpc - A_he * dph)
-        return F, P_he, P_ce, S
+        """:meth:`force_scalar` plus the slope dF_gas/dx [N/m] at fixed θ
+        (:func:`cylinder_force_slope`), as lists ``(F_gas, p_he, p_ce, slope)``."""
+        out = [cylinder_force_slope(PY_OPS, th, xi, k) for k, th, xi in zip(self._scalar, theta, x)]
+        return tuple(list(col) for col in zip(*out))
 
     def volumes(self, x):
         """``(V_he, V_ce)`` [m³] at piston displacement ``x`` (unclipped)."""

@@ -27,8 +27,16 @@ enum { PH_INSTANTIATED = 1, PH_INIT = 2, PH_STEP = 4, PH_TERMINATED = 8, PH_ERRO
 #define PH_ANY (PH_INSTANTIATED | PH_INIT | PH_STEP | PH_TERMINATED | PH_ERROR)
 
 #define N_P (MODEL_N_PARAMS + MODEL_N_STRINGS)
-/* flat FMU state: [length, phase, time, dirty, reals..., string indices..., model state...] */
-#define N_FMUSTATE (4 + MODEL_N_REALS + MODEL_N_STRINGS + MODEL_N_STATE)
+#define MAX_TEXT 4096 /* longest free-text String value, bytes */
+#ifdef MODEL_LOAD_DATA
+#define N_ARG_DATA 1  /* the model functions take D as their last argument */
+#else
+#define N_ARG_DATA 0
+#endif
+/* flat FMU state: [length, phase, time, dirty, reals..., string indices..., model state...,
+ * the free-text Strings' bytes (MAX_TEXT each, one per double)] */
+#define N_FMUSTATE_FIXED (4 + MODEL_N_REALS + MODEL_N_STRINGS + MODEL_N_STATE)
+#define N_FMUSTATE (N_FMUSTATE_FIXED + MODEL_N_TEXTS * MAX_TEXT)
 
 typedef struct {
     fmi2CallbackFunctions cb;
@@ -44,6 +52,12 @@ typedef struct {
     double P[N_P > 0 ? N_P : 1], U[MODEL_N_INPUTS > 0 ? MODEL_N_INPUTS : 1];
     double Y[MODEL_N_OUTPUTS > 0 ? MODEL_N_OUTPUTS : 1], status;
     double s_next[MODEL_N_STATE > 0 ? MODEL_N_STATE : 1];
+    char *text[MODEL_N_STRINGS > 0 ? MODEL_N_STRINGS : 1]; /* free-text values (NULL: start) */
+    char *resource_dir; /* the resources folder as a path, NULL when unknown */
+    double *D;          /* model data (MODEL_LOAD_DATA), NULL without */
+    double P_data[N_P > 0 ? N_P : 1]; /* the parameters D was prepared from */
+    char *text_data[MODEL_N_STRINGS > 0 ? MODEL_N_STRINGS : 1]; /* and the free texts */
+    int have_data;
     const casadi_real **arg;
     casadi_real **res;
     casadi_int *iw;
@@ -82,6 +96,24 @@ static int bad_phase(Instance *c, const char *fn, int allowed) {
     return 1;
 }
 
+static int is_text(int j) { return MODEL_STRINGS[j].choices == NULL; }
+
+/* the value of String j: its choice, or its free text */
+static const char *string_value(const Instance *c, int j) {
+    if (!is_text(j)) return MODEL_STRINGS[j].choices[c->sidx[j]];
+    return c->text[j] ? c->text[j] : MODEL_STRINGS[j].text_start;
+}
+
+static void clear_texts(Instance *c) {
+    for (int j = 0; j < MODEL_N_STRINGS; ++j) { free(c->text[j]); c->text[j] = NULL; }
+}
+
+static char *copy_text(const char *s) {
+    char *copy = (char *)malloc(strlen(s) + 1);
+    if (copy) strcpy(copy, s);
+    return copy;
+}
+
 /* ---- model calls -------------------------------------------------------------------- */
 static void gather(Instance *c) {
     int k = 0, u = 0;
@@ -89,8 +121,40 @@ static void gather(Instance *c) {
         if (MODEL_REALS[i].causality == FMU_PARAMETER) c->P[k++] = c->r[i];
         else if (MODEL_REALS[i].causality == FMU_INPUT) c->U[u++] = c->r[i];
     }
-    for (int j = 0; j < MODEL_N_STRINGS; ++j) c->P[k++] = (double)c->sidx[j];
+    for (int j = 0; j < MODEL_N_STRINGS; ++j) c->P[k++] = is_text(j) ? 0.0 : (double)c->sidx[j];
 }
+
+#ifdef MODEL_LOAD_DATA
+static fmi2Status load_data(Instance *c) {
+    const char *strings[MODEL_N_STRINGS > 0 ? MODEL_N_STRINGS : 1];
+    char err[1024] = "";
+    for (int j = 0; j < MODEL_N_STRINGS; ++j) strings[j] = string_value(c, j);
+    c->have_data = 0;
+    if (MODEL_LOAD_DATA(c->P, strings, c->resource_dir, c->D, err, sizeof err) != 0) {
+        logmsg(c, fmi2Error, "%s: %s", MODEL_IDENTIFIER, err[0] ? err : "model data could not be prepared");
+        return fmi2Error;
+    }
+    memcpy(c->P_data, c->P, sizeof c->P_data);
+    for (int j = 0; j < MODEL_N_STRINGS; ++j) {
+        free(c->text_data[j]);
+        c->text_data[j] = NULL;
+        if (is_text(j) && !(c->text_data[j] = copy_text(strings[j]))) return fmi2Error;
+    }
+    c->have_data = 1;
+    return fmi2OK;
+}
+
+/* after fmi2SetFMUstate: the data again if the restored parameters differ from its own */
+static fmi2Status refresh_data(Instance *c) {
+    int same = c->have_data;
+    if (!(c->phase & (PH_STEP | PH_TERMINATED | PH_ERROR))) return fmi2OK; /* prepared later */
+    gather(c);
+    if (same) same = memcmp(c->P, c->P_data, sizeof c->P_data) == 0;
+    for (int j = 0; j < MODEL_N_STRINGS && same; ++j)
+        if (is_text(j)) same = strcmp(string_value(c, j), c->text_data[j]) == 0;
+    return same ? fmi2OK : load_data(c);
+}
+#endif
 
 static fmi2Status model_status(Instance *c, const char *what, int rc) {
     if (rc != 0) {
@@ -99,16 +163,25 @@ static fmi2Status model_status(Instance *c, const char *what, int rc) {
         return fmi2Error;
     }
     if (!(c->status == 0.0)) {
-        int k = (int)c->status;
-        const char *m = (k >= 1 && k <= MODEL_N_MESSAGES) ? MODEL_MESSAGES[k - 1] : "unknown failure";
-        logmsg(c, fmi2Error, "%s: %s at t = %.9g s: %s", MODEL_IDENTIFIER, what, c->time, m);
-        return fmi2Error;
+        /* k < 0: the step cannot be made at this size (fmi2Discard, state kept) */
+        int k = (int)c->status, discard = k < 0;
+        const char *m;
+        if (discard) k = -k;
+        m = (k >= 1 && k <= MODEL_N_MESSAGES) ? MODEL_MESSAGES[k - 1] : "unknown failure";
+        logmsg(c, discard ? fmi2Warning : fmi2Error, "%s: %s at t = %.9g s %s: %s", MODEL_IDENTIFIER, what,
+               c->time, discard ? "discarded" : "failed", m);
+        return discard ? fmi2Discard : fmi2Error;
     }
     return fmi2OK;
 }
 
 static fmi2Status call_init(Instance *c) {
+    int a = 1;
     c->arg[0] = c->P;
+#ifdef MODEL_INIT_INPUTS
+    c->arg[a++] = c->U; /* the initial state may depend on the inputs at the start */
+#endif
+    if (N_ARG_DATA) c->arg[a] = c->D;
     c->res[0] = c->s;
     c->res[1] = &c->status;
     c->status = 0.0;
@@ -122,6 +195,7 @@ static fmi2Status call_output(Instance *c) {
     double t = c->time;
     gather(c);
     c->arg[0] = c->P; c->arg[1] = c->s; c->arg[2] = c->U; c->arg[3] = &t;
+    if (N_ARG_DATA) c->arg[4] = c->D;
     c->res[0] = c->Y; c->res[1] = &c->status;
     c->status = 0.0;
     st = model_status(c, "output evaluation", MODEL_OUTPUT(c->arg, c->res, c->iw, c->w, 0));
@@ -147,10 +221,11 @@ static fmi2Status call_update(Instance *c, double dt) {
     double t = c->time;
     gather(c);
     c->arg[0] = c->P; c->arg[1] = c->s; c->arg[2] = c->U; c->arg[3] = &t; c->arg[4] = &dt;
+    if (N_ARG_DATA) c->arg[5] = c->D;
     c->res[0] = c->s_next; c->res[1] = &c->status;
     c->status = 0.0;
     st = model_status(c, "step", MODEL_UPDATE(c->arg, c->res, c->iw, c->w, 0));
-    if (st != fmi2OK) return st;
+    if (st != fmi2OK) return st; /* state and time stay at the step's start */
     for (int i = 0; i < MODEL_N_STATE; ++i)
         if (!isfinite(c->s_next[i])) {
             logmsg(c, fmi2Error, "%s: model state %d is not finite after the step from t = %.9g s",
@@ -165,6 +240,7 @@ static fmi2Status call_update(Instance *c, double dt) {
 static void set_start_values(Instance *c) {
     for (int i = 0; i < MODEL_N_REALS; ++i) c->r[i] = MODEL_REALS[i].start;
     for (int j = 0; j < MODEL_N_STRINGS; ++j) c->sidx[j] = MODEL_STRINGS[j].start;
+    clear_texts(c);
     memset(c->s, 0, sizeof c->s);
     c->time = 0.0;
     c->dirty = 1;
@@ -193,12 +269,35 @@ static void work_size(casadi_int *a, casadi_int *r, casadi_int *i, casadi_int *w
     if (sw > *w) *w = sw;
 }
 
+/* The resources folder of a file URI (file:///a/b%20c, file:/a/b, file://localhost/a/b;
+ * /C:/x on Windows becomes C:/x) as a path, or NULL. */
+static char *resource_path(const char *uri) {
+    const char *p;
+    char *out, *o;
+    if (!uri || strncmp(uri, "file:", 5) != 0) return NULL;
+    p = uri + 5;
+    if (strncmp(p, "//localhost/", 12) == 0) p += 11;
+    else if (strncmp(p, "///", 3) == 0) p += 2;
+    out = o = (char *)malloc(strlen(p) + 1);
+    if (!out) return NULL;
+    for (; *p; ++p) {
+        unsigned int byte;
+        if (p[0] == '%' && p[1] && p[2] && sscanf(p + 1, "%2x", &byte) == 1) { *o++ = (char)byte; p += 2; }
+        else *o++ = *p;
+    }
+    *o = 0;
+#ifdef _WIN32
+    if (out[0] == '/' && out[1] && out[2] == ':') memmove(out, out + 1, strlen(out));
+#endif
+    return out;
+}
+
 fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2String guid,
                               fmi2String resourceLocation, const fmi2CallbackFunctions *functions,
                               fmi2Boolean visible, fmi2Boolean loggingOn) {
     Instance *c;
     casadi_int na = 5, nr = 2, ni = 1, nw = 1;
-    (void)resourceLocation; (void)visible;
+    (void)visible;
     if (!functions || !functions->logger) return NULL; /* nobody to tell */
     c = (Instance *)calloc(1, sizeof(Instance));
     if (!c) return NULL;
@@ -225,9 +324,13 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
     c->res = (casadi_real **)calloc((size_t)nr, sizeof(casadi_real *));
     c->iw = (casadi_int *)calloc((size_t)(ni > 0 ? ni : 1), sizeof(casadi_int));
     c->w = (casadi_real *)calloc((size_t)(nw > 0 ? nw : 1), sizeof(casadi_real));
-    if (!c->arg || !c->res || !c->iw || !c->w) {
+    c->resource_dir = resource_path(resourceLocation);
+#ifdef MODEL_LOAD_DATA
+    c->D = (double *)calloc(MODEL_N_DATA, sizeof(double));
+#endif
+    if (!c->arg || !c->res || !c->iw || !c->w || (N_ARG_DATA && !c->D)) {
         logmsg(c, fmi2Error, "%s: out of memory", MODEL_IDENTIFIER);
-        free(c->arg); free(c->res); free(c->iw); free(c->w); free(c);
+        free(c->arg); free(c->res); free(c->iw); free(c->w); free(c->D); free(c->resource_dir); free(c);
         return NULL;
     }
     set_start_values(c);
@@ -237,7 +340,9 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
 void fmi2FreeInstance(fmi2Component comp) {
     Instance *c = (Instance *)comp;
     if (!c) return;
-    free(c->arg); free(c->res); free(c->iw); free(c->w);
+    clear_texts(c);
+    for (int j = 0; j < MODEL_N_STRINGS; ++j) free(c->text_data[j]);
+    free(c->arg); free(c->res); free(c->iw); free(c->w); free(c->D); free(c->resource_dir);
     free(c);
 }
 
@@ -275,13 +380,17 @@ fmi2Status fmi2ExitInitializationMode(fmi2Component comp) {
                    v->causality == FMU_PARAMETER ? "parameter" : "input", v->name, x);
             bad = 1;
         } else if (x < v->min || x > v->max) {
-            logmsg(c, fmi2Error, "%s: %s %s = %.9g %s is outside its range [%g, %g]", MODEL_IDENTIFIER,
-                   v->causality == FMU_PARAMETER ? "parameter" : "input", v->name, x, v->unit, v->min, v->max);
+            logmsg(c, fmi2Error, "%s: %s %s = %.9g%s%s is outside its range [%g, %g]", MODEL_IDENTIFIER,
+                   v->causality == FMU_PARAMETER ? "parameter" : "input", v->name, x, v->unit[0] ? " " : "",
+                   v->unit, v->min, v->max);
             bad = 1;
         }
     }
     if (bad) return fmi2Error;
     gather(c);
+#ifdef MODEL_LOAD_DATA
+    if (load_data(c) != fmi2OK) return fmi2Error;
+#endif
     if (call_init(c) != fmi2OK) return fmi2Error;
     if (call_output(c) != fmi2OK) return fmi2Error;
     c->phase = PH_STEP;
@@ -369,9 +478,12 @@ static fmi2Status check_set(Instance *c, const char *fn, fmi2ValueReference vr, 
                v->causality == FMU_INPUT ? "input" : "parameter", v->name, x);
         return fmi2Error;
     }
-    if (v->causality == FMU_INPUT && (x < v->min || x > v->max)) {
-        logmsg(c, fmi2Error, "%s: input %s = %.9g %s is outside its range [%g, %g]", MODEL_IDENTIFIER,
-               v->name, x, v->unit, v->min, v->max);
+    /* a parameter's range is checked when initialisation ends (all of them at once), a
+     * tunable one's again when it changes while stepping */
+    if ((v->causality == FMU_INPUT || c->phase == PH_STEP) && (x < v->min || x > v->max)) {
+        logmsg(c, fmi2Error, "%s: %s %s = %.9g%s%s is outside its range [%g, %g]", MODEL_IDENTIFIER,
+               v->causality == FMU_INPUT ? "input" : "parameter", v->name, x, v->unit[0] ? " " : "", v->unit,
+               v->min, v->max);
         return fmi2Error;
     }
     return fmi2OK;
@@ -414,7 +526,7 @@ fmi2Status fmi2GetString(fmi2Component comp, const fmi2ValueReference vr[], size
     for (size_t k = 0; k < nvr; ++k) {
         int j = string_index(vr[k]);
         if (j < 0) return bad_vr(c, "fmi2GetString", vr[k], 0), fmi2Error;
-        value[k] = MODEL_STRINGS[j].choices[c->sidx[j]];
+        value[k] = string_value(c, j);
     }
     return fmi2OK;
 }
@@ -432,6 +544,21 @@ fmi2Status fmi2SetString(fmi2Component comp, const fmi2ValueReference vr[], size
             if (v->fixed && c->phase == PH_STEP) {
                 logmsg(c, fmi2Error, "%s: cannot set fixed parameter %s after initialisation", MODEL_IDENTIFIER, v->name);
                 return fmi2Error;
+            }
+            if (is_text(j)) {
+                if (!value[k] || strlen(value[k]) >= MAX_TEXT) {
+                    logmsg(c, fmi2Error, "%s: parameter %s: %s", MODEL_IDENTIFIER, v->name,
+                           value[k] ? "value longer than 4095 bytes" : "null value");
+                    return fmi2Error;
+                }
+                if (pass == 1) {
+                    char *copy = copy_text(value[k]);
+                    if (!copy) { logmsg(c, fmi2Error, "%s: out of memory", MODEL_IDENTIFIER); return fmi2Error; }
+                    free(c->text[j]);
+                    c->text[j] = copy;
+                    c->dirty = 1;
+                }
+                continue;
             }
             for (m = 0; v->choices[m]; ++m)
                 if (value[k] && strcmp(value[k], v->choices[m]) == 0) break;
@@ -469,6 +596,14 @@ static void pack(const Instance *c, double *d) {
     memcpy(d + 4, c->r, sizeof(double) * MODEL_N_REALS);
     for (int j = 0; j < MODEL_N_STRINGS; ++j) d[4 + MODEL_N_REALS + j] = c->sidx[j];
     memcpy(d + 4 + MODEL_N_REALS + MODEL_N_STRINGS, c->s, sizeof(double) * MODEL_N_STATE);
+    for (int j = 0, t = 0; j < MODEL_N_STRINGS; ++j) {
+        const char *v;
+        double *out;
+        if (!is_text(j)) continue;
+        v = string_value(c, j);
+        out = d + N_FMUSTATE_FIXED + MAX_TEXT * t++;
+        for (int k = 0; k < MAX_TEXT; ++k) out[k] = k < (int)strlen(v) ? (double)(unsigned char)v[k] : 0.0;
+    }
 }
 
 static int unpack(Instance *c, const double *d) {
@@ -479,6 +614,7 @@ static int unpack(Instance *c, const double *d) {
     for (int j = 0; j < MODEL_N_STRINGS; ++j) {
         double v = d[4 + MODEL_N_REALS + j];
         int m = 0;
+        if (is_text(j)) continue;
         while (MODEL_STRINGS[j].choices[m]) ++m;
         if (!(v >= 0 && v < m)) {
             logmsg(c, fmi2Error, "%s: FMU state holds an invalid value for %s", MODEL_IDENTIFIER, MODEL_STRINGS[j].name);
@@ -487,8 +623,21 @@ static int unpack(Instance *c, const double *d) {
     }
     c->phase = (int)d[1]; c->time = d[2]; c->dirty = (int)d[3];
     memcpy(c->r, d + 4, sizeof(double) * MODEL_N_REALS);
-    for (int j = 0; j < MODEL_N_STRINGS; ++j) c->sidx[j] = (int)d[4 + MODEL_N_REALS + j];
+    for (int j = 0; j < MODEL_N_STRINGS; ++j) if (!is_text(j)) c->sidx[j] = (int)d[4 + MODEL_N_REALS + j];
     memcpy(c->s, d + 4 + MODEL_N_REALS + MODEL_N_STRINGS, sizeof(double) * MODEL_N_STATE);
+    for (int j = 0, t = 0; j < MODEL_N_STRINGS; ++j) {
+        char text[MAX_TEXT];
+        const double *in;
+        if (!is_text(j)) continue;
+        in = d + N_FMUSTATE_FIXED + MAX_TEXT * t++;
+        for (int k = 0; k < MAX_TEXT; ++k) text[k] = (char)(unsigned char)in[k];
+        text[MAX_TEXT - 1] = 0;
+        free(c->text[j]);
+        c->text[j] = copy_text(text);
+    }
+#ifdef MODEL_LOAD_DATA
+    if (refresh_data(c) != fmi2OK) return 1;
+#endif
     return 0;
 }
 
@@ -534,21 +683,21 @@ fmi2Status fmi2SerializeFMUstate(fmi2Component comp, fmi2FMUstate state, fmi2Byt
 
 fmi2Status fmi2DeSerializeFMUstate(fmi2Component comp, const fmi2Byte bytes[], size_t size, fmi2FMUstate *state) {
     Instance *c = (Instance *)comp;
-    double d[N_FMUSTATE];
+    double length;
     if (!c || !bytes || !state) return fmi2Error;
     if (size != sizeof(double) * N_FMUSTATE) {
         logmsg(c, fmi2Error, "%s: serialized FMU state has %zu bytes, expected %zu", MODEL_IDENTIFIER,
                size, sizeof(double) * N_FMUSTATE);
         return fmi2Error;
     }
-    memcpy(d, bytes, sizeof d);
-    if (d[0] != (double)N_FMUSTATE) {
+    memcpy(&length, bytes, sizeof length);
+    if (length != (double)N_FMUSTATE) {
         logmsg(c, fmi2Error, "%s: serialized FMU state is not from this FMU", MODEL_IDENTIFIER);
         return fmi2Error;
     }
     if (!*state) *state = calloc(N_FMUSTATE, sizeof(double));
     if (!*state) return fmi2Error;
-    memcpy(*state, d, sizeof d);
+    memcpy(*state, bytes, sizeof(double) * N_FMUSTATE);
     return fmi2OK;
 }
 
@@ -592,7 +741,11 @@ fmi2Status fmi2DoStep(fmi2Component comp, fmi2Real t, fmi2Real h, fmi2Boolean no
         return fmi2Error;
     }
 #ifdef MODEL_UPDATE
-    if (call_update(c, h) != fmi2OK) { c->phase = PH_ERROR; return fmi2Error; }
+    {
+        fmi2Status st = call_update(c, h);
+        if (st == fmi2Discard) return fmi2Discard; /* a shorter step may succeed */
+        if (st != fmi2OK) { c->phase = PH_ERROR; return fmi2Error; }
+    }
 #endif
     c->time = t + h;
     if (call_output(c) != fmi2OK) { c->phase = PH_ERROR; return fmi2Error; }

@@ -4,14 +4,27 @@
  * CasADi-generated model functions; the wrapper contains no model knowledge.
  *
  * Model function convention (all arrays of double, SI units):
- *   MODEL_INIT  : (P[MODEL_N_P])                        -> (S[MODEL_N_STATE], status)
+ *   MODEL_INIT  : (P[MODEL_N_P][, U])                   -> (S[MODEL_N_STATE], status)
+ *                 (U with MODEL_INIT_INPUTS: a state that starts from the inputs)
  *   MODEL_OUTPUT: (P, S, U[MODEL_N_INPUTS], t)          -> (Y[MODEL_N_OUTPUTS], status)
  *   MODEL_UPDATE: (P, S, U, t, dt)                      -> (S_next, status)   [optional]
+ * status < 0 from MODEL_UPDATE: the step cannot be made at this size, fmi2Discard with
+ * message MODEL_MESSAGES[-status-1], state and time kept. MODEL_UPDATE may be the model's
+ * own C (with the CasADi calling convention and its _work function), e.g. a loop of a
+ * variable number of generated substeps.
  * P = the Real parameters in value-reference order, then the index of each String
- * parameter's value in its list of allowed values. status 0 = ok, k > 0 = failure with
- * message MODEL_MESSAGES[k-1]. */
+ * parameter's value in its list of allowed values (0 for a free-text String). status 0 =
+ * ok, k > 0 = failure with message MODEL_MESSAGES[k-1].
+ *
+ * Optional model data (MODEL_N_DATA > 0, e.g. a table read from a file): the model's own C
+ * function MODEL_LOAD_DATA fills D[MODEL_N_DATA] once, when initialisation ends, before
+ * MODEL_INIT; every model function then takes D as its last argument. The FMU state holds
+ * every parameter, free texts included: fmi2SetFMUstate prepares D again when the
+ * restored parameters differ from those it was prepared from. */
 #ifndef FMI2_CS_WRAPPER_H
 #define FMI2_CS_WRAPPER_H
+
+#include <stddef.h>
 
 typedef enum { FMU_PARAMETER = 0, FMU_INPUT = 1, FMU_OUTPUT = 2 } fmu_causality;
 
@@ -30,7 +43,14 @@ typedef struct {
     unsigned int vr;
     int fixed;
     int start;                  /* index into choices */
-    const char *const *choices; /* NULL-terminated list of allowed values */
+    const char *const *choices; /* NULL-terminated list of allowed values; NULL: free text */
+    const char *text_start;     /* start value of a free-text String */
 } fmu_string_var;
+
+/* MODEL_LOAD_DATA(P, strings, resource_dir, D, err, n_err): 0 on success, else a message in
+ * err naming the parameter and, for a file, its line. strings[j] is the value of String j,
+ * resource_dir the FMU's resources folder as a path (NULL when the host gave none). */
+typedef int (*fmu_load_data)(const double *P, const char *const *strings, const char *resource_dir,
+                             double *D, char *err, size_t n_err);
 
 #endif

@@ -1,0 +1,455 @@
+"""CrankTrain FMU definition: ports, parameters and the CasADi functions over the generic
+FMI 2.0 wrapper (native C, no Python at run time).
+
+Physics: cosimshaft.physics.crank_train — the RK4 substep and the outputs of its two
+stepper variants (``ct_*`` lumped journals, ``ctb_*`` the FE shaft's lateral block),
+generated from the same CasADi expressions the numpy :class:`CrankTrain` evaluates, and
+its parameter rules, initial state and pin-contact eigenvalue estimate (ops-generic).
+The step itself is ``crank_stepper.c`` (the model's own C): the substep count from
+h·λ_max and ``max_substep`` (as :meth:`CrankTrain._substeps`, capped at
+:data:`MAX_SUBSTEPS`), the substeps, the blow-up guard (fmi2Discard, state kept).
+When initialisation ends ``crank_stepper.c`` also prepares the model data D: the stepper's
+parameter vector (:func:`param_vector`, built here from the FMU parameters) and the
+torsional chain's top frequency (a Jacobi eigen-solve of :func:`torsion_matrices`).
+
+State S: [x (NX), u of the last step (NU), piston positions at x (4), substeps of the last
+step, the FE film key (dt, 32 K/C entries, set)]. The outputs are those of the state and
+the inputs of the last step (no direct feedthrough, as the co-simulation expects).
+"""
+from __future__ import annotations
+
+import math
+from pathlib import Path
+from types import SimpleNamespace
+
+import casadi as ca
+import numpy as np
+
+from cosimshaft.fmubuild.native import NativeModel, Variable, build_native_fmu
+from cosimshaft.physics import crank_train as ct
+from cosimshaft.physics import pin_contact as pc
+from cosimshaft.physics import slider_crank as sc
+
+IDENTIFIER = "CrankTrain"
+C_SOURCE = Path(__file__).with_name("crank_stepper.c")
+MAX_SUBSTEPS = ct.MAX_SUBSTEPS
+
+# (name, unit, display unit, description, min) of the scalar parameters
+SCALARS = [
+    ("r", "m", "mm", "Crank radius (stroke / 2)", 0.0),
+    ("l", "m", "mm", "Conrod length, centre to centre", 0.0),
+    ("J_hub_motor", "kg.m2", None, "Coupling hub inertia, motor side", 0.0),
+    ("J_hub_crank", "kg.m2", None, "Coupling hub (+ flywheel) inertia, crankshaft side", 0.0),
+    ("k_motor_shaft", "N.m/rad", "kN.m/rad", "Motor shaft torsional stiffness rotor -> hub", 0.0),
+    ("c_motor_shaft", "N.m.s/rad", None, "Motor shaft torsional damping", 0.0),
+    ("k_coupling", "N.m/rad", "kN.m/rad", "Elastic coupling torsional stiffness", 0.0),
+    ("c_coupling", "N.m.s/rad", None, "Elastic coupling torsional damping", 0.0),
+    ("k_crank_input", "N.m/rad", "kN.m/rad", "Crankshaft input end stiffness hub -> throw 1", 0.0),
+    ("c_crank_input", "N.m.s/rad", None, "Crankshaft input end damping", 0.0),
+    ("g", "m/s2", None, "Gravitational acceleration (acts in -y)", 0.0),
+    ("omega0", "rad/s", "rpm", "Initial speed of every inertia", None),
+    ("T_initial", "N.m", "kN.m", "Torque pre-twisting the chain at t = 0", None),
+    ("max_substep", "s", "ms", "Largest RK4 substep (accuracy bound)", 0.0),
+    ("R_pin", "m", "mm", "Crosshead pin radius", 0.0),
+    ("L_pin", "m", "mm", "Small-end bushing contact length", 0.0),
+    ("E_pin", "Pa", "MPa", "Young's modulus of the pin", 0.0),
+    ("nu_pin", None, None, "Poisson ratio of the pin", 0.0),
+    ("E_bush", "Pa", "MPa", "Young's modulus of the bushing", 0.0),
+    ("nu_bush", None, None, "Poisson ratio of the bushing", 0.0),
+    ("C_max", "N.s/m", None, "Hybrid contact: full step damping C_max (paper eq. 12)", 0.0),
+    ("h_max", "m", "um", "Hybrid contact: penetration of full damping h_max (paper eq. 12)", 0.0),
+    ("mu_s", None, None, "Pin friction: static coefficient (paper eq. 5)", 0.0),
+    ("mu_d", None, None, "Pin friction: dynamic coefficient (paper eq. 5)", 0.0),
+    ("v_s", "m/s", None, "Pin friction: stiction velocity limit v_s (paper eq. 5)", 0.0),
+    ("v_d", "m/s", None, "Pin friction: full dynamic friction from v_d (paper eq. 5)", 0.0),
+    ("blowup_factor", None, None, "Penetration / clearance beyond which a step is discarded", 0.0),
+    ("K_rub", "N/m", None, "Main-journal rub contact stiffness", 0.0),
+    ("C_rub", "N.s/m", None, "Main-journal rub contact damping", 0.0),
+    ("mu_rub", None, None, "Main-journal rub friction coefficient", 0.0),
+]
+# (name, unit, display, description, min, count)
+ARRAYS = [
+    ("m_rec", "kg", None, "Reciprocating mass of throw {i} (piston, rod, crosshead, 1/3 conrod)", 0.0, 4),
+    ("m_rot", "kg", None, "Rotating conrod mass at crank pin {i}", 0.0, 4),
+    ("J_throw", "kg.m2", None, "Inertia of crank throw {i} about the shaft axis", 0.0, 4),
+    ("crank_phase_deg", "deg", None, "Crank phase of throw {i}", None, 4),
+    ("cylinder_angle_deg", "deg", None, "Cylinder axis angle of throw {i} in the bearing frame", None, 4),
+    ("k_crank", "N.m/rad", "kN.m/rad", "Crankshaft stiffness between throws {i} and {i}+1", 0.0, 3),
+    ("c_crank", "N.m.s/rad", None, "Crankshaft damping between throws {i} and {i}+1", 0.0, 3),
+    ("c_abs", "N.m.s/rad", None, "Absolute (bearing drag) damping of throw {i}", 0.0, 4),
+    ("m_journal", "kg", None, "Crankshaft mass carried by main journal {i} (lumped shaft; fe: the FE mass)", 0.0, 4),
+    ("c_bearing", "m", "mm", "Radial clearance of main bearing {i} (rub contact beyond it)", 0.0, 4),
+    ("clearance", "m", "mm", "Radial crosshead-pin clearance of throw {i} (0: ideal joint)", 0.0, 4),
+    ("restitution", None, None, "Coefficient of restitution of pin contact {i}, in (0, 1]", 0.0, 4),
+    ("m_small_end", "kg", None, "Conrod small-end share of m_rec_{i} (moves with the bushing)", 0.0, 4),
+]
+# physical upper bounds by unit (beyond them the train is no compressor and its numbers
+# overflow: k_coupling = 1e300 asked 1e146 substeps), and of the dimensionless ones
+MAX_BY_UNIT = {"m": 10.0, "kg": 1e6, "kg.m2": 1e6, "N.m/rad": 1e12, "N.m.s/rad": 1e9, "m/s2": 1e3,
+               "rad/s": 1e4, "N.m": 1e9, "s": 1.0, "Pa": 1e13, "N.s/m": 1e12, "N/m": 1e14, "m/s": 1e3,
+               "deg": 720.0}
+MAX_BY_NAME = {"nu_pin": 0.5, "nu_bush": 0.5, "mu_s": 2.0, "mu_d": 2.0, "mu_rub": 2.0,
+               "blowup_factor": 1e6}
+BEARING_META = {"F": ("N", "kN", "Film force on journal {j}, {a} (bearing frame)"),
+                "K": ("N/m", None, "Film stiffness {a} of bearing {j}, dF = -K dx"),
+                "C": ("N.s/m", None, "Film damping {a} of bearing {j}, dF = -C dv")}
+OUT_META = {
+    "theta": ("rad", "deg", "Crank angle of throw {i} from its head-end dead centre"),
+    "x": ("m", "mm", "Piston displacement {i} from crank-end dead centre, + toward head"),
+    "v": ("m/s", None, "Piston velocity {i}"),
+    "a": ("m/s2", None, "Piston acceleration {i}"),
+    "x_err": ("m", "mm", "Piston displacement {i} minus the ideal-joint value at the same crank motion"),
+    "v_err": ("m/s", None, "Piston velocity {i} minus the ideal-joint value"),
+    "a_err": ("m/s2", None, "Piston acceleration {i} minus the ideal-joint value"),
+    "F_contact": ("N", "kN", "Crosshead-pin contact normal force {i} (ideal joint: conrod force)"),
+    "pen": ("m", "um", "Crosshead-pin penetration {i} (0 for an ideal joint)"),
+    "F_friction": ("N", None, "Crosshead-pin friction force {i} on the pin, along the tangent"),
+    "contact": (None, None, "Crosshead-pin contact flag {i} (1 in contact; 1 for an ideal joint)"),
+    "xj": ("m", "um", "Main journal {i} centre x (horizontal, cylinder axis), bearing frame"),
+    "yj": ("m", "um", "Main journal {i} centre y (vertical up), bearing frame"),
+    "vxj": ("m/s", None, "Main journal {i} velocity x, bearing frame"),
+    "vyj": ("m/s", None, "Main journal {i} velocity y, bearing frame"),
+    "omegaj": ("rad/s", "rpm", "Main journal {i} spin speed"),
+    "rub": ("m", "um", "Rub depth at main bearing {i}: eccentricity beyond the clearance"),
+}
+#: the FMU inputs: the stepper's u without the references it fills itself
+INPUT_NAMES = [n for n in ct.u_index() if "_ref_" not in n]
+OUTPUTS = ct.OUTPUT_NAMES[:-2]          # energy and max_pen_ratio stay internal
+N_TORSION = 1 + ct.N_SHAFT + ct.N_MODES   # DOFs of torsion_matrices (lumped: modes inert)
+N_LAT_STATE = 2 * ct.N_BEND               # the FE lateral block's state matrix
+# state layout
+S_X, S_U = 0, ct.NX
+S_XREF = S_U + ct.NU
+S_NSUB = S_XREF + ct.N_THROWS
+S_KEY = S_NSUB + 1                         # dt, 32 K/C entries, set
+N_STATE = S_KEY + 2 + len(ct._FILM_KC)
+# model data D: the stepper's parameter vector, then λ of torsion, contacts, rub, fe rigid
+D_LAM = ct.NP
+DATA_SIZE = ct.NP + 4
+
+
+def _upper(name: str, unit: str | None) -> float | None:
+    return MAX_BY_NAME.get(name, MAX_BY_UNIT.get(unit))
+
+
+def variables() -> list[Variable]:
+    d = ct.CrankTrainParams()
+    P, I, O = "parameter", "input", "output"
+    v = [Variable(n, P, float(getattr(d, n)), desc, unit, disp, lo, _upper(n, unit))
+         for n, unit, disp, desc, lo in SCALARS]
+    for n, unit, disp, desc, lo, count in ARRAYS:
+        v += [Variable(f"{n}_{i + 1}", P, float(getattr(d, n)[i]), desc.format(i=i + 1), unit, disp, lo,
+                       _upper(n, unit)) for i in range(count)]
+    v.append(Variable("journal_support", P, d.journal_support,
+                      "Main journals: film (lateral DOFs on the bearing inputs) | rigid (held centred)",
+                      choices=ct.JOURNAL_SUPPORTS))
+    v.append(Variable("shaft_model", P, d.shaft_model,
+                      "Crankshaft hub -> throws: lumped (J_throw, k_crank_input, k_crank, c_crank chain) | fe "
+                      f"(Craig-Bampton-reduced FE crankshaft of the default geometry: torsion with {ct.N_MODES} "
+                      f"fixed-interface modes, and the journals' lateral motion on the shaft's bending with "
+                      f"{ct.N_BMODES} modes, the 5th FE journal on bearing 4's film; damping beta*K with beta = "
+                      "c/k of the lumped sections; J_throw, k_crank_input, k_crank, m_journal unused)",
+                      choices=ct.SHAFT_MODELS))
+    v += [Variable(f"contact_model_{i + 1}", P, d.contact_model[i],
+                   f"Pin contact law of throw {i + 1}: {' | '.join(pc.MODELS)} (Lankarani-Nikravesh, improved "
+                   "elastic foundation, paper's hybrid)", choices=pc.MODELS) for i in range(ct.N_THROWS)]
+    for name in INPUT_NAMES:
+        v.append(_input(name, d))
+    for name in OUTPUTS:
+        v.append(_output(name))
+    return v
+
+
+def _input(name: str, d) -> Variable:
+    i = name.rsplit("_", 1)[-1]
+    if name == "phi_motor":
+        return Variable(name, "input", 0.0, "Motor rotor angle", "rad", "deg")
+    if name == "omega_motor":
+        return Variable(name, "input", d.omega0, "Motor rotor speed", "rad/s", "rpm")
+    if name.startswith("F_gas"):
+        return Variable(name, "input", 0.0, f"Gas force on piston {i}, + toward the head end", "N", "kN")
+    if name.startswith("dFdx"):
+        return Variable(name, "input", 0.0, f"Gas-force slope dF_gas_{i}/dx_{i} from the gas model "
+                        "(0: the force is held over the step)", "N/m")
+    port = name.rsplit("_", 1)[0]
+    unit, disp, desc = BEARING_META[port[0]]
+    return Variable(name, "input", 0.0, desc.format(j=i, a=port[1:] or port), unit, disp)
+
+
+def _output(name: str) -> Variable:
+    if name == "T_motor_end":
+        return Variable(name, "output", 0.0, "Coupling torque at the motor end (motor shaft section)", "N.m", "kN.m")
+    if name == "T_crank_end":
+        return Variable(name, "output", 0.0, "Coupling torque at the crankshaft end", "N.m", "kN.m")
+    q, i = name.rsplit("_", 1)
+    unit, disp, desc = OUT_META[q]
+    return Variable(name, "output", 0.0, desc.format(i=i), unit, disp)
+
+
+# ---- the parameters as symbols ------------------------------------------------------------
+def params(P, names) -> SimpleNamespace:
+    """CrankTrainParams' attributes as the FMU parameter vector's symbols (arrays as
+    tuples; the Strings as their indices: ``journal_support``, ``shaft_model``,
+    ``contact_code``)."""
+    at = {n: P[k] for k, n in enumerate(names)}
+    p = SimpleNamespace(**{n: at[n] for n, *_ in SCALARS})
+    for n, *_rest, count in ARRAYS:
+        setattr(p, n, tuple(at[f"{n}_{i + 1}"] for i in range(count)))
+    p.journal_support, p.shaft_model = at["journal_support"], at["shaft_model"]
+    p.contact_code = tuple(at[f"contact_model_{i + 1}"] for i in range(ct.N_THROWS))
+    return p
+
+
+def _fe_constants():
+    """The FE shaft's matrices (default geometry; they do not depend on the parameters but
+    through beta, which is applied symbolically)."""
+    r, phases = ct.fe_shaft_geometry()
+    p = ct.CrankTrainParams(shaft_model="fe", r=r, crank_phase_deg=phases)
+    return ct.shaft_matrices(p), ct.bending_matrices(p)
+
+
+def _band(values):
+    """The lumped chain's section matrix: sum of k·[[1, -1], [-1, 1]] over the sections
+    (as :func:`shaft_matrices` adds them)."""
+    n = ct.N_SHAFT
+    M = [[0.0] * n for _ in range(n)]
+    for i, k in enumerate(values):
+        M[i][i] = M[i][i] + k
+        M[i][i + 1] = M[i][i + 1] - k
+        M[i + 1][i] = M[i + 1][i] - k
+        M[i + 1][i + 1] = M[i + 1][i + 1] + k
+    return [e for row in M for e in row]
+
+
+def param_vector(p) -> ca.MX:
+    """:func:`cosimshaft.physics.crank_train.param_vector` of the symbolic parameters."""
+    fe = p.shaft_model == ct.SHAFT_MODELS.index("fe")
+    E_eff = pc.effective_modulus(p.E_pin, p.nu_pin, p.E_bush, p.nu_bush)
+    scal = {n: getattr(p, n) for n in ct._PSCALARS if hasattr(p, n)}
+    scal["E_eff"] = E_eff
+    scal["film"] = ca.if_else(p.journal_support == ct.JOURNAL_SUPPORTS.index("film"), 1.0, 0.0)
+    deg = math.pi / 180.0
+    sm, bm = _fe_constants()
+    beta = (p.c_crank_input + sum(p.c_crank)) / (p.k_crank_input + sum(p.k_crank))
+    zero = lambda n: [0.0] * n   # noqa: E731
+    common = {
+        "m_rec": p.m_rec, "m_rot": p.m_rot,
+        "crank_phase": [v * deg for v in p.crank_phase_deg], "cyl_angle": [v * deg for v in p.cylinder_angle_deg],
+        "c_abs": p.c_abs, "m_journal": p.m_journal, "c_bearing": p.c_bearing, "clearance": p.clearance,
+        "model": p.contact_code, "restitution": p.restitution, "m_small_end": p.m_small_end,
+        "K_ln": [ca.if_else(c > 0, pc.ln_stiffness(p.R_pin, ca.if_else(c > 0, c, 1.0), E_eff, ca), 0.0)
+                 for c in p.clearance]}
+    S_lumped = [0.0] * ct.N_SHAFT ** 2
+    for i, J in enumerate(p.J_throw):
+        S_lumped[(i + 1) * (ct.N_SHAFT + 1)] = J
+    lumped = {"shaft_S": S_lumped, "shaft_Mbm": zero(ct.N_SHAFT * ct.N_MODES),
+              "shaft_K": _band([p.k_crank_input, *p.k_crank]), "shaft_C": _band([p.c_crank_input, *p.c_crank]),
+              "shaft_w2": zero(ct.N_MODES), "shaft_cm": zero(ct.N_MODES),
+              "journal_on": [1.0] * ct.N_JOURNALS + [0.0], "bend_L": np.eye(ct.N_LAT).ravel(),
+              "bend_D": [m for m in (*p.m_journal, 1.0) for _ in range(2)],
+              "bend_Mbm": zero(ct.N_LAT * ct.N_BMODES), "bend_K": zero(ct.N_LAT ** 2), "bend_beta": [0.0],
+              "bend_w2": zero(ct.N_BMODES), "bend_cm": zero(ct.N_BMODES), "bend_G": _lumped_G()}
+    fe_arr = {"shaft_S": sm["S"].ravel(), "shaft_Mbm": sm["Mbm"].ravel(), "shaft_K": sm["K"].ravel(),
+              "shaft_C": [beta * k for k in sm["K"].ravel()], "shaft_w2": sm["w2"],
+              "shaft_cm": [beta * w for w in sm["w2"]], "journal_on": bm["on"], "bend_L": bm["L"].ravel(),
+              "bend_D": bm["D"], "bend_Mbm": bm["Mbm"].ravel(), "bend_K": bm["K"].ravel(), "bend_beta": [beta],
+              "bend_w2": bm["w2"], "bend_cm": [beta * w for w in bm["w2"]], "bend_G": bm["G"].ravel()}
+    out = [scal[n] for n in ct._PSCALARS]
+    for name, n in ct._PARRAYS:
+        if name in common:
+            out += list(common[name])
+        else:
+            out += [ca.if_else(fe, a, b) for a, b in zip(fe_arr[name], lumped[name])]
+    assert len(out) == ct.NP
+    return ca.vertcat(*out)
+
+
+def _lumped_G():
+    G = np.zeros((ct.N_BEND, 2 * ct.N_THROWS))
+    G[:2 * ct.N_THROWS, :] = np.eye(2 * ct.N_THROWS)
+    return G.ravel()
+
+
+def torsion_matrices(p, pv) -> tuple[ca.MX, ca.MX]:
+    """M, K of :func:`cosimshaft.physics.crank_train.torsional_matrices` (motor rotor held)
+    over N_TORSION DOFs (lumped: the mode block M = I, K = 0, eigenvalues 0)."""
+    q = ct._unpack(pv)
+    ns, nm = ct.N_SHAFT, ct.N_MODES
+    S = ca.reshape(ca.vertcat(*q["shaft_S"]), ns, ns).T
+    Mbm = ca.reshape(ca.vertcat(*q["shaft_Mbm"]), nm, ns).T
+    Kb = ca.reshape(ca.vertcat(*q["shaft_K"]), ns, ns).T
+    th = np.linspace(0.0, 2 * np.pi, 721)[:-1]
+    mean_xp2 = sum(sc.dx_dtheta(float(t), p.r, p.l, ops=ca) ** 2 for t in th) / len(th)
+    Mb = S + ca.mtimes(Mbm, Mbm.T)
+    add = [p.J_hub_crank] + [p.m_rot[i] * p.r ** 2 + p.m_rec[i] * mean_xp2 for i in range(ct.N_THROWS)]
+    Mb = Mb + ca.diag(ca.vertcat(*add))
+    n = N_TORSION
+    M, K = ca.MX.zeros(n, n), ca.MX.zeros(n, n)
+    M[0, 0] = p.J_hub_motor
+    M[1:1 + ns, 1:1 + ns] = Mb
+    K[1:1 + ns, 1:1 + ns] = Kb
+    M[1:1 + ns, 1 + ns:] = Mbm
+    M[1 + ns:, 1:1 + ns] = Mbm.T
+    M[1 + ns:, 1 + ns:] = ca.MX.eye(nm)
+    K[1 + ns:, 1 + ns:] = ca.diag(ca.vertcat(*q["shaft_w2"]))
+    kc = p.k_coupling
+    K[0, 0] = K[0, 0] + kc + p.k_motor_shaft
+    K[0, 1] = K[0, 1] - kc
+    K[1, 0] = K[1, 0] - kc
+    K[1, 1] = K[1, 1] + kc
+    return M, K
+
+
+def lateral_state_matrices(pv, u) -> list[ca.MX]:
+    """The FE lateral block's state matrices (N_LAT_STATE²) without and with the rub
+    contact engaged on every journal, on the films of u
+    (:meth:`CrankTrain._fe_bending_lambda`)."""
+    _, bm = _fe_constants()
+    q = ct._unpack(pv)
+    beta = q["bend_beta"][0]
+    nb, nl, nbend = len(ct.BEARING_PORTS), ct.N_LAT, ct.N_BEND
+    Minv = ca.DM(np.linalg.inv(ct.fe_lateral()[0].M))
+    K, C = ca.MX.zeros(nbend, nbend), ca.MX.zeros(nbend, nbend)
+    K[:nl, :nl] = ca.DM(bm["K"])
+    C[:nl, :nl] = beta * ca.DM(bm["K"])
+    K[nl:, nl:] = ca.DM(np.diag(bm["w2"]))
+    C[nl:, nl:] = ca.diag(beta * ca.DM(bm["w2"]))
+    for j in range(ct.N_FE_JOURNALS):
+        b0 = 2 + ct.N_THROWS + nb * min(j, ct.N_JOURNALS - 1)
+        s = slice(2 * j, 2 * j + 2)
+        K[s, s] = K[s, s] + ca.reshape(u[b0 + 2:b0 + 6], 2, 2).T
+        C[s, s] = C[s, s] + ca.reshape(u[b0 + 6:b0 + 10], 2, 2).T
+    out = []
+    for k_add, c_add in ((0.0, 0.0), (q["K_rub"], q["C_rub"])):
+        Kr = K + ca.diag(ca.vertcat(*([k_add] * nl), *([0.0] * (nbend - nl))))
+        Cr = C + ca.diag(ca.vertcat(*([c_add] * nl), *([0.0] * (nbend - nl))))
+        S = ca.vertcat(ca.horzcat(ca.MX.zeros(nbend, nbend), ca.MX.eye(nbend)),
+                       ca.horzcat(-ca.mtimes(Minv, Kr), -ca.mtimes(Minv, Cr)))
+        out.append(S)
+    return out
+
+
+# ---- model functions ------------------------------------------------------------------------
+def _status(rules):
+    status = 0
+    for k in reversed(range(len(rules))):         # the first violated rule
+        status = ca.if_else(rules[k][0], k + 1, status)
+    return status
+
+
+def _stepper_inputs(U, x):
+    """u from the FMU inputs U, the journal references from x (the piston references
+    are set apart)."""
+    n_film = 2 + ct.N_THROWS + len(ct.BEARING_PORTS) * ct.N_JOURNALS
+    return ca.vertcat(U[:n_film], x[ct._REF_X.tolist()], U[n_film:], ca.MX.zeros(ct.N_THROWS))
+
+
+def _outputs(x, u, pv, fe):
+    _, g_l, _ = ct.functions(False)
+    _, g_b, _ = ct.functions(True)
+    return ca.if_else(fe, g_b(x, u, pv), g_l(x, u, pv), True)
+
+
+def make_model() -> NativeModel:
+    m = NativeModel(
+        identifier=IDENTIFIER,
+        description=("Crank train: 4 exact slider-crank throws on a torsional chain (motor shaft, elastic "
+                     "coupling, crankshaft lumped or Craig-Bampton-reduced FE) with main-journal lateral DOFs"),
+        variables=variables(), init=None, output=None, default_experiment=(0.0, 0.5, 1e-4),
+        c_sources={C_SOURCE.name: C_SOURCE.read_text()}, data_size=DATA_SIZE, data_loader="CrankTrain_prepare",
+        init_inputs=True, c_update="CrankTrain_step")
+    names = m.param_names()
+    assert m.input_names() == INPUT_NAMES and m.output_names() == list(OUTPUTS)
+    P, U, D = ca.MX.sym("P", len(names)), ca.MX.sym("U", len(INPUT_NAMES)), ca.MX.sym("D", DATA_SIZE)
+    p = params(P, names)
+    fe = p.shaft_model == ct.SHAFT_MODELS.index("fe")
+    rules = ct.parameter_rules(p, fe, ops=ca)
+    status = _status(rules)
+    pv = D[:ct.NP]
+    # init: x0, the inputs at the start with their references, the pistons' positions
+    Ks = ca.reshape(pv[ct.param_index("shaft_K"):ct.param_index("shaft_K") + ct.N_SHAFT ** 2],
+                    ct.N_SHAFT, ct.N_SHAFT).T[1:, 1:]
+    cops = SimpleNamespace(sin=ca.sin, cos=ca.cos, sqrt=ca.sqrt, asin=ca.asin, solve=ca.solve,
+                           vector=lambda v: ca.vertcat(*v))
+    x0 = ct.initial_state(p, Ks, ops=cops)
+    u0 = _stepper_inputs(U, x0)
+    xref = _outputs(x0, u0, pv, fe)[ct._OUT_X.tolist()]
+    u0[ct._U_XREF:] = xref
+    S0 = ca.vertcat(x0, u0, xref, ca.MX.zeros(N_STATE - ct.NX - ct.NU - ct.N_THROWS))
+    m.init = ca.Function("init", [P, U, D], [S0, status])
+    S, t = ca.MX.sym("S", N_STATE), ca.MX.sym("t")
+    Y = _outputs(S[S_X:S_X + ct.NX], S[S_U:S_U + ct.NU], pv, fe)[:len(OUTPUTS)]
+    m.output = ca.Function("output", [P, S, U, t, D], [Y, 0.0 * t])
+    m.messages = tuple(f"parameter {name}: {problem}" for _, name, problem in rules) + STEP_MESSAGES
+    m.c_defines = _c_defines(names, len(rules))
+    m.extra_functions = _extra_functions(names)
+    return m
+
+
+#: messages of the step (crank_stepper.c selects them by CT_MSG_* + position)
+STEP_MESSAGES = (
+    f"max_substep asks more RK4 substeps than a step may take (at most {MAX_SUBSTEPS}; take a shorter "
+    "step or a larger max_substep)",
+    *(f"more RK4 substeps needed than a step may take (at most {MAX_SUBSTEPS}, h*lambda <= 1) by {cause}"
+      for cause in ("the torsional chain (its stiffest section among k_motor_shaft, k_coupling, "
+                    "k_crank_input, k_crank_i)",
+                    "the pin contacts (clearance_i, E_pin, E_bush, restitution_i, C_max)",
+                    "the FE shaft's lateral block (bending, film inputs K, C, K_rub, C_rub)",
+                    "the film inputs K, C (the bearing's coefficients over m_journal)",
+                    "the rub contact (K_rub, C_rub)")),
+    "the crank-train state became non-finite in an RK4 substep: the step is too large for the contact "
+    "stiffness (retry with a smaller step)",
+    "pin penetration beyond blowup_factor times the clearance (retry with a smaller step)",
+)
+
+
+def _c_defines(names, n_rules) -> dict[str, int]:
+    return {"CT_NX": ct.NX, "CT_NU": ct.NU, "CT_NP": ct.NP, "CT_NY": len(ct.OUTPUT_NAMES),
+            "CT_N_INPUTS": len(INPUT_NAMES), "CT_N_FILM_U": 2 + ct.N_THROWS + len(ct.BEARING_PORTS) * ct.N_JOURNALS,
+            "CT_N_PORTS": len(ct.BEARING_PORTS), "CT_N_JOURNALS": ct.N_JOURNALS, "CT_N_THROWS": ct.N_THROWS,
+            "CT_JB": ct.idx_journal(0)[0], "CT_IDX_TAU": ct.IDX_TAU, "CT_U_XREF": ct._U_XREF,
+            "CT_OUT_X": int(ct._OUT_X[0]), "CT_P_LATERAL": ct.P_LATERAL,
+            "CT_P_M_JOURNAL": ct.param_index("m_journal"), "CT_P_K_RUB": ct.param_index("K_rub"),
+            "CT_P_C_RUB": ct.param_index("C_rub"),
+            "CT_N_TORSION": N_TORSION, "CT_N_LAT_STATE": N_LAT_STATE, "CT_MAX_SUBSTEPS": MAX_SUBSTEPS,
+            "CT_S_U": S_U, "CT_S_XREF": S_XREF, "CT_S_NSUB": S_NSUB, "CT_S_KEY": S_KEY, "CT_N_STATE": N_STATE,
+            "CT_N_KC": len(ct._FILM_KC), "CT_D_LAM": D_LAM,
+            "CT_FE": ct.SHAFT_MODELS.index("fe"), "CT_FILM": ct.JOURNAL_SUPPORTS.index("film"),
+            "CT_MSG_ACCURACY": n_rules + 1, "CT_MSG_TORSION": n_rules + 2, "CT_MSG_CONTACTS": n_rules + 3,
+            "CT_MSG_FE_LATERAL": n_rules + 4, "CT_MSG_FILM": n_rules + 5, "CT_MSG_RUB": n_rules + 6,
+            "CT_MSG_NONFINITE": n_rules + 7, "CT_MSG_BLOWUP": n_rules + 8,
+            "CT_N_RULES": n_rules}
+
+
+def _extra_functions(names):
+    """The generated functions crank_stepper.c calls: the RK4 substep and outputs of both
+    variants, the preparation of D, the FE lateral block's state matrices."""
+    _, g_l, rk4_l = ct.functions(False)
+    _, g_b, rk4_b = ct.functions(True)
+    P = ca.MX.sym("P", len(names))
+    p = params(P, names)
+    fe = p.shaft_model == ct.SHAFT_MODELS.index("fe")
+    pv = param_vector(p)
+    M, K = torsion_matrices(p, pv)
+    codes = p.contact_code
+    lam_contact = ct.contact_lambda(SimpleNamespace(**{**vars(p), "contact_model": None}), codes,
+                                    pv[ct.param_index("E_eff")], ops=ca)
+    q = ct._unpack(pv)
+    lam_rub = 0.0
+    for m_j in p.m_journal:
+        inv = 1.0 / m_j
+        lam_rub = ca.fmax(lam_rub, ca.sqrt(p.K_rub * inv) + p.C_rub * inv)
+    lam_fe_rigid = 0.0
+    for w2, cm in zip(q["bend_w2"], q["bend_cm"]):
+        lam_fe_rigid = ca.fmax(lam_fe_rigid, ca.sqrt(w2) + cm)
+    rules = ct.parameter_rules(p, fe, ops=ca)
+    prepare = ca.Function("CrankTrain_pvec", [P], [pv, ca.densify(M), ca.densify(K), lam_contact, lam_rub,
+                                                   lam_fe_rigid, _status(rules)])
+    pvs, us = ca.MX.sym("pv", ct.NP), ca.MX.sym("u", ct.NU)
+    lateral = ca.Function("CrankTrain_lateral", [pvs, us], [ca.densify(s) for s in lateral_state_matrices(pvs, us)])
+    return [rk4_l, g_l, rk4_b, g_b, prepare, lateral]
+
+
+def build_fmu(out_dir: Path) -> Path:
+    """Build ``<out_dir>/CrankTrain.fmu`` and return its path."""
+    return build_native_fmu(make_model(), Path(out_dir))

@@ -1,0 +1,169 @@
+"""GasForce FMU definition: ports, parameters and the CasADi model functions over the
+generic FMI 2.0 wrapper (native C, no Python at run time).
+
+Per double-acting cylinder i = 1..4: inputs theta_i (crank angle from the cylinder's own
+head-end dead centre) and x_i (piston displacement from the crank-end dead centre, + toward
+the head end); outputs the eq. (10) gas force F_gas_i = p_ce_i A_ce - p_he_i A_he (+ toward
+the head end), both end pressures and the slope dF_gas_i/dx_i. Physics:
+cosimshaft.physics.gas_force, the same expressions its numpy models run
+(:func:`cylinder_force_slope`, :func:`cylinder_rules`). Modes (String parameter ``mode``):
+``indicator`` (polytropic cycle with valve losses; Ps_i, Pd_i tunable between steps) or
+``table`` (measured p(theta) read from ``table_file`` by ``gas_table.c`` when
+initialisation ends, periodic cubic spline; the spline is evaluated here from the model
+data D). No state: the outputs follow the inputs (direct feedthrough).
+"""
+from __future__ import annotations
+
+from pathlib import Path
+from types import SimpleNamespace
+
+import casadi as ca
+
+from cosimshaft.fmubuild.native import NativeModel, Variable, build_native_fmu
+from cosimshaft.physics import gas_force as gf
+
+IDENTIFIER = "GasForce"
+N_CYL = 4
+# physical upper bounds (beyond them the cycle's powers overflow: bore_1 = 1e300 gave
+# "(34, 'Numerical result out of range')" naming no parameter)
+MAX_LENGTH = 10.0         # m: bore, rod, stroke
+MAX_PRESSURE = 1e9        # Pa: 10 000 bar
+MAX_CLEARANCE = 10.0      # clearance volume / swept volume
+MAX_EXPONENT = 2.0        # polytropic exponents (monatomic gas: 1.67)
+SHARED = ("n_compression", "n_expansion", "loss_suction", "loss_discharge")
+PER_CYL = ("bore", "d_rod", "Ps", "Pd", "clearance_he", "clearance_ce")
+
+#: table mode: most data rows of a table (0.1 deg spacing over a revolution) and the
+#: layout of the model data D (see gas_table.c)
+MAX_ROWS = 3600
+KNOTS = 2
+COEF = KNOTS + MAX_ROWS + 1
+DATA_SIZE = COEF + 4 * 2 * N_CYL * MAX_ROWS
+C_SOURCE = Path(__file__).with_name("gas_table.c")
+
+
+def variables() -> list[Variable]:
+    d = gf.CylinderGas()
+    P, I, O = "parameter", "input", "output"
+    v = [Variable("mode", P, "indicator", f"Pressure model: {' | '.join(gf.GAS_MODES)}", choices=gf.GAS_MODES),
+         Variable("table_file", P, "", "Table mode: CSV of theta_deg, p_he_i, p_ce_i (i = 1..4) over one "
+                  "revolution; a relative path is looked up in the working directory, then in the FMU "
+                  f"resources (at most {MAX_ROWS} rows)"),
+         Variable("stroke", P, d.stroke, "Piston stroke (all cylinders)", "m", "mm", 0.0, MAX_LENGTH)]
+    for i in range(1, N_CYL + 1):
+        v += [Variable(f"bore_{i}", P, d.bore, f"Cylinder {i} bore", "m", "mm", 0.0, MAX_LENGTH),
+              Variable(f"d_rod_{i}", P, d.d_rod, f"Cylinder {i} piston-rod diameter", "m", "mm", 0.0, MAX_LENGTH),
+              Variable(f"Ps_{i}", P, d.Ps, f"Cylinder {i} suction pressure (absolute; indicator mode)",
+                       "Pa", "bar", 0.0, MAX_PRESSURE, variability="tunable"),
+              Variable(f"Pd_{i}", P, d.Pd, f"Cylinder {i} discharge pressure (absolute; indicator mode)",
+                       "Pa", "bar", 0.0, MAX_PRESSURE, variability="tunable"),
+              Variable(f"clearance_he_{i}", P, d.clearance_he,
+                       f"Cylinder {i} head-end clearance volume / head-end swept volume", None, None, 0.0,
+                       MAX_CLEARANCE),
+              Variable(f"clearance_ce_{i}", P, d.clearance_ce,
+                       f"Cylinder {i} crank-end clearance volume / crank-end swept volume", None, None, 0.0,
+                       MAX_CLEARANCE)]
+    v += [Variable("n_compression", P, d.n_compression, "Polytropic exponent of compression", None, None,
+                   1.0, MAX_EXPONENT),
+          Variable("n_expansion", P, d.n_expansion, "Polytropic exponent of clearance-gas re-expansion",
+                   None, None, 1.0, MAX_EXPONENT),
+          Variable("loss_suction", P, d.loss_suction, "Suction valve loss fraction (cylinder at Ps*(1 - loss))",
+                   None, None, 0.0, 1.0),
+          Variable("loss_discharge", P, d.loss_discharge,
+                   "Discharge valve loss fraction (cylinder at Pd*(1 + loss))", None, None, 0.0, 1.0)]
+    for i in range(1, N_CYL + 1):
+        v.append(Variable(f"theta_{i}", I, 0.0, f"Crank angle of throw {i} from its head-end dead centre, "
+                          "+ in the direction of rotation, unwrapped", "rad", "deg", -1e12, 1e12))
+    for i in range(1, N_CYL + 1):
+        v.append(Variable(f"x_{i}", I, d.stroke, f"Piston {i} displacement from the crank-end dead centre, "
+                          "+ toward the head end (stroke at theta = 0; unused in table mode)", "m", "mm",
+                          -MAX_LENGTH, MAX_LENGTH))
+    for i in range(1, N_CYL + 1):
+        v += [Variable(f"F_gas_{i}", O, 0.0, f"Gas force on piston {i}, p_ce*A_ce - p_he*A_he, + toward the "
+                       "head end (cylinder axis)", "N", "kN"),
+              Variable(f"p_he_{i}", O, d.Ps, f"Cylinder {i} head-end pressure (absolute)", "Pa", "bar"),
+              Variable(f"p_ce_{i}", O, d.Ps, f"Cylinder {i} crank-end pressure (absolute)", "Pa", "bar"),
+              Variable(f"dFdx_{i}", O, 0.0, f"Slope dF_gas_{i}/dx_{i} at fixed crank angle: the gas-spring "
+                       "stiffness of the polytropic phases (0 on the valve lines and in table mode)", "N/m")]
+    return v
+
+
+def _cylinders(P, names) -> list[SimpleNamespace]:
+    """Per cylinder CylinderGas' attributes as the parameter vector's symbols."""
+    at = {n: P[k] for k, n in enumerate(names)}
+    return [SimpleNamespace(stroke=at["stroke"], **{n: at[f"{n}_{i}"] for n in PER_CYL},
+                            **{n: at[n] for n in SHARED}) for i in range(1, N_CYL + 1)]
+
+
+def _checks(cyls, table):
+    """(violated, message) of every rule, cylinder by cylinder: table mode checks the
+    geometry only."""
+    out = []
+    for i, cyl in enumerate(cyls, start=1):
+        for violated, field, problem, group in gf.cylinder_rules(ca, cyl):
+            name = field if field in SHARED else f"{field}_{i}"
+            out.append((violated if group == 0 else ca.logic_and(ca.logic_not(table), violated),
+                        f"parameter {name}: {problem}"))
+    return out
+
+
+def _status(checks):
+    status = 0
+    for k in reversed(range(len(checks))):         # the first violated rule
+        status = ca.if_else(checks[k][0], k + 1, status)
+    return status
+
+
+def _table_pressures(D, theta, columns):
+    """The spline of each of ``columns`` (0..3 p_he_1..4, 4..7 p_ce_1..4) in D at crank
+    angle theta [rad]: the segment by bisection over the knots, then Horner."""
+    n_seg, theta0 = D[0], D[1]
+    phase = theta0 + gf.mod_2pi(ca, theta - theta0)
+    seg = ca.fmin(ca.low(D[KNOTS:KNOTS + MAX_ROWS + 1], phase), n_seg - 1)
+    dx = phase - D[KNOTS + seg]
+    return [((D[COEF + (4 * col + 3) * MAX_ROWS + seg] * dx + D[COEF + (4 * col + 2) * MAX_ROWS + seg]) * dx
+             + D[COEF + (4 * col + 1) * MAX_ROWS + seg]) * dx + D[COEF + 4 * col * MAX_ROWS + seg]
+            for col in columns]
+
+
+def _output(P, cyls, table, status):
+    S, U, t, D = ca.MX.sym("S", 0), ca.MX.sym("U", 2 * N_CYL), ca.MX.sym("t"), ca.MX.sym("D", DATA_SIZE)
+    Y = []
+    for i, cyl in enumerate(cyls):
+        k = gf.cylinder_constants(cyl)
+        F_ind, he_ind, ce_ind, slope = gf.cylinder_force_slope(ca, U[i], U[N_CYL + i], k)
+        he_tab, ce_tab = _table_pressures(D, U[i], (i, N_CYL + i))
+        F_tab = ce_tab * k[2] - he_tab * k[1]
+        # both branches evaluated (no short circuit): the output's Jacobian sparsity then
+        # tells each output's true inputs (theta_i, x_i), which modelDescription declares
+        Y += [ca.if_else(table, ca.vertcat(F_tab, he_tab, ce_tab, 0.0),
+                         ca.vertcat(F_ind, he_ind, ce_ind, slope))]
+    return ca.Function("output", [P, S, U, t, D], [ca.vertcat(*Y), status])
+
+
+def make_model() -> NativeModel:
+    m = NativeModel(
+        identifier=IDENTIFIER,
+        description=("Gas forces of four double-acting compressor cylinders (paper eq. 10): indicator "
+                     "cycle with valve losses or a measured p(theta) table (periodic cubic spline)"),
+        variables=variables(), init=None, output=None, default_experiment=(0.0, 0.5, 1e-4),
+        c_sources={C_SOURCE.name: C_SOURCE.read_text()},
+        c_defines={"GT_N_CYL": N_CYL, "GT_MAX_ROWS": MAX_ROWS, "GT_KNOTS": KNOTS, "GT_COEF": COEF,
+                   "GT_MODE_TABLE": gf.GAS_MODES.index("table")},
+        data_size=DATA_SIZE, data_loader="GasForce_load_table")
+    names = m.param_names()
+    assert names[-2:] == ["mode", "table_file"]
+    P = ca.MX.sym("P", len(names))
+    cyls, table = _cylinders(P, names), P[len(names) - 2] == gf.GAS_MODES.index("table")
+    checks = _checks(cyls, table)
+    status = _status(checks)
+    D = ca.MX.sym("D", DATA_SIZE)
+    m.init = ca.Function("init", [P, D], [ca.MX(0, 1), status])
+    m.output = _output(P, cyls, table, status)
+    m.messages = tuple(msg for _, msg in checks)
+    return m
+
+
+def build_fmu(out_dir: Path) -> Path:
+    """Build ``<out_dir>/GasForce.fmu`` and return its path."""
+    return build_native_fmu(make_model(), Path(out_dir))
