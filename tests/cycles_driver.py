@@ -80,9 +80,13 @@ class Cycler:
         s.fmi2FreeInstance(s.component)
 
 
-def module_compile_cycle(fmu: Path):
+def module_compile_cycle(fmu: Path, workdir: Path):
     """pythonfmu's per-instance work on this FMU's slave module, done in Python: compile
-    its source and evaluate it in a fresh namespace that is kept alive."""
+    its source and evaluate it in a fresh namespace that is kept alive. Its resources/
+    goes to the front of sys.path first, as pythonfmu puts it: the script imports the
+    modules bundled there."""
+    import sys
+    sys.path.insert(0, str(Path(extract(str(fmu), unzipdir=workdir / "compile")) / "resources"))
     with zipfile.ZipFile(fmu) as z:
         name = next(n for n in z.namelist()
                     if n.startswith("resources/") and n.count("/") == 1 and n.endswith(".py"))
@@ -112,7 +116,7 @@ def main() -> None:
         kept.append(bare)
         out["bare"] = rss_curve(bare.cycle, n_ref)
     if a.compile_reference:
-        out["compile"] = rss_curve(module_compile_cycle(a.fmu), n_ref)
+        out["compile"] = rss_curve(module_compile_cycle(a.fmu, a.workdir), n_ref)
     fmu = Cycler(a.fmu, a.workdir / "fmu")
     out["fmu"] = rss_curve(fmu.cycle, a.n)
     if not all(math.isfinite(v) for v in fmu.y):

@@ -1,12 +1,18 @@
-"""Child process of tests/test_fmus.py: a plain fmpy script, nothing of cosimshaft
-imported, that simulates every FMU of the set with ``fmpy.simulate_fmu`` one after the
-other, then each again (simulate_fmu extracts each FMU, frees it and deletes the folder).
+"""Child process of tests/test_fmus.py: a plain fmpy script that simulates every FMU of
+the set with ``fmpy.simulate_fmu`` one after the other, then each again (simulate_fmu
+extracts each FMU, frees it and deletes the folder).
 
-    python fmpy_set_driver.py FMU_DIR RECORD_CSV
+    python fmpy_set_driver.py FMU_DIR RECORD_CSV [--import-cosimshaft]
 
-prints one line per run: ``<model> <pass> ok <sum of |outputs|>`` or ``<model> <pass>
-FAILED <message>``.
+cosimshaft is importable here (the venv's interpreter) but not imported, unless
+``--import-cosimshaft``: then the host imports the installed package's modules the
+TorqueReplay FMU is made of before the runs, as a host built on cosimshaft would, and
+the FMU must keep to its own copy. Prints one line per run: ``<model> <pass> ok <sum of
+|outputs|>`` or ``<model> <pass> FAILED <message>``, after a first line
+``importable cosimshaft <file>``; at the end one ``module <name> <file>`` line per loaded
+module whose name starts with cosimshaft (the installed package and the FMU's bundle).
 """
+import importlib.util
 import os
 import sys
 
@@ -16,7 +22,7 @@ from fmpy import simulate_fmu
 MODELS = ["MotorDrive", "GasForce", "TorqueReplay", "CrankTrain", "OilFilmBearing"]
 
 
-def main(fmu_dir: str, record: str) -> None:
+def run_set(fmu_dir: str, record: str) -> None:
     for run in (1, 2):
         for model in MODELS:
             start = {"file": record} if model == "TorqueReplay" else {}
@@ -27,6 +33,28 @@ def main(fmu_dir: str, record: str) -> None:
                 print(f"{model} {run} ok {total!r}", flush=True)
             except Exception as exc:     # the parent reports which one and why
                 print(f"{model} {run} FAILED {exc}", flush=True)
+
+
+def report_importable() -> None:
+    """Where ``import cosimshaft`` would find the package, asked before anything is
+    loaded (afterwards find_spec answers with the module already in sys.modules)."""
+    spec = importlib.util.find_spec("cosimshaft")
+    print(f"importable cosimshaft {spec.origin if spec else None}", flush=True)
+
+
+def report_modules() -> None:
+    for name, mod in sorted(sys.modules.items()):
+        if name.startswith("cosimshaft"):
+            print(f"module {name} {getattr(mod, '__file__', None)}", flush=True)
+
+
+def main(fmu_dir: str, record: str, *flags: str) -> None:
+    report_importable()
+    if "--import-cosimshaft" in flags:
+        import cosimshaft.fmubuild.slave  # noqa: F401
+        import cosimshaft.physics.torque_record  # noqa: F401
+    run_set(fmu_dir, record)
+    report_modules()
     os._exit(0)      # pythonfmu 0.7.0's exit teardown may corrupt the heap (README)
 
 

@@ -138,21 +138,27 @@ def test_crank_train_fmu_matches_physics(fmu_dir):
     fmu.fmi2FreeInstance(fmu.component)
 
 
-def test_every_fmu_of_the_set_in_one_plain_fmpy_process(fmu_dir, tmp_path):
-    """`simulate_fmu` on each FMU of the set, then on each again, in one fmpy process that
-    imports nothing of cosimshaft: every run succeeds and the second pass reproduces the
-    first exactly. Before, the second pythonfmu FMU failed ("No module named
-    'cosimshaft.physics.gas_force'"): the first one's bundled package, its folder deleted
-    by fmpy, stayed in sys.modules."""
+@pytest.mark.parametrize("host_imports_cosimshaft", [False, True], ids=["importable", "imported"])
+def test_every_fmu_of_the_set_in_one_plain_fmpy_process(fmu_dir, tmp_path, host_imports_cosimshaft):
+    """`simulate_fmu` on each FMU of the set, then on each again, in one fmpy process
+    where cosimshaft is importable (and, in the second case, imported by the host before
+    the runs): every run succeeds, the second pass reproduces the first exactly, and the
+    TorqueReplay FMU imports nothing of cosimshaft, only its own bundle. Before, the second
+    pythonfmu FMU failed ("No module named 'cosimshaft.physics.gas_force'"): the first
+    one's bundled package, its folder deleted by fmpy, stayed in sys.modules; and a host
+    with cosimshaft imported handed the FMU that package instead of the FMU's copy."""
     import subprocess
     import sys
     from pathlib import Path
 
+    import cosimshaft
+
     record = tmp_path / "rec.csv"
     record.write_text("time,T_meas\n0,1000\n0.01,1100\n")
     env = {k: v for k, v in __import__("os").environ.items() if k not in ("PYTHONPATH", "PYTHONHOME")}
+    args = ["--import-cosimshaft"] if host_imports_cosimshaft else []
     p = subprocess.run([sys.executable, str(Path(__file__).with_name("fmpy_set_driver.py")), str(fmu_dir),
-                        str(record)], capture_output=True, text=True, cwd=tmp_path, env=env)
+                        str(record), *args], capture_output=True, text=True, cwd=tmp_path, env=env)
     lines = [ln.split(" ", 3) for ln in p.stdout.splitlines() if ln.split(" ")[0] in MODELS]
     assert p.returncode == 0 and len(lines) == 2 * len(MODELS), (p.stdout, p.stderr[-2000:])
     failed = [" ".join(ln) for ln in lines if ln[2] != "ok"]
@@ -161,6 +167,16 @@ def test_every_fmu_of_the_set_in_one_plain_fmpy_process(fmu_dir, tmp_path):
     second = {m: v for m, run, _, v in lines if run == "2"}
     assert first == second
     assert all(float(v) > 0 for v in first.values()), first
+
+    installed = Path(cosimshaft.__file__).resolve().parent
+    report = [ln.split(" ", 2) for ln in p.stdout.splitlines() if ln.startswith(("importable ", "module "))]
+    assert ["importable", "cosimshaft", cosimshaft.__file__] in report, p.stdout
+    modules = {name: file for kind, name, file in report if kind == "module"}
+    ours = {name: file for name, file in modules.items() if name.split(".")[0] == "cosimshaft"}
+    bundled = [name for name in modules if name.startswith("cosimshaft_fmu_torque_replay_")]
+    assert all(Path(f).resolve().is_relative_to(installed) for f in ours.values()), ours
+    assert bool(ours) == host_imports_cosimshaft, ours
+    assert any(name.endswith(".physics.torque_record") for name in bundled), modules
 
 
 @pytest.mark.parametrize("model", MODELS)

@@ -308,26 +308,37 @@ def test_validate_parses_the_record_once_and_the_replay_gets_the_parsed_rows(fmu
     """One CSV parse per validate (before: two, the TorqueReplay FMU parsed the file again);
     the FMU reads the played rows in binary form from a temporary file removed after the
     run. The pythonfmu FMU runs in this interpreter, so its calls are counted here too."""
+    import sys
+
     from cosimshaft.commands.validate import SAMPLE_RECORD
     from cosimshaft.physics import torque_record as tr
 
     parsed, loaded = [], []
-    read_csv, from_npz = tr.read_csv_columns, tr.TorqueRecord.from_npz.__func__
+    read_csv = tr.read_csv_columns
 
     def counting_read_csv(path, *args, **kwargs):
         parsed.append(str(path))
         return read_csv(path, *args, **kwargs)
 
-    def counting_from_npz(cls, path, **kwargs):
-        loaded.append(str(path))
-        return from_npz(cls, path, **kwargs)
+    active = [True]
+
+    def npz_reads(event, args):
+        # the FMU runs its own copy of torque_record (its bundle), not the module patched
+        # here: its reads are seen as .npz files opened for reading
+        if active[0] and event == "open" and str(args[0]).endswith(".npz"):
+            mode = str(args[1] or "r")
+            if "r" in mode and "+" not in mode:
+                loaded.append(str(args[0]))
 
     monkeypatch.setattr(tr, "read_csv_columns", counting_read_csv)
-    monkeypatch.setattr(tr.TorqueRecord, "from_npz", classmethod(counting_from_npz))
-    rc = main(["validate", "--fmus", str(fmu_dir), "--out", str(tmp_path / "val"), "--stop-time", "0.3"])
+    sys.addaudithook(npz_reads)
+    try:
+        rc = main(["validate", "--fmus", str(fmu_dir), "--out", str(tmp_path / "val"), "--stop-time", "0.3"])
+    finally:
+        active[0] = False           # the hook stays installed for the process: make it inert
     assert rc == 0
     assert parsed == [str(SAMPLE_RECORD)]
-    assert len(loaded) == 1 and loaded[0].endswith(".npz"), loaded
+    assert len(set(loaded)) == 1, loaded       # one file (the zip member reader opens it anew)
     assert not Path(loaded[0]).exists()
 
 

@@ -60,7 +60,10 @@ def test_archive_layout(fmu):
     assert f"binaries/linux64/{IDENT}.so" in names
     assert f"binaries/linux64/{IDENT}_pythonfmu.so" in names
     assert "sources/pyfmu_status_shim.c" in names
-    assert "resources/cosimshaft/fmubuild/slave.py" in names      # carries the package
+    # carries the modules it imports, as a package of its own name
+    assert any(n.startswith("resources/cosimshaft_fmu_cosimshaft_shim_probe_slave_")
+               and n.endswith("/fmubuild/slave.py") for n in names), names
+    assert not any(n.startswith("resources/cosimshaft/") for n in names)
     assert not any("__pycache__" in n for n in names)
 
 
