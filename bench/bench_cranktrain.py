@@ -86,13 +86,11 @@ def cosim(s, fmu_dir):
     setup = time.perf_counter() - t0
     n = int(round((ex.stop_time - ex.start_time) / ex.step_size))
     every = int(round(ex.record_interval / ex.step_size))
+    m.progress = False
     res = Result(s.name, m.out_names, m.out_units, n // every + 1)
     res.record(ex.start_time, m.Y)
     t0, c0 = time.perf_counter(), time.process_time()
-    for k in range(n):
-        m.do_step(ex.start_time + k * ex.step_size, ex.step_size)
-        if (k + 1) % every == 0:
-            res.record(ex.start_time + (k + 1) * ex.step_size, m.Y)
+    m._loop(res)                        # the master's own loop (the compiled one)
     wall = time.perf_counter() - t0
     res.cpu_s = time.process_time() - c0
     res.wall_time_s = wall

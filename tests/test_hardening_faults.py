@@ -130,14 +130,13 @@ CHILD = textwrap.dedent('''
     from cosimshaft.cli import main
 
     marker = Path(sys.argv[1])
-    step = m.Master.do_step
+    loop = m.Master._loop
 
-    def do_step(self, t, h):          # tells the parent that stepping has begun
-        if not marker.exists() and t > 0.005:
-            marker.touch()
-        return step(self, t, h)
+    def _loop(self, result):          # tells the parent that stepping begins
+        marker.touch()
+        return loop(self, result)
 
-    m.Master.do_step = do_step
+    m.Master._loop = _loop
     sys.exit(main(sys.argv[2:]))
 ''')
 

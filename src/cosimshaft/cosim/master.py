@@ -35,6 +35,7 @@ from fmpy import calloc, free
 from fmpy.fmi2 import (FMU2Slave, fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE,
                        fmi2CallbackFunctions, fmi2CallbackLoggerTYPE)
 
+from . import compiled_loop
 from .results import Result
 from .system import ScenarioError, System
 
@@ -612,6 +613,14 @@ class Master:
         n_steps = int(round((ex.stop_time - ex.start_time) / h))
         rec_every = 1 if ex.record_interval is None else max(1, int(round(ex.record_interval / h)))
         bar = self._progress(n_steps)
+        fast = compiled_loop.for_master(self, result)
+        if fast is not None:          # the same steps in C (bit-identical records)
+            try:
+                fast.run(n_steps, rec_every, ex.start_time, h, bar)
+            finally:
+                if bar is not None:
+                    bar.close()
+            return
         for k in range(n_steps):
             self._step_with_retries(ex.start_time + k * h, h)
             result.macro_steps = k + 1
