@@ -1,0 +1,452 @@
+"""The crank train's equations as CasADi SX expressions of (x, u, p): state derivative,
+outputs and the pin contacts' impact terms (:func:`_model`), built from
+
+* :func:`_torsional_chain`: motor shaft, coupling and the shaft block's own torques,
+  modal forces and energy;
+* :func:`_throw_joint`: one throw's effective inertia and generalised force on its shaft
+  row — the ideal joint, or the clearance joint (:func:`_clearance_joint`, Lagrange in
+  :func:`_clearance_lagrange`, contact in :func:`_pin_contact`) with ψ, s eliminated;
+* :func:`_shaft_block`: the shaft block's accelerations;
+* :func:`_throw_reactions`, :func:`_throw_outputs`: the joint's accelerations, the
+  big-end force on the crank pin and the throw's outputs;
+* :func:`_lumped_journals` or the lateral block (:func:`_lateral_loads`,
+  :func:`_lateral_solve`): the journals, loaded through :func:`_journal_forces`.
+
+The expressions are built in a fixed order from the same operations: the generated C
+(:mod:`cosimshaft.fmubuild.cranktrain_c`) depends on it.
+"""
+from __future__ import annotations
+
+from types import SimpleNamespace
+
+import casadi as ca
+
+from .. import crankshaft_fe
+from .. import pin_contact as pc
+from .. import slider_crank as sc
+from .layout import (_U_SLOPE, _U_XREF, BEARING_PORTS, IDX_TAU, JOURNAL_OUTPUTS, N_BMODES, N_CHAIN,
+                     N_FE_JOURNALS, N_JOURNALS, N_LAT, N_MODES, N_SHAFT, N_THROWS, NP, NU, NX,
+                     THROW_OUTPUTS, _unpack, idx_angle, idx_bmode, idx_clear, idx_journal, idx_mode,
+                     idx_speed)
+
+#: m, radius of the main journals at the bearings (the rub's slip speed ω·R): D/2 of the
+#: default crankshaft's main journals, D = 89 mm (paper Table 2, the main bearings' D;
+#: :meth:`cosimshaft.physics.crankshaft_fe.CrankshaftGeometry.default`) — 0.0445 m
+JOURNAL_RADIUS = 0.5 * crankshaft_fe.CrankshaftGeometry.default().journals[0].d
+
+
+# ---- small symbolic helpers ----------------------------------------------------------------
+def _rot(a):
+    return ca.vertcat(ca.horzcat(ca.cos(a), -ca.sin(a)), ca.horzcat(ca.sin(a), ca.cos(a)))
+
+
+def _ldl_solve(A, b):
+    """x with A x = b for a symmetric positive definite A (lists of SX, lower triangle
+    read), by an unrolled LDLᵀ factorisation; exact divisions for a diagonal A."""
+    n = len(b)
+    L = [[None] * n for _ in range(n)]
+    D = [None] * n
+    for j in range(n):
+        D[j] = A[j][j] - sum(L[j][k] ** 2 * D[k] for k in range(j))
+        for i in range(j + 1, n):
+            L[i][j] = (A[i][j] - sum(L[i][k] * L[j][k] * D[k] for k in range(j))) / D[j]
+    z = []
+    for i in range(n):
+        z.append(b[i] - sum(L[i][k] * z[k] for k in range(i)))
+    x = [None] * n
+    for i in reversed(range(n)):
+        x[i] = z[i] / D[i] - sum(L[k][i] * x[k] for k in range(i + 1, n))
+    return x
+
+
+def _matrix(par, name, n_cols):
+    """Parameter array ``name`` of ``par`` (row-major) as a list of rows of n_cols entries."""
+    v = par[name]
+    return [[v[i * n_cols + j] for j in range(n_cols)] for i in range(len(v) // n_cols)]
+
+
+# ---- the torsional chain ---------------------------------------------------------------------
+def _gas_forces(X, U, par, phi):
+    """Gas force on each piston with its Jacobian (like the film): F ≈ F_k + (dF/dx)·(x − x_k)
+    within the step, x_k the piston position the gas FMU saw; slope 0 ⇒ the held F_k."""
+    r, l = par["r"], par["l"]
+    F_gas = []
+    for i in range(N_THROWS):
+        th_i = phi[2 + i] + par["crank_phase"][i] - par["cyl_angle"][i]
+        x_now = ca.if_else(par["clearance"][i] > 0.0, X[idx_clear(i)[1]] - (l - r),
+                           sc.displacement(th_i, r, l, ca))
+        F_gas.append(U[2 + i] + U[_U_SLOPE + i] * (x_now - U[_U_XREF + i]))
+    return F_gas
+
+
+def _torsional_chain(X, U, par):
+    """Angles, speeds, gas forces, the section torques T_me (motor shaft), T_cp (coupling),
+    the shaft block's matrices (S, Mbm), elastic + damping torques T_sh, modal forces f_m
+    and the chain's elastic and kinetic energy (throws' joints not yet included)."""
+    phi = [X[idx_angle(k)] for k in range(N_CHAIN)]
+    om = [X[idx_speed(k)] for k in range(N_CHAIN)]
+    tau = X[IDX_TAU]
+    phi_m = U[0] + U[1] * tau                    # motor angle extrapolated within the step
+    om_m = U[1]
+    F_gas = _gas_forces(X, U, par, phi)
+    T_me = par["k_motor_shaft"] * (phi_m - phi[0]) + par["c_motor_shaft"] * (om_m - om[0])
+    T_cp = par["k_coupling"] * (phi[0] - phi[1]) + par["c_coupling"] * (om[0] - om[1])
+    # shaft block hub_c → throws: angles relative to hub_c (a rigid rotation is free)
+    ns = N_SHAFT
+    S_, Mbm = _matrix(par, "shaft_S", ns), _matrix(par, "shaft_Mbm", N_MODES)
+    K_, C_ = _matrix(par, "shaft_K", ns), _matrix(par, "shaft_C", ns)
+    d = [phi[1 + k] - phi[1] for k in range(ns)]
+    dv = [om[1 + k] - om[1] for k in range(ns)]
+    T_sh = [sum(K_[i][k] * d[k] + C_[i][k] * dv[k] for k in range(1, ns)) for i in range(ns)]
+    eta = [X[idx_mode(m)[0]] for m in range(N_MODES)]
+    etad = [X[idx_mode(m)[1]] for m in range(N_MODES)]
+    f_m = [-par["shaft_w2"][m] * eta[m] - par["shaft_cm"][m] * etad[m] for m in range(N_MODES)]
+    V_el = (0.5 * par["k_motor_shaft"] * (phi_m - phi[0]) ** 2 + 0.5 * par["k_coupling"] * (phi[0] - phi[1]) ** 2
+            + 0.5 * sum(d[i] * K_[i][k] * d[k] for i in range(1, ns) for k in range(1, ns))
+            + 0.5 * sum(par["shaft_w2"][m] * eta[m] ** 2 for m in range(N_MODES)))
+    wb = [om[1 + k] for k in range(ns)]
+    v_mode = [sum(Mbm[i][m] * wb[i] for i in range(ns)) + etad[m] for m in range(N_MODES)]
+    T_kin = (0.5 * par["J_hub_motor"] * om[0] ** 2 + 0.5 * par["J_hub_crank"] * om[1] ** 2
+             + 0.5 * sum(wb[i] * S_[i][k] * wb[k] for i in range(ns) for k in range(ns))
+             + 0.5 * sum(v ** 2 for v in v_mode))
+    return SimpleNamespace(phi=phi, om=om, F_gas=F_gas, T_me=T_me, T_cp=T_cp, S=S_, Mbm=Mbm, T_sh=T_sh,
+                           etad=etad, f_m=f_m, V_el=V_el, T_kin=T_kin)
+
+
+def _shaft_block(par, chain, thr, dX):
+    """Solve the shaft block, η̈ = f_m − M_mb q̈_b, (S + diag(J_hub_crank, m_eff)) q̈_b =
+    Q_shaft − M_bm f_m, into dX (hub_c, modes); returns (q̈_b, crank-end torque)."""
+    ns, Mbm, f_m = N_SHAFT, chain.Mbm, chain.f_m
+    m_eff = [tr["m_eff"] for tr in thr]
+    Q_shaft = [chain.T_cp - chain.T_sh[0]] + [thr[i]["f_eff"] - chain.T_sh[1 + i] for i in range(N_THROWS)]
+    Q_shaft = [Q_shaft[k] - sum(Mbm[k][m] * f_m[m] for m in range(N_MODES)) for k in range(ns)]
+    A = [[chain.S[i][k] + (([par["J_hub_crank"]] + m_eff)[i] if i == k else 0.0) for k in range(ns)]
+         for i in range(ns)]
+    acc = _ldl_solve(A, Q_shaft)
+    dX[idx_speed(1)] = acc[0]
+    # crank-end torque: what hub_c passes into the shaft at the coupling seat (lumped:
+    # the hub_c → throw 1 section torque; fe: includes the seat's share of the shaft's
+    # consistent mass, not only the elastic + damping torque T_sh[0])
+    T_ce = chain.T_cp - par["J_hub_crank"] * acc[0]
+    for m in range(N_MODES):
+        ie, ied = idx_mode(m)
+        dX[ie] = chain.etad[m]
+        dX[ied] = f_m[m] - sum(Mbm[k][m] * acc[k] for k in range(ns))
+    return acc, T_ce
+
+
+# ---- one throw's joint ----------------------------------------------------------------------
+def _pin_contact(par, i, B, dB, Cp, qds, c, v_imp):
+    """Pin (crosshead, at Cp) ↔ bushing (conrod small end, at B) contact of throw i on the
+    local coordinates' velocities qds: (F_pin, F_bush, friction moment on the conrod,
+    normal force, friction force, penetration, its rate)."""
+    e = Cp - B
+    dist = ca.sqrt(ca.dot(e, e) + 1e-24)
+    n = e / dist
+    t = ca.vertcat(-n[1], n[0])
+    pen = dist - c
+    dC = ca.vertcat(qds[2], 0.0)
+    hdot = ca.dot(dC - dB, n)
+    R_b = par["R_pin"] + c
+    v_t = ca.dot(dC - dB, t) - qds[1] * R_b
+    FN = pc.normal_force(par["model"][i], pen, hdot, v_imp, K_ln=par["K_ln"][i],
+                         restitution=par["restitution"][i], clearance=c, E_eff=par["E_eff"],
+                         length=par["L_pin"], C_max=par["C_max"], h_max=par["h_max"], ops=ca)
+    mu = pc.friction_coefficient(v_t, par["mu_s"], par["mu_d"], par["v_s"], par["v_d"], ops=ca)
+    Ff = mu * FN
+    F_pin = -FN * n + Ff * t                   # on the pin (crosshead)
+    F_bush = -F_pin                            # on the bushing (conrod small end)
+    M_bush = -R_b * Ff                         # friction moment on the conrod
+    return F_pin, F_bush, M_bush, FN, Ff, pen, hdot
+
+
+def _clearance_lagrange(par, i, qs, qds, qdds, c, masses, v_imp, Q_abs, F_gas_i, dlt):
+    """Lagrange's equations of throw i's clearance joint on the local symbols qs = (θ, ψ, s)
+    and their rates (CasADi differentiates w.r.t. pure symbols only): mass matrix Mq, the
+    rest rq, big-end reaction R_cl (in qdds), contact terms and the joint's kinetic energy.
+    ``masses``: (m_rot, m_se, m_xh) at the pin, small end and crosshead."""
+    r, l = par["r"], par["l"]
+    m_rot, m_se, m_xh = masses
+    ths, psis, ss = qs[0], qs[1], qs[2]
+    Pp = ca.vertcat(r * ca.cos(ths), r * ca.sin(ths))
+    B = Pp + l * ca.vertcat(ca.cos(psis), ca.sin(psis))
+    Cp = ca.vertcat(ss, 0.0)
+    dB = ca.jtimes(B, qs, qds)
+    # throw inertia (J_throw or the FE shaft's) sits in the shaft block
+    Tk = 0.5 * m_rot * r ** 2 * qds[0] ** 2 + 0.5 * m_se * ca.dot(dB, dB) + 0.5 * m_xh * qds[2] ** 2
+    F_pin, F_bush, M_bush, FN, Ff, pen, hdot = _pin_contact(par, i, B, dB, Cp, qds, c, v_imp)
+    g_loc = ca.vertcat(-par["g"] * ca.sin(dlt), -par["g"] * ca.cos(dlt))
+    Qc = (ca.mtimes(ca.jacobian(B, qs).T, F_bush + m_se * g_loc) + ca.mtimes(ca.jacobian(Cp, qs).T, F_pin)
+          + ca.vertcat(Q_abs, M_bush, F_gas_i))
+    Mq = ca.hessian(Tk, qds)[0]
+    bq = ca.mtimes(ca.jacobian(ca.gradient(Tk, qds), qs), qds) - ca.gradient(Tk, qs)
+    rq = Qc - bq
+    ddB = ca.jtimes(dB, qs, qds) + ca.mtimes(ca.jacobian(B, qs), qdds)
+    # big-end reaction on the crank pin: conrod (point mass m_se at B, massless rod)
+    R_cl = F_bush + m_se * g_loc - m_se * ddB
+    return Mq, rq, R_cl, FN, Ff, pen, hdot, Tk
+
+
+def _clearance_joint(X, par, i, th, w, m_rot, m_rec, Q_abs, F_gas_i, dlt):
+    """Throw i's clearance joint on the actual coordinates, (ψ, s) eliminated: the terms
+    θ̈ needs (a, b, D⁻¹b, D⁻¹r1) and what pass 2 reads."""
+    ipsi, is_, idpsi, ids, iimp = idx_clear(i)
+    v_imp = X[iimp]
+    c = ca.fmax(par["clearance"][i], 1e-9)
+    m_se = par["m_small_end"][i]
+    m_xh = m_rec - m_se
+    qs, qds, qdds = ca.SX.sym("q", 3), ca.SX.sym("qd", 3), ca.SX.sym("qdd", 3)
+    local = _clearance_lagrange(par, i, qs, qds, qdds, c, (m_rot, m_se, m_xh), v_imp, Q_abs, F_gas_i, dlt)
+    # substituted by the actual coordinates
+    actual = ca.vertcat(th, X[ipsi], X[is_], w, X[idpsi], X[ids])
+    sub = lambda ex: ca.substitute(ex, ca.vertcat(qs, qds), actual)
+    Mq, rq, R_cl, FN, Ff, pen, hdot, Tk = (sub(v) for v in local)
+    # eliminate (ψ, s): [a bᵀ; b D]·(θ̈, ÿ) = (r0, r1) → ÿ = D⁻¹(r1 − b θ̈)
+    a_, b_ = Mq[0, 0], Mq[1:, 0]
+    D_ = Mq[1:, 1:]
+    det = D_[0, 0] * D_[1, 1] - D_[0, 1] * D_[1, 0]
+    Dinv = ca.vertcat(ca.horzcat(D_[1, 1], -D_[0, 1]), ca.horzcat(-D_[1, 0], D_[0, 0])) / det
+    Db = ca.mtimes(Dinv, b_)
+    Dr = ca.mtimes(Dinv, rq[1:])
+    return dict(a=a_, b=b_, r0=rq[0], Db=Db, Dr=Dr, R_cl=R_cl, qdds=qdds, FN=FN, Ff=Ff, pen=pen, hdot=hdot,
+                Tk=Tk, c=c, iimp=iimp)
+
+
+def _throw_joint(X, par, i, phi, om, F_gas_i):
+    """Pass 1, throw i: its effective inertia ``m_eff`` and generalised force ``f_eff`` on
+    its shaft row beyond the shaft's own torques (ideal joint, or the clearance joint with
+    ψ, s eliminated), and the terms pass 2 needs."""
+    r, l = par["r"], par["l"]
+    gam, dlt = par["crank_phase"][i], par["cyl_angle"][i]
+    th = phi[2 + i] + gam - dlt
+    w = om[2 + i]
+    m_rec, m_rot = par["m_rec"][i], par["m_rot"][i]
+    Q_abs = -par["c_abs"][i] * w
+    # -- ideal joint --------------------------------------------------------------------
+    xp = sc.dx_dtheta(th, r, l, ca)
+    xpp = sc.d2x_dtheta2(th, r, l, ca)
+    m_id = m_rot * r ** 2 + m_rec * xp ** 2
+    f_id = Q_abs + F_gas_i * xp - m_rec * xp * xpp * w ** 2
+    # -- clearance joint ----------------------------------------------------------------
+    cl = _clearance_joint(X, par, i, th, w, m_rot, m_rec, Q_abs, F_gas_i, dlt)
+    clear = par["clearance"][i] > 0.0
+    m_eff = ca.if_else(clear, cl["a"] - ca.dot(cl["b"], cl["Db"]), m_id)
+    f_eff = ca.if_else(clear, cl["r0"] - ca.dot(cl["b"], cl["Dr"]), f_id)
+    return dict(cl, th=th, w=w, xp=xp, xpp=xpp, m_id=m_id, clear=clear, m_eff=m_eff, f_eff=f_eff)
+
+
+def _ideal_piston_acc(tr, alpha):
+    """Piston acceleration of the ideal joint for the crank acceleration alpha."""
+    return tr["xpp"] * tr["w"] ** 2 + tr["xp"] * alpha
+
+
+def _throw_reactions(X, par, i, tr, alpha, F_gas_i, dX):
+    """Pass 2, throw i at crank acceleration alpha: the clearance joint's ψ̈, s̈ (into dX,
+    zero for the ideal joint) and the big-end force on the crank pin (bearing frame).
+    Returns (big-end force, (ψ̈, s̈), ideal joint's rod force)."""
+    r, l = par["r"], par["l"]
+    th, clear = tr["th"], tr["clear"]
+    dlt, m_rec = par["cyl_angle"][i], par["m_rec"][i]
+    ipsi, is_, idpsi, ids, _ = idx_clear(i)
+    # ideal joint: the piston follows the crank
+    s_id = r * ca.cos(th) + ca.sqrt(l ** 2 - (r * ca.sin(th)) ** 2)
+    pin_id = ca.vertcat(r * ca.cos(th), r * ca.sin(th))
+    u_rod = (ca.vertcat(s_id, 0.0) - pin_id) / l
+    F_rod = (F_gas_i - m_rec * _ideal_piston_acc(tr, alpha)) / u_rod[0]
+    R_id = F_rod * u_rod                                      # on the crank pin, cylinder frame
+    # clearance joint: ψ̈, s̈ back-substituted
+    yy = tr["Dr"] - tr["Db"] * alpha
+    R_cl = ca.substitute(tr["R_cl"], tr["qdds"], ca.vertcat(alpha, yy))
+    ds, dpsi = X[ids], X[idpsi]
+    dX[ipsi] = ca.if_else(clear, dpsi, 0.0)
+    dX[is_] = ca.if_else(clear, ds, 0.0)
+    dX[idpsi] = ca.if_else(clear, yy[0], 0.0)
+    dX[ids] = ca.if_else(clear, yy[1], 0.0)
+    R_loc = ca.if_else(clear, R_cl, R_id)
+    return ca.mtimes(_rot(dlt), R_loc), yy, F_rod
+
+
+def _throw_outputs(X, par, i, tr, alpha, yy, F_rod, outs, energy):
+    """Append throw i's outputs (THROW_OUTPUTS) to ``outs``; add its joint's energy to
+    ``energy`` (T_kin, V_el) and its penetration ratio to ``energy.max_pen``. Returns the
+    impact-velocity entry (state index, penetration, rate)."""
+    r, l = par["r"], par["l"]
+    th, w, xp, clear, c = tr["th"], tr["w"], tr["xp"], tr["clear"], tr["c"]
+    FN, Ff, pen = tr["FN"], tr["Ff"], tr["pen"]
+    _, is_, _, ids, _ = idx_clear(i)
+    s, ds = X[is_], X[ids]
+    x_id = sc.displacement(th, r, l, ca)
+    v_id = xp * w
+    a_id = _ideal_piston_acc(tr, alpha)
+    x_cl = s - (l - r)
+    outs["theta"].append(th)
+    outs["x"].append(ca.if_else(clear, x_cl, x_id))
+    outs["v"].append(ca.if_else(clear, ds, v_id))
+    outs["a"].append(ca.if_else(clear, yy[1], a_id))
+    outs["x_err"].append(ca.if_else(clear, x_cl - x_id, 0.0))
+    outs["v_err"].append(ca.if_else(clear, ds - v_id, 0.0))
+    outs["a_err"].append(ca.if_else(clear, yy[1] - a_id, 0.0))
+    outs["F_contact"].append(ca.if_else(clear, FN, ca.fabs(F_rod)))
+    outs["pen"].append(ca.if_else(clear, ca.fmax(pen, 0.0), 0.0))
+    outs["F_friction"].append(ca.if_else(clear, Ff, 0.0))
+    outs["contact"].append(ca.if_else(clear, ca.if_else(pen > 0, 1.0, 0.0), 1.0))
+    # energy (kinetic + elastic), for the conservation test
+    energy.T_kin += ca.if_else(clear, tr["Tk"], 0.5 * tr["m_id"] * w ** 2)
+    energy.V_el += ca.if_else(clear, ca.if_else(pen > 0, 0.4 * par["K_ln"][i] * ca.fmax(pen, 0) ** 2.5, 0.0), 0.0)
+    energy.max_pen = ca.fmax(energy.max_pen, ca.if_else(clear, ca.fmax(pen, 0.0) / c, 0.0))
+    return tr["iimp"], pen, tr["hdot"]
+
+
+# ---- the journals ---------------------------------------------------------------------------
+def _journal_forces(X, U, par, om, j, jb):
+    """Film and rub forces on journal j (state X) from bearing jb's ports in U.
+
+    Film: F ≈ F_k − K·Δq − C·Δq̇ about the reference state the stepper stored in U
+    (the Jacobian-augmented coupling). Rub: a stiff, damped contact once the
+    eccentricity exceeds the bearing clearance, with Coulomb friction (tanh-smoothed)
+    against the journal surface's slip. Returns (F_film_x, F_film_y, F_rub, delta)."""
+    nb = len(BEARING_PORTS)
+    ix, iy, ivx, ivy = idx_journal(j)
+    b0 = 2 + N_THROWS + nb * jb
+    Fx, Fy, Kxx, Kxy, Kyx, Kyy, Cxx, Cxy, Cyx, Cyy = [U[b0 + m] for m in range(nb)]
+    r0 = 2 + N_THROWS + nb * N_JOURNALS + 4 * jb
+    dxj, dyj = X[ix] - U[r0], X[iy] - U[r0 + 1]
+    dvx, dvy = X[ivx] - U[r0 + 2], X[ivy] - U[r0 + 3]
+    Fbx = Fx - Kxx * dxj - Kxy * dyj - Cxx * dvx - Cxy * dvy
+    Fby = Fy - Kyx * dxj - Kyy * dyj - Cyx * dvx - Cyy * dvy
+    qj = ca.vertcat(X[ix], X[iy])
+    vj = ca.vertcat(X[ivx], X[ivy])
+    ecc = ca.sqrt(ca.dot(qj, qj) + 1e-30)
+    nj = qj / ecc
+    tj = ca.vertcat(-nj[1], nj[0])
+    delta = ecc - par["c_bearing"][jb]
+    Fn_rub = ca.if_else(delta > 0, ca.fmax(par["K_rub"] * delta + par["C_rub"] * ca.dot(vj, nj), 0.0), 0.0)
+    # journal surface slides with ω·R relative to the bush: friction opposes it
+    v_slide = om[2 + jb] * JOURNAL_RADIUS + ca.dot(vj, tj)
+    F_rub = -Fn_rub * nj - par["mu_rub"] * Fn_rub * ca.tanh(v_slide / 1e-2) * tj
+    return Fbx, Fby, F_rub, delta
+
+
+def _journal_outputs(outs, X, om, j, delta):
+    """Append journal j's outputs (JOURNAL_OUTPUTS order: centre, velocity, spin, rub depth)."""
+    ix, iy, ivx, ivy = idx_journal(j)
+    for name, v in zip(JOURNAL_OUTPUTS, (X[ix], X[iy], X[ivx], X[ivy], om[2 + j], ca.fmax(0.0, delta))):
+        outs[name].append(v)
+
+
+def _lumped_journals(X, U, par, om, big_end, dX, outs_j):
+    """Lumped journals: m_j·q̈ = R_j + F_film + F_rub − m_j·g·ŷ (journal 5, ζ inert)."""
+    free = par["film"]
+    for j in range(N_JOURNALS):
+        ix, iy, ivx, ivy = idx_journal(j)
+        Fbx, Fby, F_rub, delta = _journal_forces(X, U, par, om, j, j)
+        m = par["m_journal"][j]
+        dX[ix], dX[iy] = free * X[ivx], free * X[ivy]
+        dX[ivx] = free * ((big_end[j][0] + Fbx + F_rub[0]) / m)
+        dX[ivy] = free * ((big_end[j][1] + Fby + F_rub[1]) / m - par["g"])
+        _journal_outputs(outs_j, X, om, j, delta)
+
+
+def _lateral_loads(X, U, par, om, F_pin, outs_j):
+    """The lateral block's generalised forces on the journals' DOFs, Q_lat = G·R + F_film +
+    F_rub − K·(q + β·q̇) (before the modes' share), and which journals exist; appends the
+    bearing ports' journal outputs."""
+    nl = N_LAT
+    Kbb, Gb = _matrix(par, "bend_K", nl), _matrix(par, "bend_G", 2 * N_THROWS)
+    q_kd, Q_lat, on = [], [], []
+    for j in range(N_FE_JOURNALS):
+        ix, iy, ivx, ivy = idx_journal(j)
+        q_kd += [X[ix] + par["bend_beta"][0] * X[ivx], X[iy] + par["bend_beta"][0] * X[ivy]]   # q + β·q̇
+    for j in range(N_FE_JOURNALS):
+        jb = min(j, N_JOURNALS - 1)                # the 5th journal runs on bearing 4's film
+        Fbx, Fby, F_rub, delta = _journal_forces(X, U, par, om, j, jb)
+        for xy, (Fb_c, Fr_c) in enumerate(((Fbx, F_rub[0]), (Fby, F_rub[1]))):
+            row = 2 * j + xy
+            R_c = sum(Gb[row][k] * F_pin[k] for k in range(2 * N_THROWS))
+            Q_lat.append(R_c + Fb_c + Fr_c
+                         - sum(Kbb[row][k] * q_kd[k] for k in range(nl)))
+        on.append(par["journal_on"][j])
+        if j < N_JOURNALS:
+            _journal_outputs(outs_j, X, om, j, delta)
+    return Q_lat, on
+
+
+def _lateral_solve(X, par, Q_lat, on, F_pin, dX):
+    """Solve the lateral block into dX: A·a = Q_lat − M_bm·f_ζ, q̈_b = a − g·ŷ, ζ̈ = f_ζ −
+    M_mb·a, with A = L·diag(D)·Lᵀ factored at parameter time (two triangular solves)."""
+    nl, nbm = N_LAT, N_BMODES
+    Lb, Mbb_m = _matrix(par, "bend_L", nl), _matrix(par, "bend_Mbm", nbm)
+    Gb = _matrix(par, "bend_G", 2 * N_THROWS)
+    zeta = [X[idx_bmode(m)[0]] for m in range(nbm)]
+    zetad = [X[idx_bmode(m)[1]] for m in range(nbm)]
+    f_z = [-par["bend_w2"][m] * zeta[m] - par["bend_cm"][m] * zetad[m]
+           + sum(Gb[nl + m][k] * F_pin[k] for k in range(2 * N_THROWS)) for m in range(nbm)]
+    Q_lat = [Q_lat[k] - sum(Mbb_m[k][m] * f_z[m] for m in range(nbm)) for k in range(nl)]
+    z = []
+    for i in range(nl):
+        z.append(Q_lat[i] - sum(Lb[i][k] * z[k] for k in range(i)))
+    a_b = [None] * nl
+    for i in reversed(range(nl)):
+        a_b[i] = z[i] / par["bend_D"][i] - sum(Lb[k][i] * a_b[k] for k in range(i + 1, nl))
+    a_act = []                                      # a of the journals as they move (held: g·ŷ)
+    free = par["film"]
+    for j in range(N_FE_JOURNALS):
+        ix, iy, ivx, ivy = idx_journal(j)
+        act = free * on[j]
+        dX[ix], dX[iy] = act * X[ivx], act * X[ivy]
+        dX[ivx] = act * a_b[2 * j]
+        dX[ivy] = act * (a_b[2 * j + 1] - par["g"])
+        a_act += [dX[ivx], dX[ivy] + par["g"]]
+    for m in range(nbm):
+        iz, izd = idx_bmode(m)
+        dX[iz] = zetad[m]
+        dX[izd] = f_z[m] - sum(Mbb_m[k][m] * a_act[k] for k in range(nl))
+
+
+def _lateral_block(X, U, par, om, big_end, dX, outs_j):
+    """The journals' lateral block (lumped matrices: A = diag(m_journal), G = I, the rest
+    zero ⇒ q̈ = (R_j + F_film + F_rub)/m − g·ŷ, as :func:`_lumped_journals`)."""
+    F_pin = [big_end[i][xy] for i in range(N_THROWS) for xy in range(2)]
+    Q_lat, on = _lateral_loads(X, U, par, om, F_pin, outs_j)
+    _lateral_solve(X, par, Q_lat, on, F_pin, dX)
+
+
+# ---- the whole model ------------------------------------------------------------------------
+def _model(lateral: bool = False):
+    """Symbolic state derivative f(x, u, p), outputs g(x, u, p) and the impact-velocity
+    update h(x, p) (CasADi SX). ``lateral``: the journals' lateral block (any shaft
+    model's matrices; needed for fe); False: the lumped journals alone (journal 5 and ζ
+    inert), the cheaper function the lumped model runs."""
+    X, U, P = ca.SX.sym("x", NX), ca.SX.sym("u", NU), ca.SX.sym("p", NP)
+    par = _unpack(P)
+    chain = _torsional_chain(X, U, par)
+    dX = [ca.SX(0.0)] * NX
+    dX[idx_speed(0)] = (chain.T_me - chain.T_cp) / par["J_hub_motor"]
+    for k in range(N_CHAIN):
+        dX[idx_angle(k)] = chain.om[k]
+    # pass 1: each throw's effective inertia and generalised force on its shaft row
+    thr = [_throw_joint(X, par, i, chain.phi, chain.om, chain.F_gas[i]) for i in range(N_THROWS)]
+    acc, T_ce = _shaft_block(par, chain, thr, dX)
+    # pass 2: per throw, the joint's accelerations and reactions
+    outs = {n: [] for n in THROW_OUTPUTS}
+    big_end = []                      # force of the conrod on the crank pin, bearing frame
+    imp_update = []
+    energy = SimpleNamespace(T_kin=chain.T_kin, V_el=chain.V_el, max_pen=ca.SX(0.0))
+    for i in range(N_THROWS):
+        alpha = acc[1 + i]
+        dX[idx_speed(2 + i)] = alpha
+        R_big, yy, F_rod = _throw_reactions(X, par, i, thr[i], alpha, chain.F_gas[i], dX)
+        big_end.append(R_big)
+        imp_update.append(_throw_outputs(X, par, i, thr[i], alpha, yy, F_rod, outs, energy))
+    outs_j = {n: [] for n in JOURNAL_OUTPUTS}
+    (_lateral_block if lateral else _lumped_journals)(X, U, par, chain.om, big_end, dX, outs_j)
+    dX[IDX_TAU] = ca.SX(1.0)
+    f = ca.Function("ct_rhs", [X, U, P], [ca.vertcat(*dX)], ["x", "u", "p"], ["xdot"])
+    y = [chain.T_me, T_ce]
+    for nme in THROW_OUTPUTS:
+        y += outs[nme]
+    for nme in JOURNAL_OUTPUTS:
+        y += outs_j[nme]
+    y += [energy.T_kin + energy.V_el, energy.max_pen]
+    g = ca.Function("ct_out", [X, U, P], [ca.vertcat(*y)], ["x", "u", "p"], ["y"])
+    return f, g, imp_update, (X, U, P)

@@ -1,0 +1,342 @@
+"""Stepping the crank train: the RK4 substep and outputs as CasADi functions per variant
+(:func:`functions`, with the pin contacts' impact-velocity update, :func:`impact_speed`),
+the initial state, the contact and stiffness estimates for the substep count, and the
+communication-step integrator :class:`CrankTrain`."""
+from __future__ import annotations
+
+import math
+
+import casadi as ca
+import numpy as np
+
+from .. import pin_contact as pc
+from .. import slider_crank as sc
+from .layout import (_FILM_KC, _OUT_X, _REF_U, _REF_X, _U_SLOPE, _U_XREF, BEARING_PORTS, IDX_TAU, N_BEND,
+                     N_CHAIN, N_FE_JOURNALS, N_JOURNALS, N_LAT, N_THROWS, NU, NX, OUTPUT_NAMES, idx_angle,
+                     idx_clear, idx_speed)
+from .matrices import bending_matrices, fe_lateral, param_vector, shaft_matrices, torsional_matrices
+from .model import _model
+from .params import MATH_OPS, CrankTrainParams
+
+FE_LAMBDA_RTOL = 0.02      # fe: film K, C drift that triggers a new eigen-solve for the substeps
+FE_LAMBDA_MARGIN = 1.05    # fe: margin on the lateral block's |λ|max for that drift
+#: most RK4 substeps of one communication step: beyond it a step is refused with a
+#: SubstepLimit naming what asked for so many (k_coupling = 1e300 asked ~1e146, which
+#: ctypes truncated to 0 and froze the train; max_substep = 1e-12 asked 1e8, a C call
+#: of minutes that Ctrl-C cannot interrupt). The default train needs 4 per 1e-4 s.
+MAX_SUBSTEPS = 100_000
+
+
+class SubstepLimit(ValueError):
+    """A communication step would need more than MAX_SUBSTEPS RK4 substeps."""
+
+
+_CACHE = {}
+_IMPACT = {}
+
+
+def impact_function(lateral: bool = False, _built=None):
+    """CasADi function (x, ẋ, p) → (pen, ḣ, ḧ) of the four pin contacts: penetration [m]
+    (negative: gap), its rate [m/s] from the positions and velocities of x, and the rate's
+    derivative along ẋ [m/s²] — what the Lankarani–Nikravesh impact-velocity update needs."""
+    if lateral not in _IMPACT:
+        if _built is None:
+            functions(lateral)
+        else:
+            imp, X, P = _built
+            XD = ca.SX.sym("xd", NX)
+            pen = ca.vertcat(*[p for _, p, _ in imp])
+            hd = ca.vertcat(*[hd for _, _, hd in imp])
+            _IMPACT[lateral] = ca.Function("pin_impact", [X, XD, P], [pen, hd, ca.jtimes(hd, X, XD)])
+    return _IMPACT[lateral]
+
+
+def impact_speed(pen0, hd0, hdd0, pen1, h, ops=ca):
+    """ḣ⁻ of a contact that begins within a step of length h (pen0 ≤ 0 < pen1): the
+    approach speed at the instant the gap closes, ḣ0 + ḧ0·τ with τ from the penetration
+    interpolated linearly over the step. Free flight before that instant (no contact
+    force at the step's start), so ḣ0, ḧ0 of the start state carry it to second order;
+    ḣ at the step's end would include up to one step of contact braking (first order)."""
+    tau = h * (-pen0) / ops.fmax(pen1 - pen0, 1e-30)
+    return hd0 + hdd0 * tau
+
+
+def functions(lateral: bool = False):
+    """(rhs, outputs, rk4_substep) CasADi functions, built once per process and variant
+    (``lateral``: with the journals' lateral block, see :func:`.model._model`)."""
+    if lateral not in _CACHE:
+        f, g, imp, (X, U, P) = _model(lateral)
+        h = ca.SX.sym("h")
+        k1 = f(X, U, P)
+        k2 = f(X + 0.5 * h * k1, U, P)
+        k3 = f(X + 0.5 * h * k2, U, P)
+        k4 = f(X + h * k3, U, P)
+        Xn = X + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+        # Lankarani–Nikravesh memory: where a pin contact begins within the substep, ḣ⁻ is
+        # the approach speed at the instant the gap closes (:func:`impact_speed`). ḣ at the
+        # substep's end (the former rule) is first order in the substep (measured: ζ of the
+        # default train +2.2 % at 25 µs against 5 µs steps with it)
+        imp_fn = impact_function(lateral, (imp, X, P))
+        pen0, hd0, hdd0 = imp_fn(X, k1, P)
+        pen1, _, _ = imp_fn(Xn, k1, P)
+        v_imp = impact_speed(pen0, hd0, hdd0, pen1, h)
+        for m, (iimp, _, _) in enumerate(imp):
+            Xn[iimp] = ca.if_else(ca.logic_and(pen0[m] <= 0, pen1[m] > 0), v_imp[m], Xn[iimp])
+        pre = "ctb" if lateral else "ct"
+        f = ca.Function(f"{pre}_rhs", [X, U, P], [f(X, U, P)], ["x", "u", "p"], ["xdot"])
+        g = ca.Function(f"{pre}_out", [X, U, P], [g(X, U, P)], ["x", "u", "p"], ["y"])
+        rk4 = ca.Function(f"{pre}_rk4", [X, U, P, h], [Xn], ["x", "u", "p", "h"], ["x_next"])
+        _CACHE[lateral] = (f, g, rk4)
+    return _CACHE[lateral]
+
+
+def uses_lateral_block(p: CrankTrainParams) -> bool:
+    """Which stepper variant p runs: the journals' lateral block for the FE shaft."""
+    return p.shaft_model == "fe"
+
+
+def contact_lambda(p, codes, E_eff, ops=MATH_OPS):
+    """Fastest pin-contact mode √(k/m) + c/m [1/s] at a penetration of 20 % of the
+    clearance (the blow-up guard sits far beyond), over the clearance throws (0 without).
+    ``p``: CrankTrainParams' attributes (floats or CasADi symbols), ``codes`` each throw's
+    :data:`pin_contact.MODEL_CODE`, ``E_eff`` the pair's effective modulus [Pa]."""
+    lam = 0.0
+    for i in range(N_THROWS):
+        clear = p.clearance[i] > 0
+        c = ops.if_else(clear, p.clearance[i], 1.0)       # ideal joints: any value, unused
+        h = 0.2 * c
+        m_rec = ops.if_else(clear, p.m_rec[i], 1.0)
+        m_se = ops.if_else(clear, p.m_small_end[i], 0.5)
+        m = m_se * (m_rec - m_se) / m_rec                  # reduced mass of the pair
+        e_r, v0 = p.restitution[i], pc.V_MIN_IMPACT
+        K = pc.ln_stiffness(p.R_pin, c, E_eff, ops)
+        k_ln = 1.5 * K * ops.sqrt(h)                      # dF/dh of K·h^1.5
+        cd_ln = K * h ** 1.5 * 3 * (1 - e_r ** 2) / (4 * v0)
+        k_efm = pc.efm_stiffness(h, c, E_eff, p.L_pin, ops=ops) * 2.0    # ≈ d(K(h)·h)/dh
+        cd_efm = ops.if_else(codes[i] == pc.MODEL_CODE["hybrid"], p.C_max,
+                             0.75 * k_efm / 2 * (1 - e_r ** 2) * ops.exp(2 * (1 - e_r)) * h / v0)
+        ln = codes[i] == pc.MODEL_CODE["ln"]
+        k, cd = ops.if_else(ln, k_ln, k_efm), ops.if_else(ln, cd_ln, cd_efm)
+        lam = ops.if_else(clear, ops.fmax(lam, ops.sqrt(k / m) + cd / m), lam)
+    return lam
+
+
+def initial_state(p, Ks, ops=MATH_OPS):
+    """Rigid rotation at omega0, sections pre-twisted by T_initial, journals centred,
+    clearance joints at the ideal-joint position (pin centred in the bushing).
+
+    ``p``: CrankTrainParams' attributes (floats, or CasADi symbols with ``ops = casadi``
+    plus ``solve``/``vector``), ``Ks``: the shaft block's stiffness without the hub row
+    and column (4 × 4, :func:`shaft_matrices`)."""
+    x = [0.0] * NX
+    T = p.T_initial
+    ang = -T / p.k_motor_shaft
+    x[idx_angle(0)] = ang
+    ang = ang - T / p.k_coupling
+    x[idx_angle(1)] = ang
+    # shaft: each throw takes T / N_THROWS, hub_c carries T (the modes are not
+    # loaded statically: no boundary–mode stiffness coupling)
+    d = ops.solve(Ks, ops.vector([-T / N_THROWS] * N_THROWS))
+    for i in range(N_THROWS):
+        x[idx_angle(2 + i)] = ang + d[i]
+    for k in range(N_CHAIN):
+        x[idx_speed(k)] = p.omega0
+    for i in range(N_THROWS):
+        # math.radians(a) is a * (pi / 180)
+        th = x[idx_angle(2 + i)] + (p.crank_phase_deg[i] - p.cylinder_angle_deg[i]) * (math.pi / 180.0)
+        s = p.r * ops.cos(th) + ops.sqrt(p.l ** 2 - (p.r * ops.sin(th)) ** 2)
+        psi = -ops.asin(p.r * ops.sin(th) / p.l)
+        xp = sc.dx_dtheta(th, p.r, p.l, ops=ops)
+        ipsi, is_, idpsi, ids, _ = idx_clear(i)
+        x[ipsi], x[is_] = psi, s
+        # ψ̇ from differentiating sin ψ = −(r/l) sin θ
+        x[idpsi] = -p.r * ops.cos(th) * p.omega0 / (p.l * ops.cos(psi))
+        x[ids] = xp * p.omega0
+    return ops.vector(x)
+
+
+class CrankTrain:
+    """Communication-step integrator of the crank train.
+
+    ``library``: a compiled stepper (:class:`cosimshaft.fmubuild.cranktrain_c.CompiledStepper`);
+    None evaluates the same CasADi functions in CasADi's virtual machine.
+    """
+
+    def __init__(self, p: CrankTrainParams, library=None):
+        self.p = p
+        self.pvec = param_vector(p)
+        self.lib = library
+        M, K = torsional_matrices(p)
+        self.omega_torsion_max = float(np.sqrt(np.max(np.linalg.eigvals(np.linalg.solve(M, K)).real)))
+        self.omega_contact_max = self._contact_eigen_estimate()
+        self._inv_mj = 1.0 / np.asarray(p.m_journal, dtype=float)
+        if p.shaft_model == "fe":       # the lateral block's matrices for its exact |λ|_max
+            self._bend = bending_matrices(p)
+            self._bend_M = fe_lateral()[0].M
+        self._sub_key, self._sub_n = None, 0
+        self._lam_rub = float(np.max(np.sqrt(p.K_rub * self._inv_mj) + p.C_rub * self._inv_mj))
+        self.x = self.initial_state()
+        self.u = np.zeros(NU)
+        self.n_sub = 0
+
+    def _fe_bending_lambda(self, u: np.ndarray | None) -> float:
+        """|λ|_max of the FE shaft's lateral block (journals + bending modes, shaft damping
+        β·K) on the films of u (journal 5 on bearing 4's K, C), computed exactly from the
+        2·N_BEND state matrix, and the same with the rub contact (K_rub, C_rub) engaged on
+        every journal; u None: rigid journals (the modes alone)."""
+        bm = self._bend
+        if u is None:
+            return float(np.max(np.sqrt(bm["w2"]) + bm["cm"]))
+        M = self._bend_M
+        K = np.zeros((N_BEND, N_BEND))
+        C = np.zeros((N_BEND, N_BEND))
+        K[:N_LAT, :N_LAT], C[:N_LAT, :N_LAT] = bm["K"], bm["C"]
+        K[N_LAT:, N_LAT:], C[N_LAT:, N_LAT:] = np.diag(bm["w2"]), np.diag(bm["cm"])
+        nb = len(BEARING_PORTS)
+        for j in range(N_FE_JOURNALS):
+            b0 = 2 + N_THROWS + nb * min(j, N_JOURNALS - 1)
+            s = slice(2 * j, 2 * j + 2)
+            K[s, s] += u[b0 + 2:b0 + 6].reshape(2, 2)
+            C[s, s] += u[b0 + 6:b0 + 10].reshape(2, 2)
+        lam = 0.0
+        Minv = np.linalg.inv(M)
+        for k_add, c_add in ((0.0, 0.0), (self.p.K_rub, self.p.C_rub)):
+            Kr, Cr = K.copy(), C.copy()
+            Kr[np.arange(N_LAT), np.arange(N_LAT)] += k_add
+            Cr[np.arange(N_LAT), np.arange(N_LAT)] += c_add
+            S = np.block([[np.zeros((N_BEND, N_BEND)), np.eye(N_BEND)], [-Minv @ Kr, -Minv @ Cr]])
+            lam = max(lam, float(np.max(np.abs(np.linalg.eigvals(S)))))
+        return lam
+
+    def _contact_eigen_estimate(self) -> float:
+        """:func:`contact_lambda` of the parameters."""
+        p = self.p
+        E_eff = pc.effective_modulus(p.E_pin, p.nu_pin, p.E_bush, p.nu_bush)
+        return contact_lambda(p, [pc.MODEL_CODE[m] for m in p.contact_model], E_eff)
+
+    def initial_state(self) -> np.ndarray:
+        """Rigid rotation at omega0, sections pre-twisted by T_initial, journals centred,
+        clearance joints at the ideal-joint position (:func:`initial_state`)."""
+        return initial_state(self.p, shaft_matrices(self.p)["K"][1:, 1:])
+
+    # CasADi functions only when needed: with a compiled library no CasADi object lives
+    # in the instance (a host's interpreter shutdown then has nothing of CasADi's to free)
+    @property
+    def f(self):
+        return functions(uses_lateral_block(self.p))[0]
+
+    @property
+    def g(self):
+        return functions(uses_lateral_block(self.p))[1]
+
+    @property
+    def rk4(self):
+        return functions(uses_lateral_block(self.p))[2]
+
+    def substeps(self, dt: float, u: np.ndarray) -> int:
+        if self.p.shaft_model == "fe" and self.p.journal_support == "film":
+            # the lateral block's exact |λ|max costs an eigen-solve: redo it only when a film
+            # K (C) entry moved by more than FE_LAMBDA_RTOL of the largest K (C) since the last
+            # one (the λ used carries the margin FE_LAMBDA_MARGIN for that drift)
+            kc = u[_FILM_KC].reshape(N_JOURNALS, len(BEARING_PORTS) - 2)
+            last = self._sub_key
+            if last is not None and last[0] == dt and kc.tobytes() == last[2]:
+                return self._sub_n                        # unchanged K, C (linear films)
+            if (last is None or last[0] != dt
+                    or any(np.max(np.abs(kc[:, s] - last[1][:, s])) > FE_LAMBDA_RTOL * np.max(np.abs(last[1][:, s]))
+                           for s in (slice(0, 4), slice(4, 8)))):
+                self._sub_key, self._sub_n = (dt, kc.copy(), kc.tobytes()), self._substeps(dt, u)
+            return self._sub_n
+        # the film K, C inputs rarely change (linear mode: never): reuse the last count
+        key = (dt, u[_FILM_KC].tobytes()) if self.p.journal_support == "film" else dt
+        if key != self._sub_key:
+            self._sub_key, self._sub_n = key, self._substeps(dt, u)
+        return self._sub_n
+
+    def _substeps(self, dt: float, u: np.ndarray) -> int:
+        """RK4 substeps for one communication step dt.
+
+        Stability: RK4's region reaches |h·λ| ≈ 2.8 on both axes; we keep h·λ_max ≤ 1.0
+        with λ_max the largest of the torsional chain's top frequency, the film
+        (2√(‖K‖/m) + 2‖C‖/m per journal, K, C from the bearing inputs), the rub contact
+        (√(K_rub/m) + C_rub/m) and the pin contacts (√(k/m) + c/m at 20 % of the
+        clearance). Accuracy: h ≤ max_substep.
+
+        FE shaft: the journals are coupled through the shaft, so the film and rub terms are
+        replaced by the exact |λ|_max of the lateral block (:meth:`_fe_bending_lambda`: shaft
+        bending + films, and with the rub engaged) times FE_LAMBDA_MARGIN, recomputed only
+        when a film K or C entry moves by more than FE_LAMBDA_RTOL (:meth:`substeps`).
+        """
+        p = self.p
+        terms = [(self.omega_torsion_max, self._torsion_driver()),
+                 (self.omega_contact_max, "the pin contacts (clearance_i, E_pin, E_bush, restitution_i, C_max)")]
+        if p.shaft_model == "fe":
+            terms.append((FE_LAMBDA_MARGIN * self._fe_bending_lambda(u if p.journal_support == "film" else None),
+                          "the FE shaft's lateral block (bending, film inputs K, C, K_rub, C_rub)"))
+        elif p.journal_support == "film":
+            nb = len(BEARING_PORTS)
+            b = np.abs(u[2 + N_THROWS:2 + N_THROWS + nb * N_JOURNALS].reshape(N_JOURNALS, nb))
+            Kn, Cn = b[:, 2:6].max(axis=1), b[:, 6:10].max(axis=1)
+            terms += [(float(np.max(2.0 * np.sqrt(Kn * self._inv_mj) + 2.0 * Cn * self._inv_mj)),
+                       "the film inputs K, C (the bearing's coefficients over m_journal)"),
+                      (self._lam_rub, f"the rub contact (K_rub = {p.K_rub:g} N/m, C_rub = {p.C_rub:g} N.s/m)")]
+        lam, driver = max(terms, key=lambda t: t[0] if math.isfinite(t[0]) else math.inf)
+        # (1 − 1e-9): a host's dt a few ulp above a multiple of max_substep (libcosim's
+        # integer-nanosecond clock) must not add a substep
+        n_accuracy, n_stability = dt / p.max_substep * (1 - 1e-9), dt * lam / 1.0
+        if not n_accuracy <= MAX_SUBSTEPS:
+            raise SubstepLimit(f"max_substep = {p.max_substep:g} s asks {math.ceil(n_accuracy):.3g} RK4 "
+                               f"substeps for a step of {dt:g} s (at most {MAX_SUBSTEPS})")
+        if not n_stability <= MAX_SUBSTEPS:
+            raise SubstepLimit(f"{n_stability:.3g} RK4 substeps needed for a step of {dt:g} s by {driver} "
+                               f"(h·λ ≤ 1 with λ = {lam:.3g} 1/s; at most {MAX_SUBSTEPS})")
+        return max(1, math.ceil(n_accuracy), math.ceil(n_stability))
+
+    def _torsion_driver(self) -> str:
+        """The torsional chain's stiffest section, for messages."""
+        p = self.p
+        k = {"k_motor_shaft": p.k_motor_shaft, "k_coupling": p.k_coupling, "k_crank_input": p.k_crank_input,
+             **{f"k_crank_{i + 1}": v for i, v in enumerate(p.k_crank)}}
+        name = max(k, key=k.get)
+        return f"the torsional chain (stiffest section {name} = {k[name]:g} N.m/rad)"
+
+    def set_reference(self, u: np.ndarray, y_now: np.ndarray | None = None) -> None:
+        """Fill the references of u from the current state: journal states (q_k, q̇_k)
+        for the film Jacobian, piston positions x_k for the gas-force slope (from
+        ``y_now``, the outputs at the current state, when the caller has them)."""
+        u[_REF_U] = self.x[_REF_X]
+        if np.any(u[_U_SLOPE:_U_XREF]):
+            y = self.outputs(u) if y_now is None else y_now
+            u[_U_XREF:_U_XREF + N_THROWS] = y[_OUT_X]
+
+    def step(self, dt: float, u: np.ndarray, y_now: np.ndarray | None = None) -> int:
+        """Advance the state by dt with inputs u (held over the step); returns substeps.
+        ``y_now``: the outputs at the current state, if known (saves one evaluation)."""
+        u = np.asarray(u, dtype=float).copy()
+        self.set_reference(u, y_now)
+        n = self.substeps(dt, u)
+        x = self.x.copy()
+        x[IDX_TAU] = 0.0
+        if self.lib is not None:
+            x = self.lib.step(x, u, self.pvec, dt / n, n)
+        else:
+            h = dt / n
+            for _ in range(n):                # reference path only (no compiled library)
+                x = np.asarray(self.rk4(x, u, self.pvec, h)).ravel()
+        self.x = x
+        self.u = u
+        self.n_sub = n
+        return n
+
+    def outputs(self, u: np.ndarray | None = None) -> np.ndarray:
+        u = self.u if u is None else np.asarray(u, dtype=float)
+        if self.lib is not None:
+            return self.lib.outputs(self.x, u, self.pvec)
+        return np.asarray(self.g(self.x, u, self.pvec)).ravel()
+
+    def derivative(self, u: np.ndarray | None = None) -> np.ndarray:
+        u = self.u if u is None else np.asarray(u, dtype=float)
+        return np.asarray(self.f(self.x, u, self.pvec)).ravel()
+
+    def output(self, name: str) -> float:
+        return float(self.outputs()[OUTPUT_NAMES.index(name)])
