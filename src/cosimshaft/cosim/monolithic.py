@@ -40,10 +40,8 @@ from __future__ import annotations
 
 import ctypes
 import dataclasses
-import hashlib
 import importlib.util
 import math
-import os
 import sys
 import tempfile
 import time
@@ -555,35 +553,26 @@ EXPORT int mono_run(double *x, const double *p, double h, int n_sub, int n_rec, 
 _DP = ctypes.POINTER(ctypes.c_double)
 
 
-def _cache_dir() -> Path:
-    from ..physics.reynolds_sor import cache_root
-    return cache_root() / "monolithic"
+def _library(model: MonolithicModel, nx: int, ny: int) -> Path:
+    """The model's C library, compiled once per generated source and driver (cached in
+    ``cache_root()/monolithic``): generating the code is cheap, compiling it is not."""
+    from ..fmubuild.ccache import compile_cached
+
+    with tempfile.TemporaryDirectory(prefix="mono_gen_") as tmp:
+        gen_c, gen_h = casadi_c("mono_gen.c", (model.rk4, model.out), Path(tmp), casadi_int="long long int")
+        sources = [(p.name, p.read_text()) for p in (gen_c, gen_h)]
+    sources.append(("mono_driver.c", DRIVER_C % {"NX": nx, "NY": ny}))
+    return compile_cached("monolithic", "monolithic", sources)
 
 
 class CompiledModel:
     """The model's RK4 step and outputs as a C library (built once per generated source)."""
 
     def __init__(self, model: MonolithicModel):
-        from ..fmubuild.native import compile_shared
-
         self.nx = model.rk4.size1_in(0)
         self.ny = model.out.size1_out(0)
-        with tempfile.TemporaryDirectory(prefix="mono_gen_") as tmp:
-            casadi_c("mono_gen.c", (model.rk4, model.out), Path(tmp), casadi_int="long long int")
-            gen = (Path(tmp) / "mono_gen.c").read_text()
-            driver = DRIVER_C % {"NX": self.nx, "NY": self.ny}
-            key = hashlib.sha256((gen + driver).encode()).hexdigest()[:16]
-            lib = _cache_dir() / key / "monolithic.so"
-            if not lib.exists():
-                (Path(tmp) / "mono_driver.c").write_text(driver)
-                out = Path(tmp) / "monolithic.so"
-                compile_shared([Path(tmp) / "mono_gen.c", Path(tmp) / "mono_driver.c"], [Path(tmp)], out)
-                lib.parent.mkdir(parents=True, exist_ok=True)
-                part = lib.with_suffix(f".{os.getpid()}.part")
-                part.write_bytes(out.read_bytes())
-                part.replace(lib)           # atomic: a concurrent build leaves one good file
-        self.path = lib
-        self.lib = ctypes.CDLL(str(lib))
+        self.path = _library(model, self.nx, self.ny)
+        self.lib = ctypes.CDLL(str(self.path))
         self.lib.mono_run.argtypes = [_DP, _DP, ctypes.c_double, ctypes.c_int, ctypes.c_int, _DP, _DP]
         self.lib.mono_run.restype = ctypes.c_int
         self.lib.mono_outputs.argtypes = [_DP, _DP, _DP, _DP]

@@ -50,109 +50,63 @@ Force on the journal (dimensionless, scale F_s = μ ω R³ L / c²), Simpson's r
 Steady: W̄ = |F̄| = W c²/(μωR³L), attitude angle φ = atan2(F̄_t, -F̄_r) between the load
 line and the line of centres, Sommerfeld number S = μ N L D (R/c)²/W = 1/(π W̄).
 
-Backends: a small C kernel (lexicographic projected SOR, compiled with the system C
-compiler on first use and cached under ``build/``) or a vectorised numpy red-black
-sweep (no per-node Python loop); ``backend="auto"`` takes C when a compiler is found.
+Backends: a small C kernel (lexicographic projected SOR, ``fmubuild/c/reynolds_sor.c``,
+compiled with the system C compiler on first use and cached under ``build/``) or a
+vectorised numpy red-black sweep (no per-node Python loop); ``backend="auto"`` takes C
+when a compiler is found.
 """
 from __future__ import annotations
 
 import ctypes
-import hashlib
 import math
 import os
 import shutil
-import subprocess
-import tempfile
 from dataclasses import dataclass, field
-from pathlib import Path
 
 import numpy as np
 
+# cache_root lives in fmubuild.ccache; re-exported here, where callers have imported it from
+from ..fmubuild.ccache import C_DIR, cache_root, compile_cached  # noqa: F401
+
 PI = math.pi
 
-_SOR_C = r"""
-#include <math.h>
-#include <stddef.h>
-/* Projected SOR for the Reynolds equation on a periodic-in-theta grid.
- * P[j*m + i], i = 0..m-1 periodic, j = 0..n1-1; rows 0 and n1-1 are held (P = 0).
- * A, B, Cz, Einv per circumferential index i; F per node; act: optional node mask
- * (nodes with act == 0 are held); clamp: project on P >= 0.
- * Returns the number of sweeps (negative: not converged); *res = sum|dP|/sum|P|. */
-int reynolds_sor(int m, int n1, const double *A, const double *B, const double *Cz,
-                 const double *Einv, const double *F, const unsigned char *act, int clamp,
-                 double w, double tol, int max_iter, double *P, double *res)
-{
-    for (int it = 1; it <= max_iter; ++it) {
-        double dsum = 0.0, psum = 0.0;
-        for (int j = 1; j < n1 - 1; ++j) {
-            double *row = P + (size_t)j * m;
-            const double *up = row + m, *dn = row - m, *f = F + (size_t)j * m;
-            const unsigned char *a = act ? act + (size_t)j * m : NULL;
-            for (int i = 0; i < m; ++i) {
-                if (a && !a[i]) continue;
-                int ip = i + 1 == m ? 0 : i + 1, im = i == 0 ? m - 1 : i - 1;
-                double gs = (A[i] * row[ip] + B[i] * row[im] + Cz[i] * (up[i] + dn[i]) - f[i]) * Einv[i];
-                double pn = row[i] + w * (gs - row[i]);
-                if (clamp && pn < 0.0) pn = 0.0;
-                dsum += fabs(pn - row[i]);
-                psum += fabs(pn);
-                row[i] = pn;
-            }
-        }
-        *res = psum > 0.0 ? dsum / psum : dsum;
-        if (psum > 0.0 ? dsum <= tol * psum : dsum == 0.0) return it;
-    }
-    return -max_iter;
-}
-"""
+#: the C kernel (lexicographic projected SOR) and its flags, compiled on first use
+SOR_SOURCE = C_DIR / "reynolds_sor.c"
+SOR_FLAGS = ("-O3", "-fPIC", "-shared", "-std=c99")
 
 
-# ---- cache folder and the compiled kernel ---------------------------------------------
-def cache_root() -> Path:
-    """``build/`` of the source tree (``$COSIMSHAFT_CACHE`` overrides; a user temp
-    folder when the tree is not writable)."""
-    env = os.environ.get("COSIMSHAFT_CACHE")
-    if env:
-        return Path(env)
-    root = Path(__file__).resolve().parents[3]
-    if (root / "pyproject.toml").exists() and os.access(root, os.W_OK):
-        return root / "build"
-    return Path(tempfile.gettempdir()) / "cosimshaft-build"
-
-
+# ---- the compiled kernel ----------------------------------------------------------------
 _LIB = None
 
 
+def _compiler() -> str | None:
+    """$CC, else gcc, else cc (None: no C compiler, the numpy sweep is used)."""
+    return os.environ.get("CC") or shutil.which("gcc") or shutil.which("cc")
+
+
 def _load_kernel():
-    """ctypes handle of the compiled SOR kernel, or None without a C compiler."""
+    """ctypes handle of the compiled SOR kernel (built once per source, flags and
+    compiler into ``cache_root()/reynolds``), or None without a working C compiler."""
     global _LIB
-    if _LIB is not None:
-        return _LIB or None
-    cc = os.environ.get("CC") or shutil.which("gcc") or shutil.which("cc")
+    if _LIB is None:
+        _LIB = _build_kernel() or False
+    return _LIB or None
+
+
+def _build_kernel():
+    """The kernel compiled and declared to ctypes; None when it cannot be built."""
+    cc = _compiler()
     if not cc:
-        _LIB = False
         return None
-    tag = hashlib.sha256(_SOR_C.encode()).hexdigest()[:16]
-    so = cache_root() / "reynolds" / f"reynolds_sor_{tag}.so"
-    if not so.exists():
-        so.parent.mkdir(parents=True, exist_ok=True)
-        with tempfile.TemporaryDirectory(dir=so.parent) as tmp:
-            src = Path(tmp) / "reynolds_sor.c"
-            src.write_text(_SOR_C)
-            out = Path(tmp) / so.name
-            proc = subprocess.run([cc, "-O3", "-fPIC", "-shared", "-std=c99", str(src), "-o", str(out), "-lm"],
-                                  capture_output=True, text=True)
-            if proc.returncode != 0:
-                _LIB = False
-                return None
-            os.replace(out, so)   # atomic: concurrent builders do not see half a file
-    lib = ctypes.CDLL(str(so))
+    try:
+        lib = ctypes.CDLL(str(compile_cached("reynolds", "reynolds_sor", [SOR_SOURCE], flags=SOR_FLAGS, cc=cc)))
+    except (OSError, RuntimeError):
+        return None
     dp = ctypes.POINTER(ctypes.c_double)
     lib.reynolds_sor.argtypes = [ctypes.c_int, ctypes.c_int, dp, dp, dp, dp, dp,
                                  ctypes.POINTER(ctypes.c_ubyte), ctypes.c_int, ctypes.c_double,
                                  ctypes.c_double, ctypes.c_int, dp, dp]
     lib.reynolds_sor.restype = ctypes.c_int
-    _LIB = lib
     return lib
 
 
