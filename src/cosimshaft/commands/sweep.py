@@ -48,7 +48,7 @@ def _usable_cpus() -> int:
 
 
 def axes_from_args(a) -> list:
-    from cosimshaft.cosim.sweep import Axis, parse_set, parse_values
+    from cosimshaft.cosim.sweep_plan import Axis, parse_set, parse_values
 
     axes = []
     for name in ("cpc", "sbc", "ps", "pd", "rpm"):
@@ -61,21 +61,23 @@ def axes_from_args(a) -> list:
 
 def run(a) -> int:
     from cosimshaft.analysis.sweep_plots import plot_sweep
-    from cosimshaft.cli import load_system
-    from cosimshaft.cosim import sweep as sw
+    from cosimshaft.analysis.sweep_ranking import CRITERIA, format_ranking, rank, write_tables
+    from cosimshaft.cosim.system import load_system
+    from cosimshaft.cosim.sweep_plan import SweepError, plan
+    from cosimshaft.cosim.sweep_run import CaseStore, local_client, run_sweep
     from cosimshaft.cosim.system import ScenarioError
 
     out = Path(a.out) / "sweep"
     try:
         axes = axes_from_args(a)
         system = load_system(a.scenario)
-        cases = sw.plan(system, axes, a.fmus, a.stop_time)
+        cases = plan(system, axes, a.fmus, a.stop_time)
         if a.scheduler is None and a.workers is not None and a.workers < 0:
-            raise sw.SweepError(f"--workers {a.workers}: must be >= 0")
+            raise SweepError(f"--workers {a.workers}: must be >= 0")
     except ScenarioError as exc:     # SweepError, a bad scenario, FMUs not built
         print(f"cosimshaft sweep: error: {exc}", file=sys.stderr)
         return 2
-    store = sw.CaseStore(out / "cases")
+    store = CaseStore(out / "cases")
     kept = ("ok",) if a.retry_failed else ("ok", "failed")
     n_done = sum((store.load(c.key) or {}).get("status") in kept for c in cases)
     if a.workers is None:
@@ -99,8 +101,8 @@ def run(a) -> int:
                 print(f"sweep: {len(multi)} worker(s) have more than one thread; each runs one case at "
                       "a time (FMUs are not thread-safe): start workers with --nthreads 1", flush=True)
         elif a.workers > 0 and n_done < len(cases):
-            client = sw.local_client(a.workers)
-        res = sw.run_sweep(cases, axes, store, a.fmus, client=client, retry_failed=a.retry_failed)
+            client = local_client(a.workers)
+        res = run_sweep(cases, axes, store, a.fmus, client=client, retry_failed=a.retry_failed)
     except KeyboardInterrupt:
         n = sum(store.load(c.key) is not None for c in cases)   # ok or failed: both are kept
         print(f"sweep interrupted: {n} of {len(cases)} case(s) are in {store.dir}; the same command "
@@ -112,16 +114,16 @@ def run(a) -> int:
             client.close()
             if cluster is not None:
                 cluster.close()
-    ranking = sw.rank(res.records, a.rank)
-    csv_path, md_path = sw.write_tables(res, ranking, out)
-    shown = [c for c in sw.CRITERIA if c[0] in ranking.criteria]
+    ranking = rank(res.records, a.rank)
+    csv_path, md_path = write_tables(res, ranking, out)
+    shown = [c for c in CRITERIA if c[0] in ranking.criteria]
     png = None if a.no_plots else plot_sweep(res, shown, out / "heatmap.png")
     print(f"sweep: {res.ran} case(s) run, {res.reused} reused, {res.failed} failed "
           f"({res.wall_time_s:.1f} s)")
     for i in ranking.failed:
         print(f"  failed {res.cases[i].params}: {res.records[i]['error']}")
     print()
-    print(sw.format_ranking(res, ranking))
+    print(format_ranking(res, ranking))
     print()
     print(f"results in {out}/: {csv_path.name}, {md_path.name}" + (f", {png.name}" if png else "")
           + f", cases/ ({len(cases)} case files)")
