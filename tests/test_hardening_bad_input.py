@@ -95,10 +95,11 @@ def test_a_broken_fmu_file_is_one_line_naming_it(fmu_dir, tmp_path, capsys, cont
 
 def test_an_unexpected_error_is_one_line_and_the_traceback_only_with_debug(monkeypatch, capsys):
     from cosimshaft import cli
+    from cosimshaft.commands import build
 
     def boom(args):
         raise RuntimeError("something nobody foresaw")
-    monkeypatch.setattr(cli, "cmd_build", boom)
+    monkeypatch.setattr(build, "cmd_build", boom)
     assert cli.main(["build"]) == 1
     err = capsys.readouterr().err.strip().splitlines()
     assert err == ["cosimshaft: error: RuntimeError: something nobody foresaw (--debug shows the traceback)"]

@@ -64,11 +64,12 @@ def test_wheel_install_builds_every_fmu(tmp_path):
 
 def test_a_build_that_finds_no_definitions_fails(tmp_path, monkeypatch, capsys):
     from cosimshaft import cli
+    from cosimshaft.commands import build
 
     empty = tmp_path / "no_definitions"
     empty.mkdir()
-    monkeypatch.setattr(cli, "FMU_SOURCES", empty)
-    monkeypatch.setattr(cli.build_all, "__defaults__", (empty, False))
+    monkeypatch.setattr(build, "FMU_SOURCES", empty)
+    monkeypatch.setattr(build.build_all, "__defaults__", (empty, False))
     assert cli.main(["build", "--out", str(tmp_path / "out")]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert err == [f"cosimshaft: error: no FMU definitions found in {empty}; nothing built"]

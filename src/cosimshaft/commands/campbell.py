@@ -11,10 +11,12 @@ given frequencies are checked (e.g. another tool's results, or the paper's Table
 from __future__ import annotations
 
 import json
-import sys
+from functools import partial
 from pathlib import Path
 
 import numpy as np
+
+from cosimshaft.commands import error
 
 N_SWEEP = 50
 
@@ -38,9 +40,7 @@ def register(subparsers) -> None:
     p.set_defaults(fn=run)
 
 
-def _err(msg) -> int:
-    print(f"cosimshaft campbell: error: {msg}", file=sys.stderr)
-    return 2
+_err = partial(error, command="campbell")
 
 
 def run(a) -> int:
@@ -59,7 +59,7 @@ def run(a) -> int:
             sweep = None
             title = "Campbell diagram (given frequencies)"
         else:
-            from cosimshaft.cli import load_system
+            from cosimshaft.cosim.system import load_system
             system = load_system(a.scenario)
             spec, rpm_s = modal.spec_from_system(system)
             spec.prestress = a.prestress

@@ -13,9 +13,11 @@ from __future__ import annotations
 
 import json
 import math
-import sys
 import time
+from functools import partial
 from pathlib import Path
+
+from cosimshaft.commands import error
 
 CASES = ("ideal", "cpc", "sbc", "mc")
 MIN_REVS = 3          # the steady window needs whole revolutions after the first
@@ -36,9 +38,7 @@ def register(subparsers) -> None:
     p.set_defaults(fn=run)
 
 
-def _err(msg) -> int:
-    print(f"cosimshaft study: error: {msg}", file=sys.stderr)
-    return 2
+_err = partial(error, command="study")
 
 
 def _json_default(o):
@@ -71,9 +71,8 @@ def run(a) -> int:
     from tqdm import tqdm
 
     from cosimshaft.analysis import case as case_mod, report, study_plots as sp
-    from cosimshaft.cli import load_system
     from cosimshaft.cosim.master import Master, MasterError
-    from cosimshaft.cosim.system import ScenarioError
+    from cosimshaft.cosim.system import ScenarioError, load_system
 
     cases = [c.strip() for c in a.cases.split(",") if c.strip()]
     unknown = [c for c in cases if c not in CASES]

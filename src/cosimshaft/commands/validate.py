@@ -17,11 +17,13 @@ from __future__ import annotations
 
 import json
 import math
-import sys
 import tempfile
+from functools import partial
 from pathlib import Path
 
 import numpy as np
+
+from cosimshaft.commands import DEFAULT_FMU_DIR, error
 
 #: the sample record shipped with the package (synthetic: see its header)
 SAMPLE_RECORD = Path(__file__).resolve().parents[1] / "data" / "records" / "synthetic_torque_record.csv"
@@ -47,9 +49,7 @@ def register(subparsers) -> None:
     p.set_defaults(fn=run)
 
 
-def _err(msg) -> int:
-    print(f"cosimshaft validate: error: {msg}", file=sys.stderr)
-    return 2
+_err = partial(error, command="validate")
 
 
 def _component(system, fmu: str) -> str | None:
@@ -92,8 +92,8 @@ def _played_rows_file(record, folder: Path, tau0: float, tau1: float) -> Path:
 
 def run(a) -> int:
     from cosimshaft.analysis import validation as va
-    from cosimshaft.cli import DEFAULT_FMU_DIR, load_system
     from cosimshaft.cosim.master import Master
+    from cosimshaft.cosim.system import load_system
     from cosimshaft.physics.torque_record import TorqueRecord
 
     if a.revolutions < 1:

@@ -166,7 +166,7 @@ def _resolve_fmus(system: System, fmu_dir) -> tuple[dict[str, str], dict[str, Pa
     comp_file: dict[str, str] = {}
     files: dict[str, Path] = {}
     by_path: dict[Path, str] = {}
-    own = getattr(system, "fmu_dir", None)      # set by read_ssp: the unpacked FMUs
+    own = system.fmu_dir                        # set by read_ssp: the unpacked FMUs
     for comp in system.components.values():
         try:
             path = resolve_fmu(comp.fmu, Path(fmu_dir) if fmu_dir else None).resolve()
@@ -531,7 +531,7 @@ def read_ssp(path: str | Path, fmu_dir: str | Path | None = None, validate: bool
     """Read an SSP 1.0 archive (or an unpacked folder, or a bare ``.ssd``) into a System.
 
     The FMUs are unpacked into ``fmu_dir`` (default: a temporary folder removed at exit),
-    which is set as the returned system's ``fmu_dir`` attribute; component ``fmu`` fields
+    which becomes the returned system's :attr:`~System.fmu_dir`; component ``fmu`` fields
     are the FMU file names without ``.fmu`` (a component exported from a path to a .fmu
     comes back as that file's name). Only a flat system of FMU components with inline
     parameter values is supported. ``validate``: check the SSD first (:func:`validate_ssd`).

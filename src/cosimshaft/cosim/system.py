@@ -67,6 +67,11 @@ class ScenarioError(ValueError):
     """A scenario file or System definition is invalid; the message names file, line and key."""
 
 
+#: the package's data folder: the embedded scenarios ``<name>.toml`` and records
+DATA = Path(__file__).resolve().parent.parent / "data"
+#: the scenario run when none is named
+DEFAULT_SCENARIO = DATA / "default.toml"
+
 #: most macro steps of one run: beyond, the run (and its record) is refused before
 #: anything is allocated (--stop-time 1e12 asked for 1e16 steps and a 3 EiB record)
 MAX_MACRO_STEPS = 10**9
@@ -200,6 +205,10 @@ class System:
     experiment: Experiment = field(default_factory=Experiment)
     source: str | None = None
     power_bonds: list[PowerBond] = field(default_factory=list)
+    #: the folder of the system's own FMUs: where :func:`~cosimshaft.cosim.ssp.read_ssp`
+    #: unpacked them (``run`` uses it instead of ``--fmus``, ``write_ssp`` falls back to
+    #: it); None for a scenario file. Where the FMUs are, not what the system is: not compared.
+    fmu_dir: Path | None = field(default=None, compare=False)
 
     # ---- Python API ---------------------------------------------------------------
     def add(self, name: str, fmu: str, **parameters) -> Component:
@@ -405,6 +414,37 @@ class System:
             **({"power_bonds": [{"effort": b.effort, "flow": b.flow, "name": b.name} for b in self.power_bonds]}
                if self.power_bonds else {}),
         }
+
+
+def load_system(scenario: str | Path | None) -> "System":
+    """The system of a scenario named on the command line.
+
+    Parameters
+    ----------
+    scenario : str or Path or None
+        A scenario file (``.toml``, or ``.ssp``: an SSP archive, whose FMUs are unpacked
+        and become the system's :attr:`System.fmu_dir`), the name of an embedded scenario
+        (``default``, ``rigid``, ``mc``, …: ``DATA/<name>.toml``, used when no such file
+        exists), or None for :data:`DEFAULT_SCENARIO`.
+
+    Returns
+    -------
+    System
+        The system, validated.
+
+    Raises
+    ------
+    ScenarioError
+        The file cannot be read or is not a valid scenario (for an SSP archive its
+        subclass :class:`~cosimshaft.cosim.ssp.SSPError`).
+    """
+    path = Path(scenario) if scenario else DEFAULT_SCENARIO
+    if path.suffix == ".ssp":
+        from .ssp import read_ssp           # ssp imports this module
+        return read_ssp(path)
+    if not path.exists() and (DATA / f"{path.name}.toml").exists():
+        path = DATA / f"{path.name}.toml"   # embedded scenario by name
+    return System.from_toml(path)
 
 
 #: the scenario files whose ``extends`` chain is being resolved (a cycle check)

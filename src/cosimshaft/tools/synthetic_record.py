@@ -76,8 +76,8 @@ CHAIN = {
 def run_model(stop: float = MODEL_STOP):
     """The monolithic reference at ``MODEL_SETTINGS``: (time [s], T_motor_end [N·m],
     omega [rad/s], theta_1 [rad]) every ``MODEL_INTERVAL``."""
-    from cosimshaft.cli import load_system
     from cosimshaft.cosim.monolithic import run_monolithic
+    from cosimshaft.cosim.system import load_system
 
     s = load_system(MODEL_SCENARIO)
     s.experiment.stop_time = stop

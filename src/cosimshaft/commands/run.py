@@ -1,0 +1,76 @@
+"""``cosimshaft run [SCENARIO] [--out DIR] [--fmus DIR] [--stop-time T] [--no-plots]
+[--monolithic]``: run a scenario, write ``results.csv``, ``summary.json`` and the plots."""
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+from cosimshaft.commands import DEFAULT_FMU_DIR
+
+
+def register(subparsers) -> None:
+    r = subparsers.add_parser("run", help="run a scenario (TOML or SSP; default: the embedded default)")
+    r.add_argument("scenario", nargs="?", help="scenario .toml/.ssp or embedded name (default, rigid)")
+    r.add_argument("--out", default="out", help="results folder (default out)")
+    r.add_argument("--fmus", default=str(DEFAULT_FMU_DIR), help="folder of built FMUs")
+    r.add_argument("--stop-time", type=float, default=None, help="override the stop time [s]")
+    r.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
+    r.add_argument("--monolithic", action="store_true",
+                   help="integrate the system as one ODE (reference; no FMUs needed)")
+    r.set_defaults(fn=cmd_run)
+
+
+def results_folder(path: str) -> Path:
+    """``--out``, created and checked writable before anything runs."""
+    import os
+
+    from cosimshaft.cosim.system import ScenarioError
+    out = Path(path)
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except FileExistsError:
+        raise ScenarioError(f"--out {out}: exists and is not a folder") from None
+    except OSError as exc:
+        raise ScenarioError(f"--out {out}: cannot create the results folder: {exc.strerror}") from None
+    probe = out / f".cosimshaft-write-test-{os.getpid()}"
+    try:
+        probe.write_bytes(b"")
+        probe.unlink()
+    except OSError as exc:
+        raise ScenarioError(f"--out {out}: cannot write there: {exc.strerror}") from None
+    return out
+
+
+def cmd_run(a) -> int:
+    from cosimshaft.analysis.plots import run_plots
+    from cosimshaft.analysis.summary import has_train, human, run_facts, summarize
+    from cosimshaft.cosim.master import Master, MasterError
+    from cosimshaft.cosim.system import load_system
+
+    system = load_system(a.scenario)
+    if a.stop_time is not None:
+        system.experiment.stop_time = a.stop_time
+    out = results_folder(a.out)
+    if getattr(a, "monolithic", False):
+        from cosimshaft.cosim.monolithic import run_monolithic
+        try:
+            result = run_monolithic(system, out_csv=out / "results.csv")
+        except FloatingPointError as exc:
+            raise MasterError(str(exc)) from None
+    else:
+        fmu_dir = system.fmu_dir or Path(a.fmus)     # an SSP's own FMUs first
+        result = Master(system, fmu_dir).run(out / "results.csv")
+    if not has_train(result):            # e.g. a motor and a bearing alone: no train to summarise
+        summary = run_facts(result, system.name)
+        (out / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
+        print(f"scenario {system.name}: {summary['sim_time_s']:.3g} s simulated in {summary['wall_time_s']:.2f} s "
+              f"({summary['macro_steps']} steps); no crank train, so no torsional summary or plots")
+        print(f"results in {out}/: results.csv, summary.json")
+        return 0
+    summary = summarize(result, system.name)
+    (out / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
+    if not a.no_plots:
+        run_plots(result, summary, out)
+    print(human(summary))
+    print(f"results in {out}/: results.csv, summary.json" + ("" if a.no_plots else ", *.png"))
+    return 0
