@@ -25,7 +25,7 @@ from types import SimpleNamespace
 import casadi as ca
 import numpy as np
 
-from cosimshaft.fmubuild.native import NativeModel, Variable, build_native_fmu
+from cosimshaft.fmubuild.native import NativeModel, Variable, build_native_fmu, first_violated
 from cosimshaft.physics import crank_train as ct
 from cosimshaft.physics import pin_contact as pc
 from cosimshaft.physics import slider_crank as sc
@@ -330,13 +330,6 @@ def lateral_state_matrices(pv, u) -> list[ca.MX]:
 
 
 # ---- model functions ------------------------------------------------------------------------
-def _status(rules):
-    status = 0
-    for k in reversed(range(len(rules))):         # the first violated rule
-        status = ca.if_else(rules[k][0], k + 1, status)
-    return status
-
-
 def _stepper_inputs(U, x):
     """u from the FMU inputs U, the journal references from x (the piston references
     are set apart)."""
@@ -364,7 +357,7 @@ def make_model() -> NativeModel:
     p = params(P, names)
     fe = p.shaft_model == ct.SHAFT_MODELS.index("fe")
     rules = ct.parameter_rules(p, fe, ops=ca)
-    status = _status(rules)
+    status = first_violated(rules)
     pv = D[:ct.NP]
     # init: x0, the inputs at the start with their references, the pistons' positions
     Ks = ca.reshape(pv[ct.param_index("shaft_K"):ct.param_index("shaft_K") + ct.N_SHAFT ** 2],
@@ -432,8 +425,7 @@ def _extra_functions(names):
     pv = param_vector(p)
     M, K = torsion_matrices(p, pv)
     codes = p.contact_code
-    lam_contact = ct.contact_lambda(SimpleNamespace(**{**vars(p), "contact_model": None}), codes,
-                                    pv[ct.param_index("E_eff")], ops=ca)
+    lam_contact = ct.contact_lambda(p, codes, pv[ct.param_index("E_eff")], ops=ca)
     q = ct._unpack(pv)
     lam_rub = 0.0
     for m_j in p.m_journal:
@@ -444,7 +436,7 @@ def _extra_functions(names):
         lam_fe_rigid = ca.fmax(lam_fe_rigid, ca.sqrt(w2) + cm)
     rules = ct.parameter_rules(p, fe, ops=ca)
     prepare = ca.Function("CrankTrain_pvec", [P], [pv, ca.densify(M), ca.densify(K), lam_contact, lam_rub,
-                                                   lam_fe_rigid, _status(rules)])
+                                                   lam_fe_rigid, first_violated(rules)])
     pvs, us = ca.MX.sym("pv", ct.NP), ca.MX.sym("u", ct.NU)
     lateral = ca.Function("CrankTrain_lateral", [pvs, us], [ca.densify(s) for s in lateral_state_matrices(pvs, us)])
     return [rk4_l, g_l, rk4_b, g_b, prepare, lateral]

@@ -19,7 +19,7 @@ from types import SimpleNamespace
 
 import casadi as ca
 
-from cosimshaft.fmubuild.native import NativeModel, Variable, build_native_fmu
+from cosimshaft.fmubuild.native import NativeModel, Variable, build_native_fmu, first_violated
 from cosimshaft.physics import gas_force as gf
 
 IDENTIFIER = "GasForce"
@@ -107,13 +107,6 @@ def _checks(cyls, table):
     return out
 
 
-def _status(checks):
-    status = 0
-    for k in reversed(range(len(checks))):         # the first violated rule
-        status = ca.if_else(checks[k][0], k + 1, status)
-    return status
-
-
 def _table_pressures(D, theta, columns):
     """The spline of each of ``columns`` (0..3 p_he_1..4, 4..7 p_ce_1..4) in D at crank
     angle theta [rad]: the segment by bisection over the knots, then Horner."""
@@ -156,7 +149,7 @@ def make_model() -> NativeModel:
     P = ca.MX.sym("P", len(names))
     cyls, table = _cylinders(P, names), P[len(names) - 2] == gf.GAS_MODES.index("table")
     checks = _checks(cyls, table)
-    status = _status(checks)
+    status = first_violated(checks)
     D = ca.MX.sym("D", DATA_SIZE)
     m.init = ca.Function("init", [P, D], [ca.MX(0, 1), status])
     m.output = _output(P, cyls, table, status)

@@ -16,7 +16,7 @@ from types import SimpleNamespace
 
 import casadi as ca
 
-from cosimshaft.fmubuild.native import NativeModel, Variable, build_native_fmu
+from cosimshaft.fmubuild.native import NativeModel, Variable, build_native_fmu, first_violated
 from cosimshaft.physics import motor as mo
 
 IDENTIFIER = "MotorDrive"
@@ -70,9 +70,7 @@ def messages(checks) -> tuple[str, ...]:
 
 
 def _init(P, p, mode, checks):
-    status = 0
-    for k in reversed(range(len(checks))):         # the first violated rule
-        status = ca.if_else(checks[k][0], k + 1, status)
+    status = first_violated(checks)
     induction = mode == 1
     s_k = ca.if_else(induction, mo.breakdown_slip_bisection(ca, p.s_rated, p.breakdown_ratio, p.a_stator), 1.0)
     S0 = ca.vertcat(p.phi0, ca.if_else(induction, p.omega_rated, mo.set_speed(p)),

@@ -35,6 +35,7 @@
 #include <string.h>
 
 #include "fmi2FunctionTypes.h"
+#include "host_common.h"
 
 #if defined(__APPLE__)
 #define PLATFORM "darwin64"
@@ -48,9 +49,7 @@
 #endif
 
 #define MAX_VARS 256     /* variables per option */
-#define MAX_OBJECTS 1024 /* distinct shared objects reported */
 
-extern char **environ;
 
 /* ---- the FMU's functions ------------------------------------------------------------- */
 typedef struct {
@@ -100,17 +99,6 @@ static int load(Fmu *f, const char *path) {
 }
 
 /* ---- logging and status -------------------------------------------------------------- */
-static const char *status_name(fmi2Status s) {
-    switch (s) {
-    case fmi2OK: return "fmi2OK";
-    case fmi2Warning: return "fmi2Warning";
-    case fmi2Discard: return "fmi2Discard";
-    case fmi2Error: return "fmi2Error";
-    case fmi2Fatal: return "fmi2Fatal";
-    case fmi2Pending: return "fmi2Pending";
-    default: return "unknown status";
-    }
-}
 
 /* FMI 2.0: the message may hold printf directives for the trailing arguments */
 static void logger(fmi2ComponentEnvironment env, fmi2String instance, fmi2Status status,
@@ -132,34 +120,6 @@ static int failed(fmi2Status s, const char *call) {
     return 1;
 }
 
-/* ---- the process report -------------------------------------------------------------- */
-static void report_process(void) {
-    static char line[PATH_MAX + 256], seen[MAX_OBJECTS][PATH_MAX];
-    int n_env = 0, n_seen = 0, python = 0;
-    FILE *maps;
-    while (environ && environ[n_env]) ++n_env;
-    fprintf(stderr, "environment variables: %d\n", n_env);
-    maps = fopen("/proc/self/maps", "r");
-    if (!maps) {
-        fprintf(stderr, "shared objects: unknown (no /proc/self/maps)\n");
-        return;
-    }
-    /* address perms offset dev inode [pathname] */
-    while (fgets(line, sizeof line, maps)) {
-        char *path = strchr(line, '/');
-        int k;
-        if (!path) continue;
-        path[strcspn(path, "\n")] = 0;
-        if (!strstr(path, ".so")) continue;
-        for (k = 0; k < n_seen && strcmp(seen[k], path) != 0; ++k) {}
-        if (k < n_seen || n_seen == MAX_OBJECTS) continue;
-        snprintf(seen[n_seen++], PATH_MAX, "%s", path);
-        fprintf(stderr, "shared object: %s\n", path);
-        if (strstr(path, "libpython")) python = 1;
-    }
-    fclose(maps);
-    fprintf(stderr, "libpython: %s\n", python ? "present" : "absent");
-}
 
 /* ---- arguments ----------------------------------------------------------------------- */
 typedef struct {

@@ -137,6 +137,17 @@ class NativeModel:
         return int(self.init.size1_out(0) * self.init.size2_out(0))
 
 
+def first_violated(rules):
+    """The status of a list of rules ``(violated, ...)`` (CasADi conditions first): 0 when
+    none is violated, else k + 1 for the first violated rule k (its message is
+    ``messages[k]``)."""
+    import casadi as ca
+    status = 0
+    for k in reversed(range(len(rules))):
+        status = ca.if_else(rules[k][0], k + 1, status)
+    return status
+
+
 # ---- checks --------------------------------------------------------------------------
 def check_model(m: NativeModel) -> None:
     """Raise ValueError when the variables and the functions do not fit together."""
