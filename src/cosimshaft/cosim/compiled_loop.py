@@ -3,21 +3,23 @@
 Why: at 1e-4 s and seven FMUs the Python loop (gathering inputs with numpy, three ctypes
 calls per FMU and step) cost as much as the FMUs' compiled physics. The C loop makes the
 same FMI calls with the same arguments and the same input arithmetic as
-:meth:`Master.do_step` (bit-identical records), in chunks of :data:`CHUNK` steps; between
-chunks Python takes Ctrl-C / SIGTERM, updates the progress bar and turns a failure into
-the master's usual error. fmpy still loads and instantiates the FMUs; the library is
+:meth:`FixedStepAlgorithm.do_step <cosimshaft.cosim.fixed_step.FixedStepAlgorithm.do_step>`
+(bit-identical records), in chunks of :data:`CHUNK` steps; between chunks Python takes
+Ctrl-C / SIGTERM, updates the progress bar and turns a failure into the algorithm's usual
+error. fmpy still loads and instantiates the FMUs (the execution); the library is
 compiled once per source into the build cache (``cache_root()/hot_loop``), and the
-master falls back to its Python loop where it cannot be built (no C compiler).
+execution falls back to its Python loop where it cannot be built (no C compiler).
 """
 from __future__ import annotations
 
 import ctypes
-import hashlib
-import tempfile
 from pathlib import Path
 
 import numpy as np
 from fmpy.fmi1 import FMICallException
+
+from .errors import not_finite
+from .execution import Execution
 
 SOURCE = Path(__file__).with_name("c") / "fixed_step_loop.c"
 CHUNK = 500                      # steps per call (the progress bar's update, Ctrl-C latency)
@@ -52,17 +54,11 @@ def library():
 
 
 def _load():
-    from ..fmubuild.native import compile_shared
-    from ..physics.reynolds_sor import cache_root
-    digest = hashlib.sha256(SOURCE.read_bytes()).hexdigest()[:16]
-    path = Path(cache_root()) / "hot_loop" / digest / "fixed_step_loop.so"
+    """The loop compiled once per source into ``cache_root()/hot_loop`` and checked
+    against the ctypes structures; None when it cannot be built or does not match."""
+    from ..fmubuild.ccache import compile_cached
     try:
-        if not path.exists():
-            path.parent.mkdir(parents=True, exist_ok=True)
-            with tempfile.TemporaryDirectory(dir=path.parent) as tmp:
-                built = compile_shared([SOURCE], [], Path(tmp) / path.name)
-                built.replace(path)           # atomic: a concurrent build finds a whole file
-        lib = ctypes.CDLL(str(path))
+        lib = ctypes.CDLL(str(compile_cached("hot_loop", "fixed_step_loop", [SOURCE])))
     except (OSError, RuntimeError):
         return None
     lib.cs_run.argtypes = [ctypes.POINTER(_Loop), ctypes.c_int64, ctypes.c_int64, ctypes.c_double,
@@ -79,19 +75,30 @@ def _address(a: np.ndarray) -> int:
 
 
 class CompiledLoop:
-    """The C loop over a :class:`~cosimshaft.cosim.master.Master`'s stepping order and
-    buffers, recording into ``result``."""
+    """The C loop over an :class:`~cosimshaft.cosim.execution.Execution` of the fixed-step
+    algorithm: its stepping order and buffers, recording into ``result``.
+
+    Parameters
+    ----------
+    master : Execution
+        The initialised execution (its algorithm a ``FixedStepAlgorithm``).
+    result : Result
+        The record, holding the start point.
+    lib : ctypes.CDLL
+        The compiled loop (:func:`library`).
+    """
 
     def __init__(self, master, result, lib):
         self.m, self.result, self.lib = master, result, lib
-        insts = master._stepping
+        self.alg = alg = master.algorithm
+        insts = alg.stepping
         self._keep = []                  # the arrays the C structures point into
         self.units = (_Unit * len(insts))()
         for u, inst in zip(self.units, insts):
             self._fill(u, inst)
-        self.loop = _Loop(n_units=len(insts), gauss_seidel=int(master._gs), have_prev=int(master._have_prev),
+        self.loop = _Loop(n_units=len(insts), gauss_seidel=int(alg.gauss_seidel), have_prev=int(master.have_prev),
                           n_y=len(master.Y), units=self.units, Y=_address(master.Y),
-                          Y_prev=_address(master.Y_prev), Y_start=_address(master._Y_start))
+                          Y_prev=_address(master.Y_prev), Y_start=_address(master.Y_start))
         self._point_record()
 
     def _array(self, values, dtype) -> int:
@@ -124,7 +131,7 @@ class CompiledLoop:
         self._point_record()
 
     def run(self, n_steps: int, rec_every: int, start: float, h: float, bar=None) -> None:
-        """Steps 0 … n_steps − 1; raises what :meth:`Master.do_step` would."""
+        """Steps 0 … n_steps − 1; raises what the algorithm's ``do_step`` would."""
         m, done = self.m, ctypes.c_int64(0)
         k = 0
         while k < n_steps:
@@ -143,31 +150,28 @@ class CompiledLoop:
                 self._raise(rc, start + k * h, h)
 
     def _sync(self, k_done: int) -> None:
-        """The master's and the result's view of what the C loop did."""
-        m = self.m
-        m._have_prev = bool(self.loop.have_prev)
+        """The execution's and the result's view of what the C loop did."""
+        self.m.have_prev = bool(self.loop.have_prev)
         self.result.n = int(self.loop.rec_n)
         self.result.macro_steps = k_done
-        for u, inst in zip(self.units, m._stepping):
+        for u, inst in zip(self.units, self.alg.stepping):
             inst.seconds += u.seconds
             u.seconds = 0.0
 
     def _raise(self, rc: int, t: float, h: float):
-        m = self.m
         if rc == CALL_FAILED:
-            inst = m._stepping[int(self.loop.fail_unit)]
+            inst = self.alg.stepping[int(self.loop.fail_unit)]
             exc = FMICallException(function=CALLS[int(self.loop.fail_call)], status=int(self.loop.fail_status))
-            raise m._step_error(inst, t, h, exc) from None
-        from .master import MasterError
-        raise MasterError(f"{m.out_names[int(self.loop.fail_index)]} is not finite at t = {t + h:.6g} s")
+            raise self.alg.step_error(inst, t, h, exc) from None
+        raise not_finite(self.m.out_names[int(self.loop.fail_index)], t + h)
 
 
 def for_master(master, result):
-    """A compiled loop for this master, or None when its plain Python loop must run (a
-    subclass that steps otherwise, discard retries, no compiler)."""
-    from .master import Master
+    """A compiled loop for this execution of the fixed-step algorithm (which asks), or
+    None when its plain Python loop must run (an execution subclass that steps otherwise,
+    discard retries, no compiler)."""
     cls = type(master)
-    if cls.do_step is not Master.do_step or cls._step_with_retries is not Master._step_with_retries:
+    if cls.do_step is not Execution.do_step or cls._step_with_retries is not Execution._step_with_retries:
         return None
     if master.discard_retries:
         return None

@@ -1,10 +1,10 @@
-"""Multi-rate fixed-step master: component ``step_multiple`` m steps m·step_size.
+"""Multi-rate fixed-step coupling: component ``step_multiple`` m steps m·step_size.
 
 The base step h is ``experiment.step_size``; at base step k every component with
 k mod m = 0 steps from t_k over m·h (cut at stop_time). Components due at the same
 point step slowest first, group by group (one group per multiple; Jacobi inside a
 group), so a fast component sees the slow outputs already computed for the coming
-interval:
+interval (:func:`~cosimshaft.cosim.inputs.gather_multirate`):
 
 * a source that has already stepped past t (a slower one, or one stepped earlier in this
   point's sweep) is **interpolated** linearly between its last step's start and end
@@ -12,89 +12,97 @@ interval:
 * a source at t is held (extrapolation 0) or extrapolated linearly from its own last two
   points to the middle of the consumer's step (extrapolation 1).
 
-With every multiple 1 this is the Jacobi master. The recorded values of a slow
-component between its points are the same interpolants (not its future end values).
+With every multiple 1 this is the Jacobi coupling (to rounding: the interpolation
+weights come from the step times, not the fixed-step algorithm's equal-step form). The
+recorded values of a slow component between its points are the same interpolants (not
+its future end values).
+
+Why not a decimation factor of :class:`~cosimshaft.cosim.fixed_step.FixedStepAlgorithm`
+(libcosim's multi-rate): the slowest-first groups, the per-output step times and the
+interpolated record are this algorithm's own, and its arithmetic differs from the
+fixed-step one in the last bit even with every multiple 1.
 
 Statistics (``Result.stats``): ``steps`` per component.
 """
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
 from fmpy.fmi1 import FMICallException
 
-from .master import Master, MasterError, _Instance
-from .results import Result
+from .algorithm import ACCEPTED, Algorithm, StepOutcome
+from .errors import step_failure
+from .inputs import gather_multirate
+
+if TYPE_CHECKING:
+    from .execution import Execution
 
 
-class MultirateMaster(Master):
-    """Per-component step multiples (module docstring)."""
+class MultirateAlgorithm(Algorithm):
+    """Per-component step multiples (module docstring).
 
-    def initialize(self) -> None:
-        super().initialize()
-        ex = self.system.experiment
-        mult = {n: self.system.components[n].step_multiple for n in self.instances}
-        self._groups = [(m, [i for i in self.instances.values() if mult[i.name] == m])
+    Configured by each component's ``step_multiple`` and ``experiment.step_size`` (the
+    base step); runs on the execution's fixed grid of base steps.
+
+    Attributes
+    ----------
+    stats : dict
+        ``steps`` (per component) and ``step_multiple``.
+    """
+
+    name = "multirate"
+    accepts_discard_retries = False
+
+    def initialize(self, execution: Execution) -> None:
+        self.execution = x = execution
+        ex = x.system.experiment
+        self.stepping = x.set_stepping(list(x.instances), False)
+        mult = {n: x.system.components[n].step_multiple for n in x.instances}
+        self._groups = [(m, [i for i in x.instances.values() if mult[i.name] == m])
                         for m in sorted(set(mult.values()), reverse=True)]
-        self._Ya = self.Y.copy()                      # each output at its source's last step start
-        self._Ta = np.full(len(self.Y), ex.start_time)
-        self._Tb = np.full(len(self.Y), ex.start_time)  # time of the value in Y
+        self._Ya = x.Y.copy()                      # each output at its source's last step start
+        self._Ta = np.full(len(x.Y), ex.start_time)
+        self._Tb = np.full(len(x.Y), ex.start_time)  # time of the value in Y
         self._k = 0
         self._t_stop = ex.stop_time
-        self._Yrec = np.empty_like(self.Y)
-        self.stats = {"steps": {n: 0 for n in self.instances}, "step_multiple": mult}
+        self._t_end = ex.start_time
+        self._Yrec = np.empty_like(x.Y)
+        self.stats = {"steps": {n: 0 for n in x.instances}, "step_multiple": mult}
 
-    def _mr_gather(self, inst: _Instance, t: float, H: float):
-        if not inst.n_in:
-            return
-        S = inst.in_src
-        yb, ya, ta, tb = self.Y[S], self._Ya[S], self._Ta[S], self._Tb[S]
-        span = tb - ta
-        eps = 1e-12 * max(1.0, abs(t))
-        ahead = tb > t + eps
-        tau = np.where(ahead, np.minimum(t + 0.5 * H, tb), t + 0.5 * H)
-        use = (ahead | inst.in_extrap) & (span > 0)
-        w = np.where(use, (tau - tb) / np.where(span > 0, span, 1.0), 0.0)
-        inst.in_buf[:] = yb + (yb - ya) * w
-
-    def do_step(self, t: float, h: float) -> None:
+    def do_step(self, t: float, h: float, t_end: float | None = None) -> StepOutcome:
+        """Base step k from t over h: every group due at k, slowest first."""
+        x = self.execution
         k = self._k
         for m, group in self._groups:
             if k % m:
                 continue
             H = min(m * h, self._t_stop - t)
             for inst in group:
-                self._mr_gather(inst, t, H)
+                gather_multirate(inst, x.Y, self._Ya, self._Ta, self._Tb, t, H)
             for inst in group:
                 sl = inst.out_slice
-                self._Ya[sl] = self.Y[sl]
+                self._Ya[sl] = x.Y[sl]
                 try:
-                    self._push_and_step(inst, t, H)
-                except FMICallException:
-                    raise MasterError(f"{inst.name} failed at t = {t:.6g} s: {self._fmu_message(inst)}") from None
+                    x.push_and_step(inst, t, H)
+                except FMICallException as exc:
+                    raise step_failure(inst, t, H, exc) from None
                 self._Ta[sl] = t
                 self._Tb[sl] = t + H
                 self.stats["steps"][inst.name] += 1
         self._k = k + 1
-        if not np.isfinite(self.Y).all():
-            bad = self.out_names[int(np.flatnonzero(~np.isfinite(self.Y))[0])]
-            raise MasterError(f"{bad} is not finite at t = {t + h:.6g} s")
+        self._t_end = t + h
+        x.check_finite(t + h)
+        return ACCEPTED
 
-    def _recorded(self, t: float) -> np.ndarray:
-        """Outputs at t: a slow component's interpolant between its points."""
+    def sample(self, t: float) -> tuple[float, np.ndarray]:
+        """The outputs at the end of the last base step, t_k + h as that step computed it
+        (not the clock's start + (k+1)·h): a slow component's interpolant between its
+        points."""
+        t = self._t_end
+        x = self.execution
         span = self._Tb - self._Ta
         w = np.where((self._Tb > t) & (span > 0), (t - self._Tb) / np.where(span > 0, span, 1.0), 0.0)
-        np.multiply(self.Y - self._Ya, w, out=self._Yrec)
-        self._Yrec += self.Y
-        return self._Yrec
-
-    def _loop(self, result: Result) -> None:
-        ex = self.system.experiment
-        h = ex.step_size
-        n_steps = int(round((ex.stop_time - ex.start_time) / h))
-        rec_every = 1 if ex.record_interval is None else max(1, int(round(ex.record_interval / h)))
-        for k in range(n_steps):
-            t = ex.start_time + k * h
-            self.do_step(t, h)
-            result.macro_steps = k + 1
-            if (k + 1) % rec_every == 0:
-                result.record(t + h, self._recorded(t + h))
+        np.multiply(x.Y - self._Ya, w, out=self._Yrec)
+        self._Yrec += x.Y
+        return t, self._Yrec
