@@ -134,7 +134,7 @@ def _upper(name: str, unit: str | None) -> float | None:
 
 def variables() -> list[Variable]:
     d = ct.CrankTrainParams()
-    P, I, O = "parameter", "input", "output"
+    P = "parameter"
     v = [Variable(n, P, float(getattr(d, n)), desc, unit, disp, lo, _upper(n, unit))
          for n, unit, disp, desc, lo in SCALARS]
     for n, unit, disp, desc, lo, count in ARRAYS:

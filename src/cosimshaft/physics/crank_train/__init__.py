@@ -99,6 +99,7 @@ torsional matrices; param_vector), :mod:`.model` (the CasADi equations), :mod:`.
 """
 from __future__ import annotations
 
+# ruff: noqa: F401 -- this module's purpose is the re-export
 from .layout import (_BM, _CB, _FILM, _FILM_KC, _J5, _JB, _MB, _OUT_X, _PARRAYS, _PSCALARS, _REF_U, _REF_X,
                      _U_SLOPE, _U_XREF, BEARING_PORTS, IDX_TAU, JOURNAL_OUTPUTS, N_BEND, N_BMODES, N_CHAIN,
                      N_FE_JOURNALS, N_JOURNALS, N_LAT, N_MODES, N_SHAFT, N_THROWS, NP, NU, NX, OUTPUT_NAMES,
