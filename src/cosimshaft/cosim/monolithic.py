@@ -281,33 +281,24 @@ def table_sx(theta, table: gf.GasTable, A_he, A_ce):
 
 
 def motor_vector(p: mo.MotorParams) -> np.ndarray:
-    """(mode, ω_set, J, τ_em, T_k, s_k, a, ω_sync, Kp, Ki, T_max, η) from the motor physics."""
-    m = mo.MotorDrive(p)
-    return np.array([mo.MODES.index(p.mode), m.omega_set, p.J_rotor, p.tau_em, m.T_k,
-                     m.s_k if m.s_k > 0 else 1.0, p.a_stator, p.omega_sync, p.Kp, p.Ki, p.T_max,
-                     p.efficiency])
+    """The drive's COEFFICIENTS vector (mode, ω_set, J, τ_em, T_k, s_k, a, ω_sync, Kp, Ki,
+    T_max, η), as its numpy model and the native FMU take it."""
+    return mo.MotorDrive(p).coefficients
 
 
-N_MOTOR = 12
+N_MOTOR = len(mo.COEFFICIENTS)
 
 
 def motor_sx(s, T_load, M):
-    """Derivatives of (φ, ω, T_em, ∫e) and outputs (φ, ω, T_em, slip, P_el) of
-    :class:`MotorDrive` (its ``_rhs``; prescribed: ω held, T_em = T_load)."""
-    mode, w_set, J, tau, T_k, s_k, a, w_s, Kp, Ki, T_max, eta = [M[k] for k in range(N_MOTOR)]
-    phi, w, T_em, integ = s[0], s[1], s[2], s[3]
-    slip = 1.0 - w / w_s
-    kloss = ca.if_else(slip == 0, 0.0, 2.0 * T_k * (1.0 + a * s_k) / (slip / s_k + s_k / slip + 2.0 * a * s_k))
-    u_pi = ca.fmax(-T_max, ca.fmin(T_max, Kp * (w_set - w) + Ki * integ))
-    target = ca.if_else(mode == 1, kloss, u_pi)
-    e = w_set - w
-    e = ca.if_else(ca.logic_and(mode == 2, ca.logic_and(ca.fabs(target) >= T_max, e * target > 0)), 0.0, e)
-    driven = mode != 0
-    ds = ca.vertcat(w, ca.if_else(driven, (T_em - T_load) / J, 0.0),
-                    ca.if_else(driven, (target - T_em) / tau, 0.0), ca.if_else(driven, e, 0.0))
+    """Derivatives of (φ, ω, T_em, ∫e) and outputs (φ, ω, T_em, slip, P_el) of the drive:
+    :func:`cosimshaft.physics.motor.derivatives` (``M`` is its COEFFICIENTS vector) where
+    driven; prescribed: ω held, T_em = T_load."""
+    driven = M[0] != 0
+    phi, w, T_em = s[0], s[1], s[2]
+    d = mo.derivatives(ca, s, T_load, M)
+    ds = ca.vertcat(w, ca.if_else(driven, d[1], 0.0), ca.if_else(driven, d[2], 0.0), ca.if_else(driven, d[3], 0.0))
     T_out = ca.if_else(driven, T_em, T_load)
-    P = T_out * w
-    y = ca.vertcat(phi, w, T_out, slip, ca.if_else(P >= 0, P / eta, P * eta))
+    y = ca.vertcat(phi, w, T_out, 1.0 - w / M[7], mo.electrical_power(ca, T_out, w, M[11]))
     return ds, y
 
 
