@@ -50,6 +50,7 @@ from cosimshaft.cosim.results import Result
 
 C_HOST = Path(__file__).resolve().parents[1] / "tests" / "c_host"
 sys.path.insert(0, str(C_HOST))
+from c_host_build import compile_host  # noqa: E402
 from system_file import write_system_file  # noqa: E402
 
 KEYS = (("crank.T_motor_end", "T_me"), ("crank.T_crank_end", "T_ce"), ("zeta", "zeta"))
@@ -107,14 +108,6 @@ def jacobi(s):
     for c in s.connections:
         c.extrapolation = None
     return s
-
-
-def compile_c_host(work: Path) -> Path:
-    import fmpy
-    exe = work / "fmi2_system"
-    subprocess.run(["gcc", "-std=c99", "-O2", f"-I{Path(fmpy.__file__).parent / 'c-code'}",
-                    str(C_HOST / "fmi2_system.c"), "-o", str(exe), "-ldl", "-lm"], check=True)
-    return exe
 
 
 def c_host_seconds(exe: Path, s, fmu_dir: Path, work: Path) -> float:
@@ -186,7 +179,7 @@ def main():
         return
     with tempfile.TemporaryDirectory(prefix="bench_c_host_") as tmp:
         work = Path(tmp)
-        exe = compile_c_host(work)
+        exe = compile_host("fmi2_system", work)
         print(f"{'step':>7} {'master s/s':>11} {'C host s/s':>11} {'ratio':>6}   (Jacobi, inputs held; "
               "stepping wall per simulated second, one after the other)")
         for h in steps:

@@ -12,7 +12,7 @@ with the same parameters, the same constant inputs and the same communication gr
 the FMU gives fmpy's logger for the same values, word for word.
 """
 import math
-import shutil
+import sys
 import subprocess
 import zipfile
 from pathlib import Path
@@ -25,7 +25,8 @@ from fmpy import read_model_description, simulate_fmu  # noqa: E402
 from fmpy.fmi1 import FMICallException  # noqa: E402
 from fmuhost import logging_slave  # noqa: E402
 
-HOST_C = Path(__file__).with_name("c_host") / "fmi2_host.c"
+sys.path.insert(0, str(Path(__file__).with_name("c_host")))
+from c_host_build import compile_host  # noqa: E402
 STOP = 0.05
 THROW_PHASE = np.array([0.0, 0.5, 1.0, 1.5]) * math.pi
 _KEEP = []  # fmpy slaves and their callbacks stay referenced while the binary is loaded
@@ -95,14 +96,9 @@ BAD = {
 # ---- fixtures -----------------------------------------------------------------------------
 @pytest.fixture(scope="module")
 def host(tmp_path_factory):
-    gcc = shutil.which("gcc")
-    if gcc is None:
+    exe = compile_host("fmi2_host", tmp_path_factory.mktemp("c_host"))
+    if exe is None:
         pytest.skip("gcc not found: the C host cannot be compiled")
-    exe = tmp_path_factory.mktemp("c_host") / "fmi2_host"
-    include = Path(fmpy.__file__).parent / "c-code"
-    p = subprocess.run([gcc, "-std=c99", "-O2", "-Wall", "-Wextra", f"-I{include}", str(HOST_C),
-                        "-o", str(exe), "-ldl"], capture_output=True, text=True)
-    assert p.returncode == 0, p.stderr
     return exe
 
 

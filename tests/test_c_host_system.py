@@ -23,7 +23,6 @@ The wall times of the host process and of ``Master.run`` (same system, same test
 printed, not asserted.
 """
 import copy
-import shutil
 import subprocess
 import sys
 import time
@@ -39,9 +38,9 @@ from cosimshaft.cli import load_system  # noqa: E402
 from cosimshaft.cosim.master import Master  # noqa: E402
 
 sys.path.insert(0, str(Path(__file__).with_name("c_host")))
+from c_host_build import compile_host  # noqa: E402
 from system_file import write_system_file  # noqa: E402
 
-HOST_C = Path(__file__).with_name("c_host") / "fmi2_system.c"
 STOP = 0.1          # s
 RTOL = 1e-9         # of each signal's range
 SCENARIOS = ["rigid", "sbc"]
@@ -49,15 +48,9 @@ SCENARIOS = ["rigid", "sbc"]
 
 @pytest.fixture(scope="module")
 def host(tmp_path_factory):
-    gcc = shutil.which("gcc")
-    if gcc is None:
+    exe = compile_host("fmi2_system", tmp_path_factory.mktemp("c_host"))
+    if exe is None:
         pytest.skip("gcc not found: the C host cannot be compiled")
-    exe = tmp_path_factory.mktemp("c_system") / "fmi2_system"
-    include = Path(fmpy.__file__).parent / "c-code"
-    p = subprocess.run([gcc, "-std=c99", "-O2", "-Wall", "-Wextra", "-pedantic", f"-I{include}", str(HOST_C),
-                        "-o", str(exe), "-ldl", "-lm"], capture_output=True, text=True)
-    assert p.returncode == 0, p.stderr
-    assert "warning" not in p.stderr, p.stderr
     return exe
 
 

@@ -35,6 +35,7 @@
 #include <string.h>
 
 #include "fmi2FunctionTypes.h"
+#define HOST_NAME "fmi2_host"
 #include "host_common.h"
 
 #if defined(__APPLE__)
@@ -51,52 +52,6 @@
 #define MAX_VARS 256     /* variables per option */
 
 
-/* ---- the FMU's functions ------------------------------------------------------------- */
-typedef struct {
-    void *lib;
-    fmi2InstantiateTYPE *instantiate;
-    fmi2FreeInstanceTYPE *freeInstance;
-    fmi2SetupExperimentTYPE *setupExperiment;
-    fmi2EnterInitializationModeTYPE *enterInitializationMode;
-    fmi2ExitInitializationModeTYPE *exitInitializationMode;
-    fmi2TerminateTYPE *terminate;
-    fmi2SetRealTYPE *setReal;
-    fmi2SetIntegerTYPE *setInteger;
-    fmi2SetStringTYPE *setString;
-    fmi2GetRealTYPE *getReal;
-    fmi2DoStepTYPE *doStep;
-} Fmu;
-
-/* dlsym returns an object pointer; POSIX guarantees it converts to a function pointer */
-static int load(Fmu *f, const char *path) {
-#define LOAD(field, name)                                                    \
-    do {                                                                     \
-        void *sym = dlsym(f->lib, name);                                     \
-        if (!sym) {                                                          \
-            fprintf(stderr, "fmi2_host: %s: no symbol %s\n", path, name);    \
-            return 0;                                                        \
-        }                                                                    \
-        memcpy(&f->field, &sym, sizeof sym);                                 \
-    } while (0)
-    f->lib = dlopen(path, RTLD_NOW | RTLD_LOCAL);
-    if (!f->lib) {
-        fprintf(stderr, "fmi2_host: cannot load %s: %s\n", path, dlerror());
-        return 0;
-    }
-    LOAD(instantiate, "fmi2Instantiate");
-    LOAD(freeInstance, "fmi2FreeInstance");
-    LOAD(setupExperiment, "fmi2SetupExperiment");
-    LOAD(enterInitializationMode, "fmi2EnterInitializationMode");
-    LOAD(exitInitializationMode, "fmi2ExitInitializationMode");
-    LOAD(terminate, "fmi2Terminate");
-    LOAD(setReal, "fmi2SetReal");
-    LOAD(setInteger, "fmi2SetInteger");
-    LOAD(setString, "fmi2SetString");
-    LOAD(getReal, "fmi2GetReal");
-    LOAD(doStep, "fmi2DoStep");
-    return 1;
-#undef LOAD
-}
 
 /* ---- logging and status -------------------------------------------------------------- */
 
@@ -181,7 +136,7 @@ static void usage(void) {
 }
 
 /* ---- the simulation ------------------------------------------------------------------ */
-static int set_start_values(Fmu *f, fmi2Component c, const Settings *reals, const Settings *ints,
+static int set_start_values(Api *f, fmi2Component c, const Settings *reals, const Settings *ints,
                             const Settings *strings) {
     for (size_t k = 0; k < reals->n; ++k) {
         double x;
@@ -199,11 +154,11 @@ static int set_start_values(Fmu *f, fmi2Component c, const Settings *reals, cons
     return 1;
 }
 
-static int set_inputs(Fmu *f, fmi2Component c, const Settings *inputs, const double *values) {
+static int set_inputs(Api *f, fmi2Component c, const Settings *inputs, const double *values) {
     return inputs->n == 0 || !failed(f->setReal(c, inputs->vr, inputs->n, values), "fmi2SetReal");
 }
 
-static int print_row(Fmu *f, fmi2Component c, double t, const Settings *out) {
+static int print_row(Api *f, fmi2Component c, double t, const Settings *out) {
     double y[MAX_VARS];
     if (out->n && failed(f->getReal(c, out->vr, out->n, y), "fmi2GetReal")) return 0;
     printf("%.17g", t);
@@ -212,7 +167,7 @@ static int print_row(Fmu *f, fmi2Component c, double t, const Settings *out) {
     return 1;
 }
 
-static int simulate(Fmu *f, fmi2Component c, double stop, double h, const Settings *reals,
+static int simulate(Api *f, fmi2Component c, double stop, double h, const Settings *reals,
                     const Settings *ints, const Settings *strings, const Settings *inputs,
                     const double *input_values, const Settings *out) {
     long n_steps = (long)(stop / h + 0.5);
@@ -239,7 +194,7 @@ int main(int argc, char **argv) {
     static double input_values[MAX_VARS];
     static char dir[PATH_MAX], lib[PATH_MAX + 64], resources[PATH_MAX + 16], uri[3 * PATH_MAX + 32];
     double stop, h;
-    Fmu fmu;
+    Api fmu;
     fmi2Component c;
     fmi2CallbackFunctions callbacks = {logger, calloc, free, NULL, NULL};
     int ok;

@@ -57,6 +57,7 @@
 #include <time.h>
 
 #include "fmi2FunctionTypes.h"
+#define HOST_NAME "fmi2_system"
 #include "host_common.h"
 
 #if defined(__APPLE__)
@@ -79,54 +80,6 @@
 #define MAX_LINE 16384
 
 
-/* ---- the FMU's functions ------------------------------------------------------------- */
-typedef struct {
-    void *lib;
-    fmi2InstantiateTYPE *instantiate;
-    fmi2FreeInstanceTYPE *freeInstance;
-    fmi2SetupExperimentTYPE *setupExperiment;
-    fmi2EnterInitializationModeTYPE *enterInitializationMode;
-    fmi2ExitInitializationModeTYPE *exitInitializationMode;
-    fmi2TerminateTYPE *terminate;
-    fmi2SetRealTYPE *setReal;
-    fmi2SetIntegerTYPE *setInteger;
-    fmi2SetBooleanTYPE *setBoolean;
-    fmi2SetStringTYPE *setString;
-    fmi2GetRealTYPE *getReal;
-    fmi2DoStepTYPE *doStep;
-} Api;
-
-/* dlsym returns an object pointer; POSIX guarantees it converts to a function pointer */
-static int load(Api *f, const char *path) {
-#define LOAD(field, name)                                                      \
-    do {                                                                       \
-        void *sym = dlsym(f->lib, name);                                       \
-        if (!sym) {                                                            \
-            fprintf(stderr, "fmi2_system: %s: no symbol %s\n", path, name);    \
-            return 0;                                                          \
-        }                                                                      \
-        memcpy(&f->field, &sym, sizeof sym);                                   \
-    } while (0)
-    f->lib = dlopen(path, RTLD_NOW | RTLD_LOCAL);
-    if (!f->lib) {
-        fprintf(stderr, "fmi2_system: cannot load %s: %s\n", path, dlerror());
-        return 0;
-    }
-    LOAD(instantiate, "fmi2Instantiate");
-    LOAD(freeInstance, "fmi2FreeInstance");
-    LOAD(setupExperiment, "fmi2SetupExperiment");
-    LOAD(enterInitializationMode, "fmi2EnterInitializationMode");
-    LOAD(exitInitializationMode, "fmi2ExitInitializationMode");
-    LOAD(terminate, "fmi2Terminate");
-    LOAD(setReal, "fmi2SetReal");
-    LOAD(setInteger, "fmi2SetInteger");
-    LOAD(setBoolean, "fmi2SetBoolean");
-    LOAD(setString, "fmi2SetString");
-    LOAD(getReal, "fmi2GetReal");
-    LOAD(doStep, "fmi2DoStep");
-    return 1;
-#undef LOAD
-}
 
 /* ---- the system ---------------------------------------------------------------------- */
 enum { T_REAL, T_INTEGER, T_BOOLEAN, T_STRING };
