@@ -42,9 +42,9 @@ from pathlib import Path
 
 import numpy as np
 
+from cosimshaft import reference as mono
 from cosimshaft.analysis.metrics import revolution_stats
 from cosimshaft.cli import load_system
-from cosimshaft.cosim import monolithic as mono
 from cosimshaft.cosim.master import Master, MasterError
 from cosimshaft.cosim.results import Result
 

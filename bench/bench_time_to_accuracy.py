@@ -21,7 +21,7 @@ revolution's peak |T_motor_end| and each revolution's ζ. A revolution's ζ scat
 chaos' own spread, the peak criterion is not (the co-simulation-vs-monolithic test
 therefore averages 110 revolutions of 5 s runs).
 
-Reference: ``cosimshaft.cosim.monolithic.run_monolithic`` (the whole train as one ODE) at
+Reference: ``cosimshaft.reference.run_monolithic`` (the whole train as one ODE) at
 ``--ref-step`` (5 µs; over 123 revolutions its ζ is 0.0159–0.0160 for 2.5 … 25 µs);
 ``--reference fine`` uses our fixed-step master at ``--fine-step`` instead.
 
@@ -148,7 +148,7 @@ def main():
 
     t0 = time.perf_counter()
     if a.reference == "monolithic":
-        from cosimshaft.cosim.monolithic import run_monolithic
+        from cosimshaft.reference import run_monolithic
         rs = copy.deepcopy(system)
         rs.experiment.record_interval = GRID
         rs.experiment.step_size = GRID

@@ -10,9 +10,9 @@ import casadi as ca
 import numpy as np
 import pytest
 
+from cosimshaft import reference as mono
 from cosimshaft.analysis.summary import summarize
 from cosimshaft.cli import load_system, main
-from cosimshaft.cosim import monolithic as mono
 from cosimshaft.cosim.master import Master
 from cosimshaft.physics import gas_force as gf
 from cosimshaft.physics import motor as mo

@@ -99,7 +99,7 @@ def _update(P, p, mode, n_checks):
 
 def _output(P, p):
     S, U, t = ca.MX.sym("S", N_STATE), ca.MX.sym("U", 1), ca.MX.sym("t")
-    Y = ca.vertcat(S[0], S[1], S[2], 1.0 - S[1] / p.omega_sync,
+    Y = ca.vertcat(S[0], S[1], S[2], mo.slip(S[1], p.omega_sync),
                    mo.electrical_power(ca, S[2], S[1], p.efficiency))
     return ca.Function("output", [P, S, U, t], [Y, 0.0 * t])
 

@@ -68,7 +68,7 @@ class MotorParams:
 
     @property
     def s_rated(self) -> float:
-        return 1.0 - self.omega_rated / self.omega_sync
+        return slip(self.omega_rated, self.omega_sync)
 
     @property
     def T_rated(self) -> float:
@@ -144,6 +144,12 @@ def derived(p) -> None:
         setattr(p, name, getattr(MotorParams, name).fget(p))
 
 
+def slip(omega, omega_sync):
+    """Slip 1 − ω/ω_sync of the rotor speed ω against the synchronous speed (floats or
+    CasADi)."""
+    return 1.0 - omega / omega_sync
+
+
 def derivatives(ops, s, T_load, c):
     """d/dt of the state (φ, ω, T_em, ∫e) of the induction (mode 1) or vfd (mode 2) drive
     with the load torque T_load [N·m]; ``c`` indexed as COEFFICIENTS. Induction: the Kloss
@@ -151,8 +157,7 @@ def derivatives(ops, s, T_load, c):
     frozen while the command is saturated outward (anti-windup)."""
     mode, w_set, J, tau, T_k, s_k, a, w_s, Kp, Ki, T_max = (c[k] for k in range(11))
     phi, w, T_em, integ = s[0], s[1], s[2], s[3]
-    slip = 1.0 - w / w_s
-    target = ops.if_else(mode == 1, kloss_torque(slip, T_k, s_k, a, ops),
+    target = ops.if_else(mode == 1, kloss_torque(slip(w, w_s), T_k, s_k, a, ops),
                          ops.fmax(-T_max, ops.fmin(T_max, Kp * (w_set - w) + Ki * integ)))
     e = w_set - w
     e = ops.if_else(ops.logic_and(mode == 2, ops.logic_and(ops.fabs(target) >= T_max, e * target > 0)), 0.0, e)
@@ -244,7 +249,7 @@ class MotorDrive:
 
     @property
     def slip(self) -> float:
-        return 1.0 - self.omega / self.p.omega_sync
+        return slip(self.omega, self.p.omega_sync)
 
     @property
     def P_el(self) -> float:

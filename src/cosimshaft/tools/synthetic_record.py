@@ -3,7 +3,7 @@
 We have no field record of the paper's compressor. To exercise ``cosimshaft validate``
 on something that is *not* the model under test, this script builds a stand-in:
 
-1. **A different model.** The monolithic reference (:func:`cosimshaft.cosim.monolithic.
+1. **A different model.** The monolithic reference (:func:`cosimshaft.reference.
    run_monolithic`: one ODE, fixed-step RK4 at 10 µs, not the FMUs) of the default
    machine at other settings (``MODEL_SETTINGS``): crosshead-pin clearance 0.12 mm instead
    of 0.10 mm, discharge pressure 2.6 MPa instead of 2.5 MPa, motor speed 1470 rpm
@@ -76,8 +76,8 @@ CHAIN = {
 def run_model(stop: float = MODEL_STOP):
     """The monolithic reference at ``MODEL_SETTINGS``: (time [s], T_motor_end [N·m],
     omega [rad/s], theta_1 [rad]) every ``MODEL_INTERVAL``."""
-    from cosimshaft.cosim.monolithic import run_monolithic
-    from cosimshaft.cosim.system import load_system
+    from cosimshaft.cosim.scenarios import load_system
+    from cosimshaft.reference import run_monolithic
 
     s = load_system(MODEL_SCENARIO)
     s.experiment.stop_time = stop
