@@ -4,13 +4,15 @@ FMI 2.0 wrapper (native C, no Python at run time).
 Physics: cosimshaft.physics.crank_train — the RK4 substep and the outputs of its two
 stepper variants (``ct_*`` lumped journals, ``ctb_*`` the FE shaft's lateral block),
 generated from the same CasADi expressions the numpy :class:`CrankTrain` evaluates, and
-its parameter rules, initial state and pin-contact eigenvalue estimate (ops-generic).
-The step itself is ``crank_stepper.c`` (the model's own C): the substep count from
-h·λ_max and ``max_substep`` (as :meth:`CrankTrain._substeps`, capped at
-:data:`MAX_SUBSTEPS`), the substeps, the blow-up guard (fmi2Discard, state kept).
-When initialisation ends ``crank_stepper.c`` also prepares the model data D: the stepper's
-parameter vector (:func:`param_vector`, built here from the FMU parameters) and the
-torsional chain's top frequency (a Jacobi eigen-solve of :func:`torsion_matrices`).
+its parameter rules, initial state, pin-contact eigenvalue estimate, parameter vector,
+torsional chain and FE lateral state matrices (ops-generic, here with ``ct.CASADI_OPS``).
+This module declares the variables, maps the FMU parameters onto the physics functions'
+arguments and holds the C glue. The step itself is ``crank_stepper.c`` (the model's own
+C): the substep count from h·λ_max and ``max_substep`` (as :meth:`CrankTrain._substeps`,
+capped at :data:`MAX_SUBSTEPS`), the substeps, the blow-up guard (fmi2Discard, state
+kept). When initialisation ends ``crank_stepper.c`` also prepares the model data D: the
+stepper's parameter vector (:func:`param_vector` of the FMU parameters) and the torsional
+chain's top frequency (a Jacobi eigen-solve of :func:`torsion_matrices`).
 
 State S: [x (NX), u of the last step (NU), piston positions at x (4), substeps of the last
 step, the FE film key (dt, 32 K/C entries, set)]. The outputs are those of the state and
@@ -18,17 +20,14 @@ the inputs of the last step (no direct feedthrough, as the co-simulation expects
 """
 from __future__ import annotations
 
-import math
 from pathlib import Path
 from types import SimpleNamespace
 
 import casadi as ca
-import numpy as np
 
 from cosimshaft.fmubuild.native import NativeModel, Variable, build_native_fmu, first_violated
 from cosimshaft.physics import crank_train as ct
 from cosimshaft.physics import pin_contact as pc
-from cosimshaft.physics import slider_crank as sc
 
 IDENTIFIER = "CrankTrain"
 C_SOURCE = Path(__file__).with_name("crank_stepper.c")
@@ -200,133 +199,31 @@ def params(P, names) -> SimpleNamespace:
     return p
 
 
-def _fe_constants():
-    """The FE shaft's matrices (default geometry; they do not depend on the parameters but
-    through beta, which is applied symbolically)."""
-    r, phases = ct.fe_shaft_geometry()
-    p = ct.CrankTrainParams(shaft_model="fe", r=r, crank_phase_deg=phases)
-    return ct.shaft_matrices(p), ct.bending_matrices(p)
-
-
-def _band(values):
-    """The lumped chain's section matrix: sum of k·[[1, -1], [-1, 1]] over the sections
-    (as :func:`shaft_matrices` adds them)."""
-    n = ct.N_SHAFT
-    M = [[0.0] * n for _ in range(n)]
-    for i, k in enumerate(values):
-        M[i][i] = M[i][i] + k
-        M[i][i + 1] = M[i][i + 1] - k
-        M[i + 1][i] = M[i + 1][i] - k
-        M[i + 1][i + 1] = M[i + 1][i + 1] + k
-    return [e for row in M for e in row]
+def _fe(p):
+    """shaft_model is fe, as a condition on the symbols."""
+    return p.shaft_model == ct.SHAFT_MODELS.index("fe")
 
 
 def param_vector(p) -> ca.MX:
-    """:func:`cosimshaft.physics.crank_train.param_vector` of the symbolic parameters."""
-    fe = p.shaft_model == ct.SHAFT_MODELS.index("fe")
-    E_eff = pc.effective_modulus(p.E_pin, p.nu_pin, p.E_bush, p.nu_bush)
-    scal = {n: getattr(p, n) for n in ct._PSCALARS if hasattr(p, n)}
-    scal["E_eff"] = E_eff
-    scal["film"] = ca.if_else(p.journal_support == ct.JOURNAL_SUPPORTS.index("film"), 1.0, 0.0)
-    deg = math.pi / 180.0
-    sm, bm = _fe_constants()
-    beta = (p.c_crank_input + sum(p.c_crank)) / (p.k_crank_input + sum(p.k_crank))
-    zero = lambda n: [0.0] * n   # noqa: E731
-    common = {
-        "m_rec": p.m_rec, "m_rot": p.m_rot,
-        "crank_phase": [v * deg for v in p.crank_phase_deg], "cyl_angle": [v * deg for v in p.cylinder_angle_deg],
-        "c_abs": p.c_abs, "m_journal": p.m_journal, "c_bearing": p.c_bearing, "clearance": p.clearance,
-        "model": p.contact_code, "restitution": p.restitution, "m_small_end": p.m_small_end,
-        "K_ln": [ca.if_else(c > 0, pc.ln_stiffness(p.R_pin, ca.if_else(c > 0, c, 1.0), E_eff, ca), 0.0)
-                 for c in p.clearance]}
-    S_lumped = [0.0] * ct.N_SHAFT ** 2
-    for i, J in enumerate(p.J_throw):
-        S_lumped[(i + 1) * (ct.N_SHAFT + 1)] = J
-    lumped = {"shaft_S": S_lumped, "shaft_Mbm": zero(ct.N_SHAFT * ct.N_MODES),
-              "shaft_K": _band([p.k_crank_input, *p.k_crank]), "shaft_C": _band([p.c_crank_input, *p.c_crank]),
-              "shaft_w2": zero(ct.N_MODES), "shaft_cm": zero(ct.N_MODES),
-              "journal_on": [1.0] * ct.N_JOURNALS + [0.0], "bend_L": np.eye(ct.N_LAT).ravel(),
-              "bend_D": [m for m in (*p.m_journal, 1.0) for _ in range(2)],
-              "bend_Mbm": zero(ct.N_LAT * ct.N_BMODES), "bend_K": zero(ct.N_LAT ** 2), "bend_beta": [0.0],
-              "bend_w2": zero(ct.N_BMODES), "bend_cm": zero(ct.N_BMODES), "bend_G": _lumped_G()}
-    fe_arr = {"shaft_S": sm["S"].ravel(), "shaft_Mbm": sm["Mbm"].ravel(), "shaft_K": sm["K"].ravel(),
-              "shaft_C": [beta * k for k in sm["K"].ravel()], "shaft_w2": sm["w2"],
-              "shaft_cm": [beta * w for w in sm["w2"]], "journal_on": bm["on"], "bend_L": bm["L"].ravel(),
-              "bend_D": bm["D"], "bend_Mbm": bm["Mbm"].ravel(), "bend_K": bm["K"].ravel(), "bend_beta": [beta],
-              "bend_w2": bm["w2"], "bend_cm": [beta * w for w in bm["w2"]], "bend_G": bm["G"].ravel()}
-    out = [scal[n] for n in ct._PSCALARS]
-    for name, n in ct._PARRAYS:
-        if name in common:
-            out += list(common[name])
-        else:
-            out += [ca.if_else(fe, a, b) for a, b in zip(fe_arr[name], lumped[name])]
-    assert len(out) == ct.NP
-    return ca.vertcat(*out)
-
-
-def _lumped_G():
-    G = np.zeros((ct.N_BEND, 2 * ct.N_THROWS))
-    G[:2 * ct.N_THROWS, :] = np.eye(2 * ct.N_THROWS)
-    return G.ravel()
+    """:func:`cosimshaft.physics.crank_train.param_entries` of the symbolic parameters."""
+    film = p.journal_support == ct.JOURNAL_SUPPORTS.index("film")
+    return ca.vertcat(*ct.param_entries(p, _fe(p), film, p.contact_code, ops=ct.CASADI_OPS))
 
 
 def torsion_matrices(p, pv) -> tuple[ca.MX, ca.MX]:
-    """M, K of :func:`cosimshaft.physics.crank_train.torsional_matrices` (motor rotor held)
-    over N_TORSION DOFs (lumped: the mode block M = I, K = 0, eigenvalues 0)."""
+    """M, K of :func:`cosimshaft.physics.crank_train.torsional_chain_matrices` (motor rotor
+    held) of the shaft block in pv, over N_TORSION DOFs (lumped: the mode block M = I,
+    K = 0, eigenvalues 0)."""
     q = ct._unpack(pv)
-    ns, nm = ct.N_SHAFT, ct.N_MODES
-    S = ca.reshape(ca.vertcat(*q["shaft_S"]), ns, ns).T
-    Mbm = ca.reshape(ca.vertcat(*q["shaft_Mbm"]), nm, ns).T
-    Kb = ca.reshape(ca.vertcat(*q["shaft_K"]), ns, ns).T
-    th = np.linspace(0.0, 2 * np.pi, 721)[:-1]
-    mean_xp2 = sum(sc.dx_dtheta(float(t), p.r, p.l, ops=ca) ** 2 for t in th) / len(th)
-    Mb = S + ca.mtimes(Mbm, Mbm.T)
-    add = [p.J_hub_crank] + [p.m_rot[i] * p.r ** 2 + p.m_rec[i] * mean_xp2 for i in range(ct.N_THROWS)]
-    Mb = Mb + ca.diag(ca.vertcat(*add))
-    n = N_TORSION
-    M, K = ca.MX.zeros(n, n), ca.MX.zeros(n, n)
-    M[0, 0] = p.J_hub_motor
-    M[1:1 + ns, 1:1 + ns] = Mb
-    K[1:1 + ns, 1:1 + ns] = Kb
-    M[1:1 + ns, 1 + ns:] = Mbm
-    M[1 + ns:, 1:1 + ns] = Mbm.T
-    M[1 + ns:, 1 + ns:] = ca.MX.eye(nm)
-    K[1 + ns:, 1 + ns:] = ca.diag(ca.vertcat(*q["shaft_w2"]))
-    kc = p.k_coupling
-    K[0, 0] = K[0, 0] + kc + p.k_motor_shaft
-    K[0, 1] = K[0, 1] - kc
-    K[1, 0] = K[1, 0] - kc
-    K[1, 1] = K[1, 1] + kc
-    return M, K
+    shaft = {k: q[f"shaft_{k}"] for k in ("S", "Mbm", "K", "w2")}
+    return ct.torsional_chain_matrices(p, shaft, ct.N_MODES, ops=ct.CASADI_OPS)
 
 
 def lateral_state_matrices(pv, u) -> list[ca.MX]:
-    """The FE lateral block's state matrices (N_LAT_STATE²) without and with the rub
-    contact engaged on every journal, on the films of u
-    (:meth:`CrankTrain._fe_bending_lambda`)."""
-    _, bm = _fe_constants()
+    """:func:`cosimshaft.physics.crank_train.lateral_state_matrices` (N_LAT_STATE²) of
+    β, K_rub, C_rub in pv, on the films of u."""
     q = ct._unpack(pv)
-    beta = q["bend_beta"][0]
-    nb, nl, nbend = len(ct.BEARING_PORTS), ct.N_LAT, ct.N_BEND
-    Minv = ca.DM(np.linalg.inv(ct.fe_lateral()[0].M))
-    K, C = ca.MX.zeros(nbend, nbend), ca.MX.zeros(nbend, nbend)
-    K[:nl, :nl] = ca.DM(bm["K"])
-    C[:nl, :nl] = beta * ca.DM(bm["K"])
-    K[nl:, nl:] = ca.DM(np.diag(bm["w2"]))
-    C[nl:, nl:] = ca.diag(beta * ca.DM(bm["w2"]))
-    for j in range(ct.N_FE_JOURNALS):
-        b0 = 2 + ct.N_THROWS + nb * min(j, ct.N_JOURNALS - 1)
-        s = slice(2 * j, 2 * j + 2)
-        K[s, s] = K[s, s] + ca.reshape(u[b0 + 2:b0 + 6], 2, 2).T
-        C[s, s] = C[s, s] + ca.reshape(u[b0 + 6:b0 + 10], 2, 2).T
-    out = []
-    for k_add, c_add in ((0.0, 0.0), (q["K_rub"], q["C_rub"])):
-        Kr = K + ca.diag(ca.vertcat(*([k_add] * nl), *([0.0] * (nbend - nl))))
-        Cr = C + ca.diag(ca.vertcat(*([c_add] * nl), *([0.0] * (nbend - nl))))
-        S = ca.vertcat(ca.horzcat(ca.MX.zeros(nbend, nbend), ca.MX.eye(nbend)),
-                       ca.horzcat(-ca.mtimes(Minv, Kr), -ca.mtimes(Minv, Cr)))
-        out.append(S)
-    return out
+    return ct.lateral_state_matrices(q["bend_beta"][0], q["K_rub"], q["C_rub"], u, ops=ct.CASADI_OPS)
 
 
 # ---- model functions ------------------------------------------------------------------------
@@ -355,16 +252,14 @@ def make_model() -> NativeModel:
     assert m.input_names() == INPUT_NAMES and m.output_names() == list(OUTPUTS)
     P, U, D = ca.MX.sym("P", len(names)), ca.MX.sym("U", len(INPUT_NAMES)), ca.MX.sym("D", DATA_SIZE)
     p = params(P, names)
-    fe = p.shaft_model == ct.SHAFT_MODELS.index("fe")
-    rules = ct.parameter_rules(p, fe, ops=ca)
+    fe = _fe(p)
+    rules = ct.parameter_rules(p, fe, ops=ct.CASADI_OPS)
     status = first_violated(rules)
     pv = D[:ct.NP]
     # init: x0, the inputs at the start with their references, the pistons' positions
     Ks = ca.reshape(pv[ct.param_index("shaft_K"):ct.param_index("shaft_K") + ct.N_SHAFT ** 2],
                     ct.N_SHAFT, ct.N_SHAFT).T[1:, 1:]
-    cops = SimpleNamespace(sin=ca.sin, cos=ca.cos, sqrt=ca.sqrt, asin=ca.asin, solve=ca.solve,
-                           vector=lambda v: ca.vertcat(*v))
-    x0 = ct.initial_state(p, Ks, ops=cops)
+    x0 = ct.initial_state(p, Ks, ops=ct.CASADI_OPS)
     u0 = _stepper_inputs(U, x0)
     xref = _outputs(x0, u0, pv, fe)[ct._OUT_X.tolist()]
     u0[ct._U_XREF:] = xref
@@ -421,20 +316,15 @@ def _extra_functions(names):
     _, g_b, rk4_b = ct.functions(True)
     P = ca.MX.sym("P", len(names))
     p = params(P, names)
-    fe = p.shaft_model == ct.SHAFT_MODELS.index("fe")
+    fe = _fe(p)
     pv = param_vector(p)
     M, K = torsion_matrices(p, pv)
     codes = p.contact_code
-    lam_contact = ct.contact_lambda(p, codes, pv[ct.param_index("E_eff")], ops=ca)
+    lam_contact = ct.contact_lambda(p, codes, pv[ct.param_index("E_eff")], ops=ct.CASADI_OPS)
     q = ct._unpack(pv)
-    lam_rub = 0.0
-    for m_j in p.m_journal:
-        inv = 1.0 / m_j
-        lam_rub = ca.fmax(lam_rub, ca.sqrt(p.K_rub * inv) + p.C_rub * inv)
-    lam_fe_rigid = 0.0
-    for w2, cm in zip(q["bend_w2"], q["bend_cm"]):
-        lam_fe_rigid = ca.fmax(lam_fe_rigid, ca.sqrt(w2) + cm)
-    rules = ct.parameter_rules(p, fe, ops=ca)
+    lam_rub = ct.rub_lambda(p.m_journal, p.K_rub, p.C_rub, ops=ct.CASADI_OPS)
+    lam_fe_rigid = ct.rigid_bending_lambda(q["bend_w2"], q["bend_cm"], ops=ct.CASADI_OPS)
+    rules = ct.parameter_rules(p, fe, ops=ct.CASADI_OPS)
     prepare = ca.Function("CrankTrain_pvec", [P], [pv, ca.densify(M), ca.densify(K), lam_contact, lam_rub,
                                                    lam_fe_rigid, first_violated(rules)])
     pvs, us = ca.MX.sym("pv", ct.NP), ca.MX.sym("u", ct.NU)

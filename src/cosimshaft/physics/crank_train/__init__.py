@@ -107,9 +107,10 @@ from .layout import (_BM, _CB, _FILM, _FILM_KC, _J5, _JB, _MB, _OUT_X, _PARRAYS,
                      idx_mode, idx_speed, param_index, u_index)
 from .params import (JOURNAL_SUPPORTS, MATH_OPS, SHAFT_MODELS, CrankTrainParams, _four, fe_shaft_geometry,
                      parameter_rules)
-from .matrices import (_FE, _ldl, bending_matrices, fe_lateral, fe_shaft, param_vector, shaft_matrices,
-                       torsional_matrices)
+from .matrices import (_FE, CASADI_OPS, NUMPY_OPS, _ldl, bending_block, bending_matrices, fe_lateral, fe_shaft,
+                       lateral_state_matrices, param_entries, param_vector, shaft_block, shaft_matrices,
+                       torsional_chain_matrices, torsional_matrices)
 from .model import JOURNAL_RADIUS, _journal_forces, _journal_outputs, _ldl_solve, _model, _rot
 from .stepper import (_CACHE, _IMPACT, FE_LAMBDA_MARGIN, FE_LAMBDA_RTOL, MAX_SUBSTEPS, CrankTrain, SubstepLimit,
                       contact_lambda, functions, impact_function, impact_speed, initial_state,
-                      uses_lateral_block)
+                      rigid_bending_lambda, rk4_impact_step, rub_lambda, uses_lateral_block)

@@ -11,10 +11,9 @@ import numpy as np
 
 from .. import pin_contact as pc
 from .. import slider_crank as sc
-from .layout import (_FILM_KC, _OUT_X, _REF_U, _REF_X, _U_SLOPE, _U_XREF, BEARING_PORTS, IDX_TAU, N_BEND,
-                     N_CHAIN, N_FE_JOURNALS, N_JOURNALS, N_LAT, N_THROWS, NU, NX, OUTPUT_NAMES, idx_angle,
-                     idx_clear, idx_speed)
-from .matrices import bending_matrices, fe_lateral, param_vector, shaft_matrices, torsional_matrices
+from .layout import (_FILM_KC, _OUT_X, _REF_U, _REF_X, _U_SLOPE, _U_XREF, BEARING_PORTS, IDX_TAU, N_CHAIN,
+                     N_JOURNALS, N_THROWS, NU, NX, OUTPUT_NAMES, idx_angle, idx_clear, idx_speed)
+from .matrices import bending_matrices, lateral_state_matrices, param_vector, shaft_matrices, torsional_matrices
 from .model import _model
 from .params import MATH_OPS, CrankTrainParams
 
@@ -61,27 +60,60 @@ def impact_speed(pen0, hd0, hdd0, pen1, h, ops=ca):
     return hd0 + hdd0 * tau
 
 
+def rk4_impact_step(rhs, X, h, impact, P):
+    """One classical RK4 step of ẋ = rhs(x), then the pin contacts' impact-velocity
+    update: the step of the crank train's substep and of the monolithic reference.
+
+    Lankarani–Nikravesh memory: where a pin contact begins within the step (penetration
+    ≤ 0 at its start, > 0 at its end), its ḣ⁻ state (``idx_clear(i)[4]``) becomes the
+    approach speed at the instant the gap closes (:func:`impact_speed`); elsewhere it
+    keeps the RK4 value. ḣ at the step's end (the former rule) is first order in the
+    step (measured: ζ of the default train +2.2 % at 25 µs against 5 µs steps with it).
+
+    Parameters
+    ----------
+    rhs : callable
+        ``rhs(x) -> ẋ`` of the whole state (CasADi SX or MX).
+    X : casadi.SX or casadi.MX
+        The state at the step's start: the crank train's NX states first, then any
+        further states (e.g. a motor's), which the update leaves as RK4 made them.
+    h : casadi.SX or casadi.MX
+        The step [s].
+    impact : casadi.Function
+        :func:`impact_function` of the crank-train variant, ``(x, ẋ, p) -> (pen, ḣ, ḧ)``.
+    P : casadi.SX or casadi.MX
+        The crank train's parameter vector (:func:`param_vector`), for ``impact``.
+
+    Returns
+    -------
+    casadi.SX or casadi.MX
+        The state after the step, the shape of ``X``.
+    """
+    # the crank train's part of a vector (the whole vector when there is nothing else)
+    crank = (lambda v: v) if X.shape[0] == NX else (lambda v: v[:NX])
+    k1 = rhs(X)
+    k2 = rhs(X + 0.5 * h * k1)
+    k3 = rhs(X + 0.5 * h * k2)
+    k4 = rhs(X + h * k3)
+    Xn = X + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+    pen0, hd0, hdd0 = impact(crank(X), crank(k1), P)
+    pen1, _, _ = impact(crank(Xn), crank(k1), P)
+    v_imp = impact_speed(pen0, hd0, hdd0, pen1, h)
+    parts = [Xn[k] for k in range(X.shape[0])]
+    for m in range(N_THROWS):
+        iimp = idx_clear(m)[4]
+        parts[iimp] = ca.if_else(ca.logic_and(pen0[m] <= 0, pen1[m] > 0), v_imp[m], Xn[iimp])
+    return ca.vertcat(*parts)
+
+
 def functions(lateral: bool = False):
     """(rhs, outputs, rk4_substep) CasADi functions, built once per process and variant
-    (``lateral``: with the journals' lateral block, see :func:`.model._model`)."""
+    (``lateral``: with the journals' lateral block, see :func:`.model._model`); the
+    substep is :func:`rk4_impact_step` of the rhs."""
     if lateral not in _CACHE:
         f, g, imp, (X, U, P) = _model(lateral)
         h = ca.SX.sym("h")
-        k1 = f(X, U, P)
-        k2 = f(X + 0.5 * h * k1, U, P)
-        k3 = f(X + 0.5 * h * k2, U, P)
-        k4 = f(X + h * k3, U, P)
-        Xn = X + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
-        # Lankarani–Nikravesh memory: where a pin contact begins within the substep, ḣ⁻ is
-        # the approach speed at the instant the gap closes (:func:`impact_speed`). ḣ at the
-        # substep's end (the former rule) is first order in the substep (measured: ζ of the
-        # default train +2.2 % at 25 µs against 5 µs steps with it)
-        imp_fn = impact_function(lateral, (imp, X, P))
-        pen0, hd0, hdd0 = imp_fn(X, k1, P)
-        pen1, _, _ = imp_fn(Xn, k1, P)
-        v_imp = impact_speed(pen0, hd0, hdd0, pen1, h)
-        for m, (iimp, _, _) in enumerate(imp):
-            Xn[iimp] = ca.if_else(ca.logic_and(pen0[m] <= 0, pen1[m] > 0), v_imp[m], Xn[iimp])
+        Xn = rk4_impact_step(lambda x: f(x, U, P), X, h, impact_function(lateral, (imp, X, P)), P)
         pre = "ctb" if lateral else "ct"
         f = ca.Function(f"{pre}_rhs", [X, U, P], [f(X, U, P)], ["x", "u", "p"], ["xdot"])
         g = ca.Function(f"{pre}_out", [X, U, P], [g(X, U, P)], ["x", "u", "p"], ["y"])
@@ -118,6 +150,25 @@ def contact_lambda(p, codes, E_eff, ops=MATH_OPS):
         ln = codes[i] == pc.MODEL_CODE["ln"]
         k, cd = ops.if_else(ln, k_ln, k_efm), ops.if_else(ln, cd_ln, cd_efm)
         lam = ops.if_else(clear, ops.fmax(lam, ops.sqrt(k / m) + cd / m), lam)
+    return lam
+
+
+def rub_lambda(m_journal, K_rub, C_rub, ops=MATH_OPS):
+    """Fastest rub-contact mode √(K_rub/m) + C_rub/m [1/s] over the journals of masses
+    ``m_journal`` [kg] (floats or CasADi symbols)."""
+    lam = 0.0
+    for m in m_journal:
+        inv = 1.0 / m
+        lam = ops.fmax(lam, ops.sqrt(K_rub * inv) + C_rub * inv)
+    return lam
+
+
+def rigid_bending_lambda(w2, cm, ops=MATH_OPS):
+    """Fastest mode √ω² + c of the FE shaft's bending modes on rigid journals [1/s]
+    (``w2`` [1/s²], ``cm`` [1/s]: the modal stiffness and damping per unit mass)."""
+    lam = 0.0
+    for w2_m, cm_m in zip(w2, cm):
+        lam = ops.fmax(lam, ops.sqrt(w2_m) + cm_m)
     return lam
 
 
@@ -172,9 +223,8 @@ class CrankTrain:
         self._inv_mj = 1.0 / np.asarray(p.m_journal, dtype=float)
         if p.shaft_model == "fe":       # the lateral block's matrices for its exact |λ|_max
             self._bend = bending_matrices(p)
-            self._bend_M = fe_lateral()[0].M
         self._sub_key, self._sub_n = None, 0
-        self._lam_rub = float(np.max(np.sqrt(p.K_rub * self._inv_mj) + p.C_rub * self._inv_mj))
+        self._lam_rub = float(rub_lambda(p.m_journal, p.K_rub, p.C_rub))
         self.x = self.initial_state()
         self.u = np.zeros(NU)
         self.n_sub = 0
@@ -186,27 +236,9 @@ class CrankTrain:
         every journal; u None: rigid journals (the modes alone)."""
         bm = self._bend
         if u is None:
-            return float(np.max(np.sqrt(bm["w2"]) + bm["cm"]))
-        M = self._bend_M
-        K = np.zeros((N_BEND, N_BEND))
-        C = np.zeros((N_BEND, N_BEND))
-        K[:N_LAT, :N_LAT], C[:N_LAT, :N_LAT] = bm["K"], bm["C"]
-        K[N_LAT:, N_LAT:], C[N_LAT:, N_LAT:] = np.diag(bm["w2"]), np.diag(bm["cm"])
-        nb = len(BEARING_PORTS)
-        for j in range(N_FE_JOURNALS):
-            b0 = 2 + N_THROWS + nb * min(j, N_JOURNALS - 1)
-            s = slice(2 * j, 2 * j + 2)
-            K[s, s] += u[b0 + 2:b0 + 6].reshape(2, 2)
-            C[s, s] += u[b0 + 6:b0 + 10].reshape(2, 2)
-        lam = 0.0
-        Minv = np.linalg.inv(M)
-        for k_add, c_add in ((0.0, 0.0), (self.p.K_rub, self.p.C_rub)):
-            Kr, Cr = K.copy(), C.copy()
-            Kr[np.arange(N_LAT), np.arange(N_LAT)] += k_add
-            Cr[np.arange(N_LAT), np.arange(N_LAT)] += c_add
-            S = np.block([[np.zeros((N_BEND, N_BEND)), np.eye(N_BEND)], [-Minv @ Kr, -Minv @ Cr]])
-            lam = max(lam, float(np.max(np.abs(np.linalg.eigvals(S)))))
-        return lam
+            return float(rigid_bending_lambda(bm["w2"], bm["cm"]))
+        states = lateral_state_matrices(float(bm["beta"]), self.p.K_rub, self.p.C_rub, u)
+        return max(float(np.max(np.abs(np.linalg.eigvals(S)))) for S in states)
 
     def _contact_eigen_estimate(self) -> float:
         """:func:`contact_lambda` of the parameters."""
