@@ -176,19 +176,8 @@ def checks(metrics_by_case: dict, details: dict | None = None) -> list[dict]:
     return out
 
 
-def write_report(path, metrics_by_case: dict, details: dict | None = None, figures: dict | None = None,
-                 errors: dict | None = None, meta: dict | None = None, reasons: dict | None = None,
-                 tol: float = TOL) -> tuple[Path, list[dict], list[dict]]:
-    """Write the Markdown report; returns (path, comparison rows, qualitative checks).
-
-    ``metrics_by_case``: {case: case_metrics dict}; ``figures``: {case or "study": {title:
-    relative PNG path}}; ``errors``: {case: message} for runs that failed; ``reasons``:
-    {case: {metric: why it is 0}}; ``meta``: stop time, wall times."""
-    path = Path(path)
-    rows = compare(metrics_by_case, tol)
-    chk = checks(metrics_by_case, details)
-    meta = meta or {}
-    cases = [c for c in CASES if c in metrics_by_case] + [c for c in metrics_by_case if c not in CASES]
+def _intro_lines(tol: float, errors: dict | None, meta: dict) -> list[str]:
+    """Title, the cases, the run facts of ``meta``, the agreement rule and the failed runs."""
     L = ["# Study: the paper's four cases, its figures and ours", ""]
     L.append("Cases: `ideal` (no clearance), `cpc` (crosshead-pin clearance 0.10 mm, rigid journals), "
              "`sbc` (linearised oil-film journals, ideal pins), `mc` (both). The paper's §3 model "
@@ -201,30 +190,46 @@ def write_report(path, metrics_by_case: dict, details: dict | None = None, figur
           f"±{100 * TOL_ABS['lag_rate']:g} percentage points).", ""]
     if errors:
         L += ["## Failed runs", ""] + [f"* `{c}`: {e}" for c, e in errors.items()] + [""]
-    # ---- our metrics per case ----
-    L += ["## Our metrics", "", "| metric | unit | " + " | ".join(cases) + " |",
-          "|---|---|" + "---|" * len(cases)]
+    return L
+
+
+def _where_lines(details: dict, cases: list[str]) -> list[str]:
+    """The table of where per case: fillet of the peak stress, journal of the max rub,
+    phase trajectory."""
+    L = ["", "| where | " + " | ".join(cases) + " |", "|---|" + "---|" * len(cases)]
+    L.append("| fillet of the peak stress | " + " | ".join(
+        details[c]["stress"]["fillet_of_peak"] or "—" if c in details else "—" for c in cases) + " |")
+    L.append("| journal of the max rub | " + " | ".join(
+        (str(details[c]["journal"]["journal_of_max_rub"]) if c in details and
+         details[c]["metrics"]["max_rub"] > 0 else "—") for c in cases) + " |")
+    L.append("| phase trajectory | " + " | ".join(
+        details[c]["section"]["closure"].verdict if c in details else "—" for c in cases) + " |")
+    return L
+
+
+def _metrics_lines(metrics_by_case: dict, cases: list[str], details: dict | None,
+                   reasons: dict | None) -> list[str]:
+    """The section "Our metrics": the metrics table, the where table and the reasons given."""
+    L = ["## Our metrics", "", "| metric | unit | " + " | ".join(cases) + " |",
+         "|---|---|" + "---|" * len(cases)]
     for key, (label, unit, _, _) in DISPLAY.items():
         L.append(f"| {label} (`{key}`) | {unit} | " +
                  " | ".join(fmt(key, metrics_by_case[c].get(key)) for c in cases) + " |")
     if details:
-        L += ["", "| where | " + " | ".join(cases) + " |", "|---|" + "---|" * len(cases)]
-        L.append("| fillet of the peak stress | " + " | ".join(
-            details[c]["stress"]["fillet_of_peak"] or "—" if c in details else "—" for c in cases) + " |")
-        L.append("| journal of the max rub | " + " | ".join(
-            (str(details[c]["journal"]["journal_of_max_rub"]) if c in details and
-             details[c]["metrics"]["max_rub"] > 0 else "—") for c in cases) + " |")
-        L.append("| phase trajectory | " + " | ".join(
-            details[c]["section"]["closure"].verdict if c in details else "—" for c in cases) + " |")
+        L += _where_lines(details, cases)
     if reasons:
         # a reason explains a zero, or qualifies a value that is not zero (e.g. a caveat)
         notes = [f"* `{c}` {k} = 0: {why}" if not metrics_by_case.get(c, {}).get(k) else f"* `{c}` {k}: {why}"
                  for c, r in reasons.items() for k, why in r.items()]
         if notes:
             L += ["", "Zeros and caveats explained:", ""] + notes
-    # ---- paper vs ours ----
-    L += ["", "## The paper's figures and ours", "",
-          "| figure | case | paper | ours | unit | where | verdict |", "|---|---|---|---|---|---|---|"]
+    return L
+
+
+def _paper_lines(rows: list[dict], chk: list[dict]) -> list[str]:
+    """The paper's figures next to ours (``rows``), then its findings (``chk``)."""
+    L = ["", "## The paper's figures and ours", "",
+         "| figure | case | paper | ours | unit | where | verdict |", "|---|---|---|---|---|---|---|"]
     for r in rows:
         note = f" ({r['note']})" if r["note"] else ""
         L.append(f"| {r['label']} | {r['case']} | {fmt(r['metric'], r['paper'])} | {fmt(r['metric'], r['ours'])} "
@@ -239,7 +244,12 @@ def write_report(path, metrics_by_case: dict, details: dict | None = None, figur
     if bad:
         L += ["", "Where our model does not reproduce the paper: " +
               "; ".join(c["claim"] for c in bad) + ". See *Notes*."]
-    L += ["", "## Notes", ""]
+    return L
+
+
+def _notes_lines(metrics_by_case: dict) -> list[str]:
+    """The section "Notes": cases identical in torsion, and what each metric means here."""
+    L = ["", "## Notes", ""]
     for a, b in identical_torsion(metrics_by_case):
         L.append(f"* **`{a}` = `{b}` in torsion**: every torsional metric of `{a}` equals `{b}`'s within "
                  "0.01 %: in our crank train the journals' lateral motion on the film is driven by the "
@@ -264,14 +274,40 @@ def write_report(path, metrics_by_case: dict, details: dict | None = None, figur
         "* **Piston errors**: max over the four throws of |motion − ideal joint| in the steady window.",
         "* **Rub depth**: eccentricity beyond the 0.10 mm radial clearance, max over the journals.",
     ]
-    if figures:
-        L += ["", "## Figures", ""]
-        for group, figs in figures.items():
-            L.append(f"### {group}")
+    return L
+
+
+def _figure_lines(figures: dict) -> list[str]:
+    """The section "Figures": one heading per group, its images below."""
+    L = ["", "## Figures", ""]
+    for group, figs in figures.items():
+        L.append(f"### {group}")
+        L.append("")
+        for title, rel in figs.items():
+            L.append(f"![{title}]({rel})")
             L.append("")
-            for title, rel in figs.items():
-                L.append(f"![{title}]({rel})")
-                L.append("")
+    return L
+
+
+def write_report(path, metrics_by_case: dict, details: dict | None = None, figures: dict | None = None,
+                 errors: dict | None = None, meta: dict | None = None, reasons: dict | None = None,
+                 tol: float = TOL) -> tuple[Path, list[dict], list[dict]]:
+    """Write the Markdown report; returns (path, comparison rows, qualitative checks).
+
+    ``metrics_by_case``: {case: case_metrics dict}; ``figures``: {case or "study": {title:
+    relative PNG path}}; ``errors``: {case: message} for runs that failed; ``reasons``:
+    {case: {metric: why it is 0}}; ``meta``: stop time, wall times."""
+    path = Path(path)
+    rows = compare(metrics_by_case, tol)
+    chk = checks(metrics_by_case, details)
+    meta = meta or {}
+    cases = [c for c in CASES if c in metrics_by_case] + [c for c in metrics_by_case if c not in CASES]
+    L = _intro_lines(tol, errors, meta)
+    L += _metrics_lines(metrics_by_case, cases, details, reasons)
+    L += _paper_lines(rows, chk)
+    L += _notes_lines(metrics_by_case)
+    if figures:
+        L += _figure_lines(figures)
     path.parent.mkdir(parents=True, exist_ok=True)
     path.write_text("\n".join(L) + "\n")
     return path, rows, chk

@@ -14,6 +14,7 @@ from __future__ import annotations
 import json
 import math
 import time
+from dataclasses import dataclass, field
 from functools import partial
 from pathlib import Path
 
@@ -67,12 +68,125 @@ def _summary_of(det) -> dict:
     }
 
 
+def _write_json(out: Path, doc: dict) -> None:
+    (out / "study.json").write_text(json.dumps(doc, indent=1, default=_json_default) + "\n")
+
+
+def _stop_time_problem(stop_time: float, s) -> str | None:
+    """Why ``stop_time`` is too short for system ``s`` (fewer than :data:`MIN_REVS`
+    revolutions at its set speed), None when it is long enough."""
+    rpm = float(next((k.parameters.get("rpm_set", 1486.0) for k in s.components.values()
+                      if k.fmu == "MotorDrive"), 1486.0))
+    need = MIN_REVS * 60.0 / rpm
+    if not (math.isfinite(stop_time) and stop_time >= need):
+        return (f"--stop-time {stop_time!r}: at least {need:.3f} s needed "
+                f"({MIN_REVS} revolutions at {rpm:g} rpm)")
+    return None
+
+
+def _set_shaft_model(s, shaft_model: str) -> None:
+    """Every CrankTrain of ``s`` on ``shaft_model`` (unless it is "scenario": as is)."""
+    if shaft_model != "scenario":
+        for name, comp in s.components.items():
+            if comp.fmu == "CrankTrain":
+                s.set(f"{name}.shaft_model", shaft_model)
+
+
+@dataclass
+class _Outcome:
+    """What the cases of a study gave, each dict by case (a failed case only in ``errors``,
+    where a failed plot of a case that ran also goes)."""
+    metrics: dict = field(default_factory=dict)
+    details: dict = field(default_factory=dict)
+    figures: dict = field(default_factory=dict)      # {title: PNG path relative to the output}
+    errors: dict = field(default_factory=dict)
+    reasons: dict = field(default_factory=dict)
+    summaries: dict = field(default_factory=dict)    # the JSON-able breakdown (_summary_of)
+    wall: dict = field(default_factory=dict)         # s, wall time of each case run
+
+
+def _plot_case(c: str, det: dict, result, out: Path, errors: dict) -> dict:
+    """The figures of case ``c`` (title -> path relative to ``out``); a plot failure is
+    recorded in ``errors`` and keeps the figures drawn before it."""
+    from cosimshaft.analysis import study_plots as sp
+
+    fig = {}
+    try:
+        fig["coupling torque"] = sp.plot_torque(det, out / c / "torque.png", c)
+        fig["phase trajectory"] = sp.plot_phase(det, out / c / "phase.png", c)
+        fig["spectra in orders"] = sp.plot_spectra(det, result, out / c / "spectra.png", c)
+        if det["piston"]["max_a_err"] > 0:
+            fig["piston errors"] = sp.plot_piston(det, result, out / c / "piston.png", c)
+        if det["journal"]["max_rub"] > 0 or not det["journal"]["reason"]:
+            if det["journal"]["journals"]:
+                fig["journal orbits"] = sp.plot_orbits(det, result, out / c / "orbits.png", c)
+    except Exception as exc:       # a plot failure must not lose the metrics
+        errors[f"{c} (plots)"] = f"{type(exc).__name__}: {exc}"
+    return {k: str(Path(v).relative_to(out)) for k, v in fig.items() if v}
+
+
+def _run_case(c: str, s, fmu_dir: Path, out: Path, no_csv: bool, got: _Outcome) -> None:
+    """Run case ``c`` (system ``s``), analyse and plot it into ``got``, then rewrite
+    study.json; a failed run only goes into ``got.errors`` (and is said on the bar)."""
+    from tqdm import tqdm
+
+    from cosimshaft.analysis import case as case_mod
+    from cosimshaft.cosim.master import Master, MasterError
+    from cosimshaft.cosim.system import ScenarioError
+
+    t0 = time.perf_counter()
+    try:
+        csv = None if no_csv else out / c / "results.csv"
+        result = Master(s, s.fmu_dir if getattr(s, "fmu_dir", None) else fmu_dir).run(csv)
+        det = case_mod.case_details(result, s)
+    except (MasterError, ScenarioError, case_mod.CaseError) as exc:
+        got.errors[c] = str(exc)
+        tqdm.write(f"study: case {c} failed: {exc}")
+        return
+    got.wall[c] = time.perf_counter() - t0
+    got.metrics[c], got.details[c], got.reasons[c] = det["metrics"], det, det["reasons"]
+    got.summaries[c] = _summary_of(det) | {"wall_time_s": got.wall[c], "sim_time_s": float(result.time[-1])}
+    got.figures[c] = _plot_case(c, det, result, out, got.errors)
+    # written after every case: an interrupted study keeps what it has
+    _write_json(out, {"cases": got.summaries, "errors": got.errors})
+
+
+def _study_figures(out: Path, metrics: dict, details: dict) -> dict:
+    """The figures over all cases (title -> path relative to ``out``): the paper's figures
+    and ours, ours / the paper's, and the fillet stress by case."""
+    from cosimshaft.analysis import report
+    from cosimshaft.analysis import study_plots as sp
+
+    study_figs = {}
+    if details:
+        p = sp.plot_stress_bars(details, out / "stress_bars.png")
+        if p:
+            study_figs["fillet stress by case"] = str(p.relative_to(out))
+    rows = report.compare(metrics)
+    first = {}
+    for title, fn, name in (("paper and ours", lambda q: sp.plot_paper_vs_ours(rows, report.DISPLAY, q),
+                             "paper_vs_ours.png"),
+                            ("ours / paper", lambda q: sp.plot_comparison(rows, q), "comparison.png")):
+        p = fn(out / name)
+        if p:
+            first[title] = str(p.relative_to(out))
+    return first | study_figs
+
+
+def _meta(a, got: _Outcome, total: float) -> dict:
+    """The report's line of run facts: simulated time, crankshaft model, wall times."""
+    summaries = got.summaries
+    return {"simulated per case": f"{next(iter(summaries.values()))['sim_time_s']:.3g} s" if summaries else "—",
+            "crankshaft model": {"scenario": "the scenarios' (lumped chain)", "lumped": "lumped chain",
+                                 "fe": "reduced FE shaft (torsion + journals' bending)"}[a.shaft_model],
+            "wall time": f"{total:.1f} s (" + ", ".join(f"{c} {w:.1f} s" for c, w in got.wall.items()) + ")"}
+
+
 def run(a) -> int:
     from tqdm import tqdm
 
-    from cosimshaft.analysis import case as case_mod, report, study_plots as sp
-    from cosimshaft.cosim.master import Master, MasterError
-    from cosimshaft.cosim.system import ScenarioError, load_system
+    from cosimshaft.analysis import report
+    from cosimshaft.cosim.scenarios import load_system
 
     cases = [c.strip() for c in a.cases.split(",") if c.strip()]
     unknown = [c for c in cases if c not in CASES]
@@ -85,83 +199,32 @@ def run(a) -> int:
     systems = {}
     for c in cases:
         s = load_system(c)
-        if a.shaft_model != "scenario":
-            for name, comp in s.components.items():
-                if comp.fmu == "CrankTrain":
-                    s.set(f"{name}.shaft_model", a.shaft_model)
+        _set_shaft_model(s, a.shaft_model)
         if a.stop_time is not None:
-            rpm = float(next((k.parameters.get("rpm_set", 1486.0) for k in s.components.values()
-                              if k.fmu == "MotorDrive"), 1486.0))
-            need = MIN_REVS * 60.0 / rpm
-            if not (math.isfinite(a.stop_time) and a.stop_time >= need):
-                return _err(f"--stop-time {a.stop_time!r}: at least {need:.3f} s needed "
-                            f"({MIN_REVS} revolutions at {rpm:g} rpm)")
+            problem = _stop_time_problem(a.stop_time, s)
+            if problem:
+                return _err(problem)
             s.experiment.stop_time = a.stop_time
         systems[c] = s
     out = Path(a.out) / "study"
     out.mkdir(parents=True, exist_ok=True)
-    metrics, details, figures, errors, reasons, summaries = {}, {}, {}, {}, {}, {}
-    wall = {}
+    got = _Outcome()
     t_all = time.perf_counter()
     bar = tqdm(cases, desc="study", unit="case")
     for c in bar:
         bar.set_postfix_str(c)
-        s = systems[c]
-        t0 = time.perf_counter()
-        try:
-            csv = None if a.no_csv else out / c / "results.csv"
-            result = Master(s, s.fmu_dir if getattr(s, "fmu_dir", None) else fmu_dir).run(csv)
-            det = case_mod.case_details(result, s)
-        except (MasterError, ScenarioError, case_mod.CaseError) as exc:
-            errors[c] = str(exc)
-            tqdm.write(f"study: case {c} failed: {exc}")
-            continue
-        wall[c] = time.perf_counter() - t0
-        metrics[c], details[c], reasons[c] = det["metrics"], det, det["reasons"]
-        summaries[c] = _summary_of(det) | {"wall_time_s": wall[c], "sim_time_s": float(result.time[-1])}
-        fig = {}
-        try:
-            fig["coupling torque"] = sp.plot_torque(det, out / c / "torque.png", c)
-            fig["phase trajectory"] = sp.plot_phase(det, out / c / "phase.png", c)
-            fig["spectra in orders"] = sp.plot_spectra(det, result, out / c / "spectra.png", c)
-            if det["piston"]["max_a_err"] > 0:
-                fig["piston errors"] = sp.plot_piston(det, result, out / c / "piston.png", c)
-            if det["journal"]["max_rub"] > 0 or not det["journal"]["reason"]:
-                if det["journal"]["journals"]:
-                    fig["journal orbits"] = sp.plot_orbits(det, result, out / c / "orbits.png", c)
-        except Exception as exc:       # a plot failure must not lose the metrics
-            errors[f"{c} (plots)"] = f"{type(exc).__name__}: {exc}"
-        figures[c] = {k: str(Path(v).relative_to(out)) for k, v in fig.items() if v}
-        # written after every case: an interrupted study keeps what it has
-        (out / "study.json").write_text(json.dumps({"cases": summaries, "errors": errors}, indent=1,
-                                                   default=_json_default) + "\n")
+        _run_case(c, systems[c], fmu_dir, out, a.no_csv, got)
     total = time.perf_counter() - t_all
-    study_figs = {}
-    if details:
-        p = sp.plot_stress_bars(details, out / "stress_bars.png")
-        if p:
-            study_figs["fillet stress by case"] = str(p.relative_to(out))
-    meta = {"simulated per case": f"{next(iter(summaries.values()))['sim_time_s']:.3g} s" if summaries else "—",
-            "crankshaft model": {"scenario": "the scenarios' (lumped chain)", "lumped": "lumped chain",
-                                 "fe": "reduced FE shaft (torsion + journals' bending)"}[a.shaft_model],
-            "wall time": f"{total:.1f} s (" + ", ".join(f"{c} {w:.1f} s" for c, w in wall.items()) + ")"}
-    rows = report.compare(metrics)
-    first = {}
-    for title, fn, name in (("paper and ours", lambda q: sp.plot_paper_vs_ours(rows, report.DISPLAY, q),
-                             "paper_vs_ours.png"),
-                            ("ours / paper", lambda q: sp.plot_comparison(rows, q), "comparison.png")):
-        p = fn(out / name)
-        if p:
-            first[title] = str(p.relative_to(out))
-    study_figs = first | study_figs
+    study_figs = _study_figures(out, got.metrics, got.details)
+    figures = got.figures
     if study_figs:
         figures = {"study": study_figs} | figures
-    path, rows, chk = report.write_report(out / "report.md", metrics, details, figures, errors, meta, reasons)
-    doc = {"cases": summaries, "errors": errors, "comparison": rows, "checks": chk,
-           "wall_time_s": total, "wall_time_per_case_s": wall}
-    (out / "study.json").write_text(json.dumps(doc, indent=1, default=_json_default) + "\n")
+    path, rows, chk = report.write_report(out / "report.md", got.metrics, got.details, figures, got.errors,
+                                          _meta(a, got, total), got.reasons)
+    _write_json(out, {"cases": got.summaries, "errors": got.errors, "comparison": rows, "checks": chk,
+                      "wall_time_s": total, "wall_time_per_case_s": got.wall})
     n_dis = sum(not r["agrees"] for r in rows)
-    print(f"study: {len(metrics)}/{len(cases)} cases in {total:.1f} s; {len(rows) - n_dis} of {len(rows)} "
+    print(f"study: {len(got.metrics)}/{len(cases)} cases in {total:.1f} s; {len(rows) - n_dis} of {len(rows)} "
           f"paper figures agree within ±{100 * report.TOL:g} %")
     print(f"report: {path}")
-    return 0 if not errors else 1
+    return 0 if not got.errors else 1

@@ -90,29 +90,127 @@ def _played_rows_file(record, folder: Path, tau0: float, tau1: float) -> Path:
     return record.save_npz(folder / "played_record.npz", record.rows_covering(tau0, tau1))
 
 
+def _record_path(a) -> Path:
+    """The record file: ``--record``, or the shipped synthetic sample (said so on stdout)."""
+    if a.record is not None:
+        return Path(a.record)
+    print(f"no --record given: using the shipped SYNTHETIC sample {SAMPLE_RECORD.name} "
+          "(model-generated, not a measurement)")
+    return SAMPLE_RECORD
+
+
+def _replay_name(system) -> str:
+    """A component name for the TorqueReplay: ``replay``, with ``_`` appended until free."""
+    replay = "replay"
+    while replay in system.components:
+        replay += "_"
+    return replay
+
+
+def _fmu_dir(a, system) -> Path:
+    """Where the FMUs are: the system's own (read from an SSP), else --fmus or the default."""
+    fmu_dir = Path(a.fmus) if a.fmus else DEFAULT_FMU_DIR
+    if getattr(system, "fmu_dir", None):
+        fmu_dir = system.fmu_dir
+    return fmu_dir
+
+
+def _compare_with_record(a, result, sim, replay: str, summary, offset0: float):
+    """The simulated trace ``sim`` against the record as the replay played it.
+
+    Returns
+    -------
+    (Comparison, str)
+        The comparison and where the record's mean speed comes from.
+
+    Raises
+    ------
+    ValueError
+        The units do not fit the run, the record plays for less than two samples, or the
+        comparison is impossible (:class:`~cosimshaft.analysis.validation.ValidationError`).
+    """
+    from cosimshaft.analysis import validation as va
+
+    t = result.time
+    va.check_units(summary, float(np.mean(sim.omega)), float(np.mean(sim.torque)))
+    played = (t >= summary.t_first + offset0 - 1e-9) & (t <= summary.t_last + offset0 + 1e-9)
+    if np.count_nonzero(played) < 2:
+        raise va.ValidationError(f"the record ({summary.duration:.6g} s) plays for less than two "
+                                 "samples of the run")
+    T_p = result[f"{replay}.T_meas"][played]
+    if summary.has_omega:
+        omega_p, speed_source = result[f"{replay}.omega_meas"][played], "omega_meas column"
+    else:
+        omega_p = va.estimate_speed(t[played], T_p, float(np.mean(sim.omega)))
+        speed_source = "torque periodicity (the record has no omega_meas column)"
+    rec = va.Trace(t[played], T_p, omega_p)
+    cmp = va.compare(rec=rec, sim=sim, align=a.align, n_rev=a.revolutions, max_order=a.orders)
+    return cmp, speed_source
+
+
+def _report(a, path: Path, summary, system, crank: str, replay: str, speed_source: str,
+            offset0: float, cmp) -> dict:
+    """The contents of ``validation.json`` (without its ``files``)."""
+    from cosimshaft.analysis import validation as va
+
+    delay_s = cmp.delay if a.align == "time" else cmp.delay / cmp.omega_mean_sim
+    return {
+        "record": str(path),
+        "record_synthetic": any("synthetic" in c.lower() for c in summary.comments),
+        "record_samples": summary.samples,
+        "record_span_s": [summary.t_first, summary.t_last],
+        "record_sample_rate_hz": 1.0 / summary.interval_median,
+        "scenario": system.name,
+        "stop_time_s": system.experiment.stop_time,
+        "compared": f"{crank}.{T_SIM} against {replay}.T_meas",
+        "mean_speed_source": speed_source,
+        # the TorqueReplay time_offset that overlays the record (time alignment; for
+        # angle alignment the equivalent at the mean simulated speed)
+        "time_offset_s": offset0 - delay_s,
+        **cmp.as_dict(),
+        "paper": {"max_amplitude_error_pct": va.PAPER["max_amplitude_error_pct"],
+                  "mean_speed_error_pct": va.PAPER["mean_speed_error_pct"],
+                  "definition": "max-amplitude error (max|T_sim| - max|T_meas|)/max|T_meas| "
+                                "(§5.2: 3674.22 vs 3971.81 N·m); mean-speed error "
+                                "(mean ω_sim - mean ω_meas)/mean ω_meas"},
+    }
+
+
+def _write_outputs(a, out: Path, cmp, rep: dict) -> None:
+    """The two plots, ``validation_aligned.csv`` and ``validation.json`` in ``out``;
+    ``rep`` gets the list of the files (its ``files``) first."""
+    from cosimshaft.analysis import validation as va
+
+    label = "synthetic record" if rep["record_synthetic"] else "record"
+    files = [va.plot_overlay(out / "validation_overlay.png", cmp, label),
+             va.plot_spectrum(out / "validation_spectrum.png", cmp, label)]
+    aligned = out / "validation_aligned.csv"
+    axis = "time [s]" if a.align == "time" else "crank_angle [deg]"
+    x = cmp.x if a.align == "time" else np.degrees(cmp.x)
+    np.savetxt(aligned, np.column_stack([x, cmp.T_sim, cmp.T_meas]), delimiter=",", fmt="%.12g",
+               header=f"{axis},T_sim [N.m],T_meas [N.m]", comments="")
+    rep["files"] = [str(f) for f in files] + [str(aligned), str(out / "results.csv"),
+                                              str(out / "validation.json")]
+    (out / "validation.json").write_text(json.dumps(rep, indent=2) + "\n")
+
+
 def run(a) -> int:
     from cosimshaft.analysis import validation as va
     from cosimshaft.cosim.master import Master
-    from cosimshaft.cosim.system import load_system
+    from cosimshaft.cosim.scenarios import load_system
     from cosimshaft.physics.torque_record import TorqueRecord
 
     if a.revolutions < 1:
         return _err(f"--revolutions {a.revolutions}: must be >= 1")
     if a.orders < 1:
         return _err(f"--orders {a.orders}: must be >= 1")
-    if a.record is None:
-        path = SAMPLE_RECORD
-        print(f"no --record given: using the shipped SYNTHETIC sample {path.name} "
-              "(model-generated, not a measurement)")
-    else:
-        path = Path(a.record)
+    path = _record_path(a)
     # the record is read (once: the replay gets the parsed rows) and checked before anything runs
     try:
         record = TorqueRecord.from_csv(path)
     except ValueError as exc:
         return _err(exc)
     summary = record.summary()
-    synthetic = any("synthetic" in c.lower() for c in summary.comments)
 
     system = load_system(a.scenario)
     if a.stop_time is not None:
@@ -130,12 +228,8 @@ def run(a) -> int:
     # the record plays next to the crank train, its end at the run's end (coarse placement)
     ex = system.experiment
     offset0 = ex.stop_time - summary.t_last
-    replay = "replay"
-    while replay in system.components:
-        replay += "_"
-    fmu_dir = Path(a.fmus) if a.fmus else DEFAULT_FMU_DIR
-    if getattr(system, "fmu_dir", None):
-        fmu_dir = system.fmu_dir
+    replay = _replay_name(system)
+    fmu_dir = _fmu_dir(a, system)
     with tempfile.TemporaryDirectory(prefix="cosimshaft_replay_") as work:
         played_file = _played_rows_file(record, Path(work), ex.start_time - offset0,
                                         ex.stop_time - offset0)
@@ -144,58 +238,14 @@ def run(a) -> int:
                    end="hold", time_offset=offset0)
         result = Master(system, fmu_dir).run(out / "results.csv")
 
-    t = result.time
-    sim = va.Trace(t, result[f"{crank}.{T_SIM}"], result[f"{crank}.{OMEGA_SIM}"],
+    sim = va.Trace(result.time, result[f"{crank}.{T_SIM}"], result[f"{crank}.{OMEGA_SIM}"],
                    result[f"{crank}.{ANGLE_SIM}"])
     try:
-        va.check_units(summary, float(np.mean(sim.omega)), float(np.mean(sim.torque)))
-        played = (t >= summary.t_first + offset0 - 1e-9) & (t <= summary.t_last + offset0 + 1e-9)
-        if np.count_nonzero(played) < 2:
-            raise va.ValidationError(f"the record ({summary.duration:.6g} s) plays for less than two "
-                                     "samples of the run")
-        T_p = result[f"{replay}.T_meas"][played]
-        if summary.has_omega:
-            omega_p, speed_source = result[f"{replay}.omega_meas"][played], "omega_meas column"
-        else:
-            omega_p = va.estimate_speed(t[played], T_p, float(np.mean(sim.omega)))
-            speed_source = "torque periodicity (the record has no omega_meas column)"
-        rec = va.Trace(t[played], T_p, omega_p)
-        cmp = va.compare(rec=rec, sim=sim, align=a.align, n_rev=a.revolutions, max_order=a.orders)
+        cmp, speed_source = _compare_with_record(a, result, sim, replay, summary, offset0)
     except ValueError as exc:
         return _err(f"{exc} (results of the run in {out / 'results.csv'})")
-
-    delay_s = cmp.delay if a.align == "time" else cmp.delay / cmp.omega_mean_sim
-    rep = {
-        "record": str(path),
-        "record_synthetic": synthetic,
-        "record_samples": summary.samples,
-        "record_span_s": [summary.t_first, summary.t_last],
-        "record_sample_rate_hz": 1.0 / summary.interval_median,
-        "scenario": system.name,
-        "stop_time_s": ex.stop_time,
-        "compared": f"{crank}.{T_SIM} against {replay}.T_meas",
-        "mean_speed_source": speed_source,
-        # the TorqueReplay time_offset that overlays the record (time alignment; for
-        # angle alignment the equivalent at the mean simulated speed)
-        "time_offset_s": offset0 - delay_s,
-        **cmp.as_dict(),
-        "paper": {"max_amplitude_error_pct": va.PAPER["max_amplitude_error_pct"],
-                  "mean_speed_error_pct": va.PAPER["mean_speed_error_pct"],
-                  "definition": "max-amplitude error (max|T_sim| - max|T_meas|)/max|T_meas| "
-                                "(§5.2: 3674.22 vs 3971.81 N·m); mean-speed error "
-                                "(mean ω_sim - mean ω_meas)/mean ω_meas"},
-    }
-    label = "synthetic record" if synthetic else "record"
-    files = [va.plot_overlay(out / "validation_overlay.png", cmp, label),
-             va.plot_spectrum(out / "validation_spectrum.png", cmp, label)]
-    aligned = out / "validation_aligned.csv"
-    axis = "time [s]" if a.align == "time" else "crank_angle [deg]"
-    x = cmp.x if a.align == "time" else np.degrees(cmp.x)
-    np.savetxt(aligned, np.column_stack([x, cmp.T_sim, cmp.T_meas]), delimiter=",", fmt="%.12g",
-               header=f"{axis},T_sim [N.m],T_meas [N.m]", comments="")
-    rep["files"] = [str(f) for f in files] + [str(aligned), str(out / "results.csv"),
-                                              str(out / "validation.json")]
-    (out / "validation.json").write_text(json.dumps(rep, indent=2) + "\n")
+    rep = _report(a, path, summary, system, crank, replay, speed_source, offset0, cmp)
+    _write_outputs(a, out, cmp, rep)
     if a.json:
         print(json.dumps(rep, indent=2))
     else:

@@ -161,7 +161,7 @@ def _parse_value(vtype: str, text: str, where: str) -> Any:
 # ---- export ------------------------------------------------------------------------------------
 def _resolve_fmus(system: System, fmu_dir) -> tuple[dict[str, str], dict[str, Path]]:
     """component name -> archive file name; archive file name -> FMU path (each FMU once)."""
-    from .master import resolve_fmu
+    from .fmu_loading import resolve_fmu
 
     comp_file: dict[str, str] = {}
     files: dict[str, Path] = {}
@@ -206,14 +206,8 @@ def _variable_unit(v) -> str | None:
     return v.unit or (v.declaredType.unit if getattr(v, "declaredType", None) is not None else None) or None
 
 
-def build_ssd(system: System, fmu_dir=None) -> tuple[etree._ElementTree, dict[str, Path]]:
-    """The SSD of ``system`` and the FMUs it references (archive name -> path)."""
-    from fmpy import read_model_description
-
-    system.validate()
-    comp_file, files = _resolve_fmus(system, fmu_dir)
-    mds = {name: read_model_description(str(path)) for name, path in files.items()}
-
+def _ssd_root(system: System) -> etree._Element:
+    """The ``ssd:SystemStructureDescription`` element: name, description, generator, date."""
     from cosimshaft import __version__
     root = etree.Element(_q("ssd", "SystemStructureDescription"), nsmap=NSMAP)
     root.set("version", "1.0")
@@ -223,94 +217,105 @@ def build_ssd(system: System, fmu_dir=None) -> tuple[etree._ElementTree, dict[st
     root.set("generationTool", f"cosimshaft {__version__}")
     root.set("generationDateAndTime",
              _dt.datetime.now(_dt.timezone.utc).replace(microsecond=0).isoformat().replace("+00:00", "Z"))
-    sysel = etree.SubElement(root, _q("ssd", "System"), name=system.name)
-    if system.description:
-        sysel.set("description", system.description)
-    elements = etree.SubElement(sysel, _q("ssd", "Elements"))
-    units_used: dict[str, object] = {}
-    variables: dict[str, dict] = {}
+    return root
 
-    for comp in system.components.values():
-        fname = comp_file[comp.name]
-        md = mds[fname]
-        unit_defs = {u.name: u for u in (md.unitDefinitions or [])}
-        cel = etree.SubElement(elements, _q("ssd", "Component"), name=comp.name,
-                               type=FMU_MIME, source=f"resources/{fname}")
-        cel.set("implementation", "CoSimulation")
-        vars_ = {v.name: v for v in md.modelVariables}
-        variables[comp.name] = vars_
-        conns = etree.SubElement(cel, _q("ssd", "Connectors"))
-        for v in md.modelVariables:
-            kind = _KINDS.get(v.causality)
-            if kind is None or v.type not in _TYPES:
-                # Enumeration/Binary connectors: libcosim aborts on ssc:Enumeration; none of
-                # our FMUs has one, and connectors are only required where connected.
-                continue
-            c = etree.SubElement(conns, _q("ssd", "Connector"), name=v.name, kind=kind)
-            if v.description:
-                c.set("description", v.description)
-            t = etree.SubElement(c, _q("ssc", v.type))
-            unit = _variable_unit(v) if v.type == "Real" else None
-            if unit:
-                t.set("unit", unit)
-                if unit in unit_defs:
-                    units_used.setdefault(unit, unit_defs[unit])
-        if not len(conns):
-            cel.remove(conns)
-        if comp.parameters:
-            pbs = etree.SubElement(cel, _q("ssd", "ParameterBindings"))
-            pb = etree.SubElement(pbs, _q("ssd", "ParameterBinding"))
-            pv = etree.SubElement(pb, _q("ssd", "ParameterValues"))
-            ps = etree.SubElement(pv, _q("ssv", "ParameterSet"), version="1.0", name=PARAMETER_SET)
-            params = etree.SubElement(ps, _q("ssv", "Parameters"))
-            for pname, value in comp.parameters.items():
-                where = f"{comp.where or comp.name}: {comp.name}.{pname}"
-                var = vars_.get(pname)
-                if var is None or var.causality not in ("parameter", "input"):
-                    allowed = sorted(n for n, v in vars_.items() if v.causality == "parameter")
-                    raise SSPError(f"{comp.where or comp.name}: {comp.name} has no parameter {pname!r}; "
-                                   f"parameters: {', '.join(allowed)}")
-                p = etree.SubElement(params, _q("ssv", "Parameter"), name=pname)
-                vt = "Integer" if var.type == "Enumeration" else var.type
-                val = etree.SubElement(p, _q("ssv", vt), value=_fmt_value(vt, value, where))
-                if vt == "Real" and _variable_unit(var):
-                    val.set("unit", _variable_unit(var))
-        if comp.step_multiple != 1:
-            anns = etree.SubElement(cel, _q("ssd", "Annotations"))
-            ann = etree.SubElement(anns, _q("ssc", "Annotation"), type=COMPONENT_ANNOTATION)
-            etree.SubElement(ann, _q("cs", "Component"), stepMultiple=str(int(comp.step_multiple)))
 
-    if system.connections:
-        cons = etree.SubElement(sysel, _q("ssd", "Connections"))
-        for c in system.connections:
-            sc, sv, dc, dv = c.split()
-            for comp, var, end, want in ((sc, sv, "from", ("output", "parameter", "calculatedParameter")),
-                                         (dc, dv, "to", ("input",))):
-                v = variables[comp].get(var)
-                if v is None or v.causality not in want:
-                    raise SSPError(f"{c.where or 'connection'}: {end} = {comp}.{var}: "
-                                   f"no {'/'.join(want)} named {var!r} in {comp}")
-            el = etree.SubElement(cons, _q("ssd", "Connection"), startElement=sc, startConnector=sv,
-                                  endElement=dc, endConnector=dv)
-            if c.extrapolation is not None:
-                anns = etree.SubElement(el, _q("ssd", "Annotations"))
-                ann = etree.SubElement(anns, _q("ssc", "Annotation"), type=CONNECTION_ANNOTATION)
-                etree.SubElement(ann, _q("cs", "Connection"), extrapolation=str(int(c.extrapolation)))
+def _add_connectors(cel: etree._Element, md, units_used: dict[str, object]) -> None:
+    """``ssd:Connectors`` of a component: every input, output and parameter of its FMU,
+    typed from the modelDescription; the units they use go into ``units_used``."""
+    unit_defs = {u.name: u for u in (md.unitDefinitions or [])}
+    conns = etree.SubElement(cel, _q("ssd", "Connectors"))
+    for v in md.modelVariables:
+        kind = _KINDS.get(v.causality)
+        if kind is None or v.type not in _TYPES:
+            # Enumeration/Binary connectors: libcosim aborts on ssc:Enumeration; none of
+            # our FMUs has one, and connectors are only required where connected.
+            continue
+        c = etree.SubElement(conns, _q("ssd", "Connector"), name=v.name, kind=kind)
+        if v.description:
+            c.set("description", v.description)
+        t = etree.SubElement(c, _q("ssc", v.type))
+        unit = _variable_unit(v) if v.type == "Real" else None
+        if unit:
+            t.set("unit", unit)
+            if unit in unit_defs:
+                units_used.setdefault(unit, unit_defs[unit])
+    if not len(conns):
+        cel.remove(conns)
 
-    if system.power_bonds:
-        anns = etree.SubElement(sysel, _q("ssd", "Annotations"))
-        ann = etree.SubElement(anns, _q("ssc", "Annotation"), type=BONDS_ANNOTATION)
-        for b in system.power_bonds:
-            e_in, f_in = system.bond_inputs(b)
-            etree.SubElement(ann, _q("cs", "PowerBond"), name=b.name, effort=b.effort, flow=b.flow,
-                             effortInput=e_in, flowInput=f_in)
 
-    if units_used:
-        units = etree.SubElement(root, _q("ssd", "Units"))
-        for name in sorted(units_used):
-            units.append(_unit_element(units_used[name]))
+def _add_parameter_binding(cel: etree._Element, comp, vars_: dict) -> None:
+    """The one inline ``ssd:ParameterBinding`` (set :data:`PARAMETER_SET`) holding the
+    component's parameter values; SSPError for a name the FMU has no parameter of."""
+    pbs = etree.SubElement(cel, _q("ssd", "ParameterBindings"))
+    pb = etree.SubElement(pbs, _q("ssd", "ParameterBinding"))
+    pv = etree.SubElement(pb, _q("ssd", "ParameterValues"))
+    ps = etree.SubElement(pv, _q("ssv", "ParameterSet"), version="1.0", name=PARAMETER_SET)
+    params = etree.SubElement(ps, _q("ssv", "Parameters"))
+    for pname, value in comp.parameters.items():
+        where = f"{comp.where or comp.name}: {comp.name}.{pname}"
+        var = vars_.get(pname)
+        if var is None or var.causality not in ("parameter", "input"):
+            allowed = sorted(n for n, v in vars_.items() if v.causality == "parameter")
+            raise SSPError(f"{comp.where or comp.name}: {comp.name} has no parameter {pname!r}; "
+                           f"parameters: {', '.join(allowed)}")
+        p = etree.SubElement(params, _q("ssv", "Parameter"), name=pname)
+        vt = "Integer" if var.type == "Enumeration" else var.type
+        val = etree.SubElement(p, _q("ssv", vt), value=_fmt_value(vt, value, where))
+        if vt == "Real" and _variable_unit(var):
+            val.set("unit", _variable_unit(var))
 
-    ex = system.experiment
+
+def _add_component(elements: etree._Element, comp, fname: str, md,
+                   units_used: dict[str, object]) -> dict:
+    """The ``ssd:Component`` of one FMU instance (connectors, parameter values, step
+    multiple); returns its FMU's variables by name."""
+    cel = etree.SubElement(elements, _q("ssd", "Component"), name=comp.name,
+                           type=FMU_MIME, source=f"resources/{fname}")
+    cel.set("implementation", "CoSimulation")
+    vars_ = {v.name: v for v in md.modelVariables}
+    _add_connectors(cel, md, units_used)
+    if comp.parameters:
+        _add_parameter_binding(cel, comp, vars_)
+    if comp.step_multiple != 1:
+        anns = etree.SubElement(cel, _q("ssd", "Annotations"))
+        ann = etree.SubElement(anns, _q("ssc", "Annotation"), type=COMPONENT_ANNOTATION)
+        etree.SubElement(ann, _q("cs", "Component"), stepMultiple=str(int(comp.step_multiple)))
+    return vars_
+
+
+def _add_connections(sysel: etree._Element, system: System, variables: dict[str, dict]) -> None:
+    """``ssd:Connections``; SSPError for an end that is no output/input of its FMU."""
+    cons = etree.SubElement(sysel, _q("ssd", "Connections"))
+    for c in system.connections:
+        sc, sv, dc, dv = c.split()
+        for comp, var, end, want in ((sc, sv, "from", ("output", "parameter", "calculatedParameter")),
+                                     (dc, dv, "to", ("input",))):
+            v = variables[comp].get(var)
+            if v is None or v.causality not in want:
+                raise SSPError(f"{c.where or 'connection'}: {end} = {comp}.{var}: "
+                               f"no {'/'.join(want)} named {var!r} in {comp}")
+        el = etree.SubElement(cons, _q("ssd", "Connection"), startElement=sc, startConnector=sv,
+                              endElement=dc, endConnector=dv)
+        if c.extrapolation is not None:
+            anns = etree.SubElement(el, _q("ssd", "Annotations"))
+            ann = etree.SubElement(anns, _q("ssc", "Annotation"), type=CONNECTION_ANNOTATION)
+            etree.SubElement(ann, _q("cs", "Connection"), extrapolation=str(int(c.extrapolation)))
+
+
+def _add_power_bonds(sysel: etree._Element, system: System) -> None:
+    """The :data:`BONDS_ANNOTATION` on the ``ssd:System``: both half-bonds of each bond."""
+    anns = etree.SubElement(sysel, _q("ssd", "Annotations"))
+    ann = etree.SubElement(anns, _q("ssc", "Annotation"), type=BONDS_ANNOTATION)
+    for b in system.power_bonds:
+        e_in, f_in = system.bond_inputs(b)
+        etree.SubElement(ann, _q("cs", "PowerBond"), name=b.name, effort=b.effort, flow=b.flow,
+                         effortInput=e_in, flowInput=f_in)
+
+
+def _add_default_experiment(root: etree._Element, ex: Experiment) -> None:
+    """``ssd:DefaultExperiment`` with our :data:`EXPERIMENT_ANNOTATION` (the fields beyond
+    start and stop time, defaults left out) and the OSP fixed-step annotation."""
     de = etree.SubElement(root, _q("ssd", "DefaultExperiment"),
                           startTime=_fmt_real(ex.start_time), stopTime=_fmt_real(ex.stop_time))
     anns = etree.SubElement(de, _q("ssd", "Annotations"))
@@ -328,6 +333,35 @@ def build_ssd(system: System, fmu_dir=None) -> tuple[etree._ElementTree, dict[st
     ann = etree.SubElement(anns, _q("ssc", "Annotation"), type=OSP_ANNOTATION)
     alg = etree.SubElement(ann, _q("osp", "Algorithm"))
     etree.SubElement(alg, _q("osp", "FixedStepAlgorithm"), baseStepSize=_fmt_real(ex.step_size))
+
+
+def build_ssd(system: System, fmu_dir=None) -> tuple[etree._ElementTree, dict[str, Path]]:
+    """The SSD of ``system`` and the FMUs it references (archive name -> path)."""
+    from fmpy import read_model_description
+
+    system.validate()
+    comp_file, files = _resolve_fmus(system, fmu_dir)
+    mds = {name: read_model_description(str(path)) for name, path in files.items()}
+
+    root = _ssd_root(system)
+    sysel = etree.SubElement(root, _q("ssd", "System"), name=system.name)
+    if system.description:
+        sysel.set("description", system.description)
+    elements = etree.SubElement(sysel, _q("ssd", "Elements"))
+    units_used: dict[str, object] = {}
+    variables: dict[str, dict] = {}
+    for comp in system.components.values():
+        fname = comp_file[comp.name]
+        variables[comp.name] = _add_component(elements, comp, fname, mds[fname], units_used)
+    if system.connections:
+        _add_connections(sysel, system, variables)
+    if system.power_bonds:
+        _add_power_bonds(sysel, system)
+    if units_used:
+        units = etree.SubElement(root, _q("ssd", "Units"))
+        for name in sorted(units_used):
+            units.append(_unit_element(units_used[name]))
+    _add_default_experiment(root, system.experiment)
     return etree.ElementTree(root), files
 
 
@@ -397,71 +431,113 @@ def ssd_problems(ssd, members: set[str] | None = None, portable: bool = True) ->
     root = tree.getroot()
     if root.tag != _q("ssd", "SystemStructureDescription"):
         return problems + [f"root element is {root.tag}, not ssd:SystemStructureDescription"]
-    # inline parameter sets are admitted laxly by the SSD schema: check them strictly
+    problems += _parameter_values_problems(root)
+    for sysel in root.iter(_q("ssd", "System")):
+        names = _element_problems(sysel, members, portable, problems)
+        problems += _connection_problems(sysel, names)
+    return problems
+
+
+def _parameter_values_problems(root: etree._Element) -> list[str]:
+    """Inline parameter sets are admitted laxly by the SSD schema: check them strictly."""
+    problems = []
     for ps in root.iter(_q("ssd", "ParameterValues")):
         for child in ps:
             if isinstance(child.tag, str) and child.tag != _q("ssv", "ParameterSet"):
                 problems.append(f"line {child.sourceline}: ParameterValues holds {child.tag}, not ssv:ParameterSet")
-    for sysel in root.iter(_q("ssd", "System")):
-        names: dict[str, dict[str, etree._Element]] = {}
-        elements = sysel.find("ssd:Elements", NSMAP)
-        for el in ([] if elements is None else elements):
-            if not isinstance(el.tag, str):
-                continue
-            name = el.get("name")
-            if name in names:
-                problems.append(f"line {el.sourceline}: element name {name!r} used twice in system {sysel.get('name')!r}")
-            conns = {}
-            for cn in el.findall("ssd:Connectors/ssd:Connector", NSMAP):
-                if cn.get("name") in conns:
-                    problems.append(f"line {cn.sourceline}: connector {name}.{cn.get('name')} defined twice")
-                conns[cn.get("name")] = cn
-                if portable and _connector_type(cn) is None:
-                    problems.append(f"line {cn.sourceline}: connector {name}.{cn.get('name')} has no type "
-                                    "(libcosim and Ecos need ssc:Real/Integer/Boolean/String)")
-            names[name] = conns
-            if el.tag == _q("ssd", "Component"):
-                src = el.get("source", "")
-                if members is not None and src not in members:
-                    problems.append(f"line {el.sourceline}: component {name!r}: source {src!r} is not in the archive")
-                sets = el.findall("ssd:ParameterBindings/ssd:ParameterBinding", NSMAP)
-                if portable and len(sets) > 1:
-                    problems.append(f"line {el.sourceline}: component {name!r} has {len(sets)} parameter bindings; "
-                                    "Ecos keeps only the last one of a given set name")
-        seen_inputs = set()
-        for c in sysel.findall("ssd:Connections/ssd:Connection", NSMAP):
-            ends = []
-            for side, want in (("start", ("output", "parameter", "calculatedParameter", "inout")),
-                               ("end", ("input", "inout"))):
-                el, cn = c.get(f"{side}Element"), c.get(f"{side}Connector")
-                if el is None:
-                    problems.append(f"line {c.sourceline}: connection to a system connector ({cn!r}) "
-                                    "is not supported")
-                    ends.append(None)
-                    continue
-                if el not in names:
-                    problems.append(f"line {c.sourceline}: connection {side}Element {el!r} does not exist")
-                    ends.append(None)
-                    continue
-                conn = names[el].get(cn)
-                if conn is None:
-                    problems.append(f"line {c.sourceline}: element {el!r} has no connector {cn!r}")
-                    ends.append(None)
-                    continue
-                if conn.get("kind") not in want:
-                    problems.append(f"line {c.sourceline}: {el}.{cn} has kind {conn.get('kind')!r}; "
-                                    f"a connection {side} needs {' or '.join(want)}")
-                ends.append(conn)
-            types = [_connector_type(e) for e in ends if e is not None]
-            if len(types) == 2 and None not in types and types[0] != types[1]:
-                problems.append(f"line {c.sourceline}: {c.get('startElement')}.{c.get('startConnector')} "
-                                f"({_connector_type(ends[0])}) and {c.get('endElement')}.{c.get('endConnector')} "
-                                f"({_connector_type(ends[1])}) have different types")
-            key = (c.get("endElement"), c.get("endConnector"))
-            if key in seen_inputs:
-                problems.append(f"line {c.sourceline}: input {key[0]}.{key[1]} is connected twice")
-            seen_inputs.add(key)
     return problems
+
+
+def _element_problems(sysel: etree._Element, members: set[str] | None, portable: bool,
+                      problems: list[str]) -> dict[str, dict[str, etree._Element]]:
+    """Append the problems of the elements of system ``sysel`` to ``problems`` (names,
+    connectors, component sources and bindings); returns element name -> connector name
+    -> ``ssd:Connector``."""
+    names: dict[str, dict[str, etree._Element]] = {}
+    elements = sysel.find("ssd:Elements", NSMAP)
+    for el in ([] if elements is None else elements):
+        if not isinstance(el.tag, str):
+            continue
+        name = el.get("name")
+        if name in names:
+            problems.append(f"line {el.sourceline}: element name {name!r} used twice in system {sysel.get('name')!r}")
+        names[name] = _connectors_of(el, name, portable, problems)
+        if el.tag == _q("ssd", "Component"):
+            problems += _component_problems(el, name, members, portable)
+    return names
+
+
+def _connectors_of(el: etree._Element, name: str, portable: bool,
+                   problems: list[str]) -> dict[str, etree._Element]:
+    """The connectors of element ``el`` by name; their problems appended to ``problems``."""
+    conns = {}
+    for cn in el.findall("ssd:Connectors/ssd:Connector", NSMAP):
+        if cn.get("name") in conns:
+            problems.append(f"line {cn.sourceline}: connector {name}.{cn.get('name')} defined twice")
+        conns[cn.get("name")] = cn
+        if portable and _connector_type(cn) is None:
+            problems.append(f"line {cn.sourceline}: connector {name}.{cn.get('name')} has no type "
+                            "(libcosim and Ecos need ssc:Real/Integer/Boolean/String)")
+    return conns
+
+
+def _component_problems(el: etree._Element, name: str, members: set[str] | None,
+                        portable: bool) -> list[str]:
+    """A component whose source is not in the archive or (``portable``) that has more
+    than one parameter binding."""
+    problems = []
+    src = el.get("source", "")
+    if members is not None and src not in members:
+        problems.append(f"line {el.sourceline}: component {name!r}: source {src!r} is not in the archive")
+    sets = el.findall("ssd:ParameterBindings/ssd:ParameterBinding", NSMAP)
+    if portable and len(sets) > 1:
+        problems.append(f"line {el.sourceline}: component {name!r} has {len(sets)} parameter bindings; "
+                        "Ecos keeps only the last one of a given set name")
+    return problems
+
+
+def _connection_problems(sysel: etree._Element, names: dict[str, dict[str, etree._Element]]) -> list[str]:
+    """Connections of system ``sysel`` between missing connectors, of the wrong kind or of
+    different types, and inputs connected twice."""
+    problems = []
+    seen_inputs = set()
+    for c in sysel.findall("ssd:Connections/ssd:Connection", NSMAP):
+        ends = [_connection_end(c, side, want, names, problems)
+                for side, want in (("start", ("output", "parameter", "calculatedParameter", "inout")),
+                                   ("end", ("input", "inout")))]
+        types = [_connector_type(e) for e in ends if e is not None]
+        if len(types) == 2 and None not in types and types[0] != types[1]:
+            problems.append(f"line {c.sourceline}: {c.get('startElement')}.{c.get('startConnector')} "
+                            f"({_connector_type(ends[0])}) and {c.get('endElement')}.{c.get('endConnector')} "
+                            f"({_connector_type(ends[1])}) have different types")
+        key = (c.get("endElement"), c.get("endConnector"))
+        if key in seen_inputs:
+            problems.append(f"line {c.sourceline}: input {key[0]}.{key[1]} is connected twice")
+        seen_inputs.add(key)
+    return problems
+
+
+def _connection_end(c: etree._Element, side: str, want: tuple[str, ...],
+                    names: dict[str, dict[str, etree._Element]], problems: list[str]) -> etree._Element | None:
+    """The ``ssd:Connector`` at the ``side`` ("start" or "end") of connection ``c``, None
+    when there is none; its problems appended to ``problems`` (a connector of a kind not
+    in ``want`` is still returned)."""
+    el, cn = c.get(f"{side}Element"), c.get(f"{side}Connector")
+    if el is None:
+        problems.append(f"line {c.sourceline}: connection to a system connector ({cn!r}) "
+                        "is not supported")
+        return None
+    if el not in names:
+        problems.append(f"line {c.sourceline}: connection {side}Element {el!r} does not exist")
+        return None
+    conn = names[el].get(cn)
+    if conn is None:
+        problems.append(f"line {c.sourceline}: element {el!r} has no connector {cn!r}")
+        return None
+    if conn.get("kind") not in want:
+        problems.append(f"line {c.sourceline}: {el}.{cn} has kind {conn.get('kind')!r}; "
+                        f"a connection {side} needs {' or '.join(want)}")
+    return conn
 
 
 def _connector_type(cn: etree._Element) -> str | None:

@@ -419,99 +419,133 @@ class CrankshaftGeometry:
     def build(self) -> FEModel:
         """Nodes, elements and lumped masses → assembled :class:`FEModel`."""
         self.check()
-        mat = self.material
-        xs, elements, masses, names, radius = [], [], [], {}, {}
-
-        def node(p):
-            xs.append(np.asarray(p, float))
-            return len(xs) - 1
-
-        ez, ex = (0.0, 0.0, 1.0), (1.0, 0.0, 0.0)
-
-        def axis_run(n_from, z_from, z_to, section, name, mid_name=None):
-            """Axis elements from node n_from (at z_from) to z_to; returns the end node."""
-            L = z_to - z_from
-            if L <= 1e-12:
-                return n_from
-            n_el = max(1, math.ceil(L / self.h_max - 1e-9))
-            if mid_name is not None and n_el % 2:
-                n_el += 1
-            prev = n_from
-            for i in range(1, n_el + 1):
-                cur = node((0.0, 0.0, z_from + L * i / n_el))
-                elements.append(Element(f"{name}[{i}]", prev, cur, section, ex, "axis"))
-                if mid_name is not None and i == n_el // 2:
-                    names[mid_name] = cur
-                prev = cur
-            return prev
-
+        b = _ShaftBuilder(self)
         items = sorted([(j.z, "J", i) for i, j in enumerate(self.journals)]
                        + [(t.z, "T", i) for i, t in enumerate(self.throws)])
         j1 = self.journals[0]
         z = j1.z - 0.5 * j1.length - self.stub_length
-        cur = node((0.0, 0.0, z))
-        names["coupling"] = cur
-        cur = axis_run(cur, z, z + self.stub_length, CircularSection(self.stub_d), "stub")
+        cur = b.node((0.0, 0.0, z))
+        b.names["coupling"] = cur
+        cur = b.axis_run(cur, z, z + self.stub_length, CircularSection(self.stub_d), "stub")
         z += self.stub_length
         last_sec = CircularSection(j1.d)
-        for zc, kind, i in items:
+        for _, kind, i in items:
             if kind == "J":
-                jr = self.journals[i]
-                sec = CircularSection(jr.d)
-                cur = axis_run(cur, z, jr.z - 0.5 * jr.length, sec, f"journal {i + 1} fillet")
-                cur = axis_run(cur, jr.z - 0.5 * jr.length, jr.z + 0.5 * jr.length, sec,
-                               f"journal {i + 1}", mid_name=f"journal_{i + 1}")
-                z, last_sec = jr.z + 0.5 * jr.length, sec
-                continue
-            t = self.throws[i]
-            k = i + 1
-            zw = (t.z - 0.5 * (t.pin_length + t.web_thickness), t.z + 0.5 * (t.pin_length + t.web_thickness))
-            psi = math.radians(t.angle_deg)
-            er = np.array([math.cos(psi), math.sin(psi), 0.0])
-            et = np.array([-math.sin(psi), math.cos(psi), 0.0])
-            cur = axis_run(cur, z, zw[0], last_sec, f"throw {k} web A hub")
-            web_sec = RectSection(t.web_width, t.web_thickness)
-            pin_ends = []
-            axis_nodes = [cur, None]
-            for side, zs in enumerate(zw):
-                if side == 1:
-                    axis_nodes[1] = node((0.0, 0.0, zs))
-                a = axis_nodes[side]
-                mid = node(0.5 * self.r * er + (0, 0, zs))
-                p = node(self.r * er + (0, 0, zs))
-                wn = "AB"[side]
-                elements.append(Element(f"throw {k} web {wn}[1]", a, mid, web_sec, tuple(et), "web"))
-                elements.append(Element(f"throw {k} web {wn}[2]", mid, p, web_sec, tuple(et), "web"))
-                pin_ends.append(p)
-                # lumped: web tip beyond the pin centre, heel and counterweight opposite
-                tip = t.web_tip - self.r
-                m_tip = mat.rho * t.web_width * t.web_thickness * tip
-                masses.append(PointMass(f"throw {k} web {wn} tip", p, m_tip,
-                                        _plate_inertia(m_tip, tip, t.web_width, t.web_thickness, er, et),
-                                        tuple(0.5 * tip * er)))
-                m_heel = mat.rho * t.web_width * t.web_thickness * t.web_heel
-                masses.append(PointMass(f"throw {k} web {wn} heel", a, m_heel,
-                                        _plate_inertia(m_heel, t.web_heel, t.web_width, t.web_thickness, er, et),
-                                        tuple(-0.5 * t.web_heel * er)))
-                if t.cw_mass > 0:
-                    masses.append(PointMass(f"throw {k} web {wn} counterweight", a, t.cw_mass,
-                                            _plate_inertia(t.cw_mass, t.cw_depth, t.cw_width,
-                                                           t.web_thickness, er, et),
-                                            tuple(-t.cw_radius * er)))
-            # pin between the web mid-planes, centre node named
-            pin_sec = CircularSection(t.pin_d)
-            n_el = max(2, math.ceil((zw[1] - zw[0]) / self.h_max - 1e-9))
-            n_el += n_el % 2
-            prev = pin_ends[0]
-            for s in range(1, n_el + 1):
-                nxt = pin_ends[1] if s == n_el else node(self.r * er + (0, 0, zw[0] + (zw[1] - zw[0]) * s / n_el))
-                elements.append(Element(f"throw {k} pin[{s}]", prev, nxt, pin_sec, ex, "pin"))
-                if s == n_el // 2:
-                    names[f"pin_{k}"] = nxt
-                prev = nxt
-            radius[f"pin_{k}"] = (self.r, psi)
-            cur, z = axis_nodes[1], zw[1]
-        return assemble(np.array(xs), elements, masses, mat, names, radius)
+                cur, z, last_sec = b.journal(i, cur, z)
+            else:
+                cur, z = b.throw(i, cur, z, last_sec)
+        return b.model()
+
+
+_EX = (1.0, 0.0, 0.0)     # orientation vector (v_ref) of the axis and pin elements
+
+
+class _ShaftBuilder:
+    """The nodes, elements, lumped masses and named nodes of the model of a
+    :class:`CrankshaftGeometry`, added in the order :meth:`CrankshaftGeometry.build`
+    walks the shaft from the coupling end."""
+
+    def __init__(self, geometry: CrankshaftGeometry):
+        self.g = geometry
+        self.xs: list[np.ndarray] = []
+        self.elements: list[Element] = []
+        self.masses: list[PointMass] = []
+        self.names: dict[str, int] = {}
+        self.radius: dict[str, tuple[float, float]] = {}
+
+    def node(self, p) -> int:
+        self.xs.append(np.asarray(p, float))
+        return len(self.xs) - 1
+
+    def axis_run(self, n_from, z_from, z_to, section, name, mid_name=None) -> int:
+        """Axis elements from node n_from (at z_from) to z_to; returns the end node."""
+        L = z_to - z_from
+        if L <= 1e-12:
+            return n_from
+        n_el = max(1, math.ceil(L / self.g.h_max - 1e-9))
+        if mid_name is not None and n_el % 2:
+            n_el += 1
+        prev = n_from
+        for i in range(1, n_el + 1):
+            cur = self.node((0.0, 0.0, z_from + L * i / n_el))
+            self.elements.append(Element(f"{name}[{i}]", prev, cur, section, _EX, "axis"))
+            if mid_name is not None and i == n_el // 2:
+                self.names[mid_name] = cur
+            prev = cur
+        return prev
+
+    def journal(self, i: int, cur: int, z: float):
+        """Journal i+1 and the fillet run up to it from node ``cur`` at ``z``; returns
+        (its end node, its end z, its section)."""
+        jr = self.g.journals[i]
+        sec = CircularSection(jr.d)
+        cur = self.axis_run(cur, z, jr.z - 0.5 * jr.length, sec, f"journal {i + 1} fillet")
+        cur = self.axis_run(cur, jr.z - 0.5 * jr.length, jr.z + 0.5 * jr.length, sec,
+                            f"journal {i + 1}", mid_name=f"journal_{i + 1}")
+        return cur, jr.z + 0.5 * jr.length, sec
+
+    def throw(self, i: int, cur: int, z: float, last_sec):
+        """Throw i+1 from node ``cur`` at ``z``: the hub run (section ``last_sec``) to web A,
+        both webs with their lumped masses and the pin; returns (the axis node at web B's
+        mid-plane, its z)."""
+        t, k = self.g.throws[i], i + 1
+        zw = (t.z - 0.5 * (t.pin_length + t.web_thickness), t.z + 0.5 * (t.pin_length + t.web_thickness))
+        psi = math.radians(t.angle_deg)
+        er = np.array([math.cos(psi), math.sin(psi), 0.0])
+        et = np.array([-math.sin(psi), math.cos(psi), 0.0])
+        cur = self.axis_run(cur, z, zw[0], last_sec, f"throw {k} web A hub")
+        web_sec = RectSection(t.web_width, t.web_thickness)
+        pin_ends = []
+        axis_nodes = [cur, None]
+        for side, zs in enumerate(zw):
+            if side == 1:
+                axis_nodes[1] = self.node((0.0, 0.0, zs))
+            pin_ends.append(self._web(k, "AB"[side], t, axis_nodes[side], zs, er, et, web_sec))
+        self._pin(k, t, pin_ends, zw, er)
+        self.radius[f"pin_{k}"] = (self.g.r, psi)
+        return axis_nodes[1], zw[1]
+
+    def _web(self, k, wn, t, a, zs, er, et, web_sec) -> int:
+        """Web ``wn`` (A or B) of throw k: two radial beams from axis node ``a`` at ``zs``
+        to a new pin-end node (returned), and its lumped masses."""
+        mid = self.node(0.5 * self.g.r * er + (0, 0, zs))
+        p = self.node(self.g.r * er + (0, 0, zs))
+        self.elements.append(Element(f"throw {k} web {wn}[1]", a, mid, web_sec, tuple(et), "web"))
+        self.elements.append(Element(f"throw {k} web {wn}[2]", mid, p, web_sec, tuple(et), "web"))
+        # lumped: web tip beyond the pin centre, heel and counterweight opposite
+        rho = self.g.material.rho
+        tip = t.web_tip - self.g.r
+        m_tip = rho * t.web_width * t.web_thickness * tip
+        self.masses.append(PointMass(f"throw {k} web {wn} tip", p, m_tip,
+                                     _plate_inertia(m_tip, tip, t.web_width, t.web_thickness, er, et),
+                                     tuple(0.5 * tip * er)))
+        m_heel = rho * t.web_width * t.web_thickness * t.web_heel
+        self.masses.append(PointMass(f"throw {k} web {wn} heel", a, m_heel,
+                                     _plate_inertia(m_heel, t.web_heel, t.web_width, t.web_thickness, er, et),
+                                     tuple(-0.5 * t.web_heel * er)))
+        if t.cw_mass > 0:
+            self.masses.append(PointMass(f"throw {k} web {wn} counterweight", a, t.cw_mass,
+                                         _plate_inertia(t.cw_mass, t.cw_depth, t.cw_width,
+                                                        t.web_thickness, er, et),
+                                         tuple(-t.cw_radius * er)))
+        return p
+
+    def _pin(self, k, t, pin_ends, zw, er) -> None:
+        """Crank pin k between the web mid-planes ``zw`` (nodes ``pin_ends``), an even
+        number of elements, the centre node named ``pin_k``."""
+        pin_sec = CircularSection(t.pin_d)
+        n_el = max(2, math.ceil((zw[1] - zw[0]) / self.g.h_max - 1e-9))
+        n_el += n_el % 2
+        prev = pin_ends[0]
+        for s in range(1, n_el + 1):
+            nxt = pin_ends[1] if s == n_el else self.node(self.g.r * er + (0, 0, zw[0] + (zw[1] - zw[0]) * s / n_el))
+            self.elements.append(Element(f"throw {k} pin[{s}]", prev, nxt, pin_sec, _EX, "pin"))
+            if s == n_el // 2:
+                self.names[f"pin_{k}"] = nxt
+            prev = nxt
+
+    def model(self) -> FEModel:
+        return assemble(np.array(self.xs), self.elements, self.masses, self.g.material, self.names, self.radius)
 
 
 def _plate_inertia(m, e, b, t, er, et):

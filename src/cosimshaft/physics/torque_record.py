@@ -176,62 +176,11 @@ def _read_csv_lines(fh, name: str, units, required, default_units) -> CsvColumns
         cells = [c.strip() for c in line.split(",")]
         if not header_line:
             header_line = lineno
-            for cell in cells:
-                m = _HEADER_CELL.match(cell)
-                if m is None:
-                    raise ValueError(f"{name}, line {lineno}: header cell {cell!r} is not "
-                                     "a column name (optionally followed by [unit])")
-                cname, unit = m.group(1), m.group(2)
-                if cname in col_units:
-                    raise ValueError(f"{name}, line {lineno}: column {cname!r} appears twice")
-                allowed = units.get(cname)
-                if allowed is None:
-                    for pattern, table in default_units.items():
-                        if re.fullmatch(pattern, cname):
-                            allowed = table
-                            break
-                if allowed is None:
-                    col_units[cname] = unit or ""
-                    factors.append(1.0)
-                else:
-                    if not unit:
-                        unit = next(iter(allowed))
-                    if unit not in allowed:
-                        raise ValueError(f"{name}, line {lineno}: unit [{unit}] of column {cname!r} "
-                                         f"is not one of {', '.join(allowed)}")
-                    col_units[cname] = unit
-                    factors.append(float(allowed[unit]))
-                names.append(cname)
-            missing = [r for r in required if r not in col_units]
-            if missing:
-                # a column differing only in case is the usual slip: name it
-                hints = [f"{c!r} for {r!r}" for r in missing for c in names
-                         if c.lower() == r.lower()]
-                hint = f"; names are case-sensitive: {', '.join(hints)}" if hints else ""
-                raise ValueError(f"{name}, line {lineno}: header lacks the required column(s) "
-                                 f"{', '.join(missing)} (found {', '.join(names)}){hint}")
+            names, col_units, factors = _parse_header(cells, name, lineno, units, required, default_units)
             continue
-        if len(cells) < len(names):
-            raise ValueError(f"{name}, line {lineno}: too few columns ({len(cells)}; "
-                             f"the header has {len(names)})")
-        if len(cells) > len(names):
-            raise ValueError(f"{name}, line {lineno}: too many columns ({len(cells)}; "
-                             f"the header has {len(names)})")
         if not columns:
             columns = [array("d") for _ in names]
-        for cname, cell, factor, column in zip(names, cells, factors, columns):
-            if cell.lower() in MISSING_TOKENS:
-                raise ValueError(f"{name}, line {lineno}: missing value "
-                                 f"{'(empty cell)' if not cell else repr(cell)} in column {cname!r}")
-            try:
-                v = float(cell)
-            except ValueError:
-                raise ValueError(f"{name}, line {lineno}: non-numeric cell {cell!r} in column "
-                                 f"{cname!r}") from None
-            if not math.isfinite(v):
-                raise ValueError(f"{name}, line {lineno}: cell {cell!r} in column {cname!r} "
-                                 "is not finite")
-            column.append(v * factor)
+        _append_row(cells, name, lineno, names, factors, columns)
         lines.append(lineno)
     if not header_line:
         raise ValueError(f"{name}, line {last_line}: no header line (file has no data)")
@@ -239,6 +188,83 @@ def _read_csv_lines(fh, name: str, units, required, default_units) -> CsvColumns
     return CsvColumns(path=name, header_line=header_line, names=tuple(names), units=col_units,
                       data={n: np.frombuffer(c, dtype=float) for n, c in zip(names, columns)},
                       lines=np.frombuffer(lines, dtype=np.int64), comments=tuple(comments))
+
+
+def _parse_header(cells: list[str], name: str, lineno: int, units, required,
+                  default_units) -> tuple[list[str], dict[str, str], list[float]]:
+    """The header (line ``lineno`` of file ``name``, split into ``cells``): the column
+    names, the unit of each column as given (or its default) and its factor to SI.
+    ValueError for a cell that is no name [unit], a name given twice, a unit not allowed
+    or a required column missing."""
+    names: list[str] = []
+    col_units: dict[str, str] = {}
+    factors: list[float] = []
+    for cell in cells:
+        m = _HEADER_CELL.match(cell)
+        if m is None:
+            raise ValueError(f"{name}, line {lineno}: header cell {cell!r} is not "
+                             "a column name (optionally followed by [unit])")
+        cname, unit = m.group(1), m.group(2)
+        if cname in col_units:
+            raise ValueError(f"{name}, line {lineno}: column {cname!r} appears twice")
+        col_units[cname], factor = _column_unit(cname, unit, name, lineno, units, default_units)
+        factors.append(factor)
+        names.append(cname)
+    missing = [r for r in required if r not in col_units]
+    if missing:
+        # a column differing only in case is the usual slip: name it
+        hints = [f"{c!r} for {r!r}" for r in missing for c in names
+                 if c.lower() == r.lower()]
+        hint = f"; names are case-sensitive: {', '.join(hints)}" if hints else ""
+        raise ValueError(f"{name}, line {lineno}: header lacks the required column(s) "
+                         f"{', '.join(missing)} (found {', '.join(names)}){hint}")
+    return names, col_units, factors
+
+
+def _column_unit(cname: str, unit: str | None, name: str, lineno: int, units,
+                 default_units) -> tuple[str, float]:
+    """The unit of column ``cname`` (``unit`` as the header gave it, None for none) and
+    its factor to SI: from ``units`` by name, else from the first pattern of
+    ``default_units`` the name matches, else as given with factor 1."""
+    allowed = units.get(cname)
+    if allowed is None:
+        for pattern, table in default_units.items():
+            if re.fullmatch(pattern, cname):
+                allowed = table
+                break
+    if allowed is None:
+        return unit or "", 1.0
+    if not unit:
+        unit = next(iter(allowed))
+    if unit not in allowed:
+        raise ValueError(f"{name}, line {lineno}: unit [{unit}] of column {cname!r} "
+                         f"is not one of {', '.join(allowed)}")
+    return unit, float(allowed[unit])
+
+
+def _append_row(cells: list[str], name: str, lineno: int, names: list[str], factors: list[float],
+                columns: list[array]) -> None:
+    """Append data row ``cells`` (line ``lineno``), converted to SI, to ``columns``;
+    ValueError for a wrong number of cells or a missing, non-numeric or infinite value."""
+    if len(cells) < len(names):
+        raise ValueError(f"{name}, line {lineno}: too few columns ({len(cells)}; "
+                         f"the header has {len(names)})")
+    if len(cells) > len(names):
+        raise ValueError(f"{name}, line {lineno}: too many columns ({len(cells)}; "
+                         f"the header has {len(names)})")
+    for cname, cell, factor, column in zip(names, cells, factors, columns):
+        if cell.lower() in MISSING_TOKENS:
+            raise ValueError(f"{name}, line {lineno}: missing value "
+                             f"{'(empty cell)' if not cell else repr(cell)} in column {cname!r}")
+        try:
+            v = float(cell)
+        except ValueError:
+            raise ValueError(f"{name}, line {lineno}: non-numeric cell {cell!r} in column "
+                             f"{cname!r}") from None
+        if not math.isfinite(v):
+            raise ValueError(f"{name}, line {lineno}: cell {cell!r} in column {cname!r} "
+                             "is not finite")
+        column.append(v * factor)
 
 
 def _step_scan(t: np.ndarray, chunk: int = 1 << 16) -> tuple[int, float]:
