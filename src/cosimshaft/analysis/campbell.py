@@ -13,7 +13,6 @@ label contains "torsion" (torsion, bending-torsion).
 from __future__ import annotations
 
 import math
-from pathlib import Path
 
 import numpy as np
 
@@ -28,7 +27,24 @@ class CampbellInputError(ValueError):
 
 
 def parse_frequencies(text: str):
-    """``"f1:label,f2:label,…"`` (Hz) → [(f, label)]; a missing label means "torsion"."""
+    """``"f1:label,f2:label,…"`` (Hz) → [(f, label)]; a missing label means "torsion".
+
+    Parameters
+    ----------
+    text : str
+        Comma-separated ``f_hz:label`` items (the ``--frequencies`` option); empty
+        items are skipped, whitespace around the label is stripped.
+
+    Returns
+    -------
+    list of (float, str)
+        Frequency [Hz] and label of each item, in the given order.
+
+    Raises
+    ------
+    CampbellInputError
+        An item's frequency is not a number or not finite and > 0, or no item is given.
+    """
     out = []
     for k, item in enumerate(t for t in text.split(",") if t.strip()):
         f, _, lab = item.partition(":")
@@ -46,6 +62,18 @@ def parse_frequencies(text: str):
 
 
 def is_torsional(label: str) -> bool:
+    """Whether a mode label counts as torsional (it contains "torsion", any case).
+
+    Parameters
+    ----------
+    label : str
+        Mode label (``torsion``, ``bending-torsion``, ``bending`` …).
+
+    Returns
+    -------
+    bool
+        True for ``torsion`` and ``bending-torsion``.
+    """
     return "torsion" in label.lower()
 
 
@@ -59,7 +87,31 @@ def _check_args(rpm, band, orders):
 
 
 def resonance_table(modes, rpm: float, band: float = 0.10, orders: int = 10):
-    """Rows {mode, f_hz, label, order, rpm, in_band} for every mode and order 1…orders."""
+    """Rows {mode, f_hz, label, order, rpm, in_band} for every mode and order 1…orders.
+
+    Parameters
+    ----------
+    modes : sequence of (float, str)
+        Natural frequency [Hz] and mode label of each mode.
+    rpm : float
+        Running speed N0 [rpm], finite and > 0.
+    band : float
+        Half-width of the band around N0 as a fraction of N0 [-], in [0, 1).
+    orders : int
+        Highest excitation order (>= 1).
+
+    Returns
+    -------
+    list of dict
+        Mode by mode, order by order: ``mode`` (1-based index in ``modes``), ``f_hz``
+        [Hz], ``label``, ``order`` n, ``rpm`` the crossing speed N = 60 f / n [rpm] and
+        ``in_band`` (|N − N0| ≤ band·N0, inclusive).
+
+    Raises
+    ------
+    CampbellInputError
+        ``rpm``, ``band`` or ``orders`` out of range.
+    """
     _check_args(rpm, band, orders)
     rows = []
     for i, (f, lab) in enumerate(modes, 1):
@@ -72,7 +124,34 @@ def resonance_table(modes, rpm: float, band: float = 0.10, orders: int = 10):
 
 def api618(modes, rpm: float, orders: int = 10, sep_running=SEP_RUNNING, sep_orders=SEP_ORDERS):
     """Verdict per torsional mode: {mode, f_hz, label, passed, order, margin, required}
-    with the order whose margin is tightest relative to its requirement."""
+    with the order whose margin is tightest relative to its requirement.
+
+    Parameters
+    ----------
+    modes : sequence of (float, str)
+        Natural frequency [Hz] and mode label of each mode.
+        Only the torsional ones (:func:`is_torsional`) are judged.
+    rpm : float
+        Running speed [rpm], finite and > 0 (f0 = rpm/60 Hz).
+    orders : int
+        Highest multiple of f0 checked (>= 1).
+    sep_running : float
+        Required relative separation from 1× [-] (default :data:`SEP_RUNNING`).
+    sep_orders : float
+        Required relative separation from 2×…orders× [-] (default :data:`SEP_ORDERS`).
+
+    Returns
+    -------
+    list of dict
+        One per torsional mode: ``mode`` (1-based index in ``modes``), ``f_hz`` [Hz],
+        ``label``, ``passed`` (margin > required), ``order`` n of the tightest margin,
+        ``margin`` |f − n f0|/(n f0) [-] and its ``required`` value [-].
+
+    Raises
+    ------
+    CampbellInputError
+        ``rpm`` or ``orders`` out of range.
+    """
     _check_args(rpm, 0.0, orders)
     f0 = rpm / 60.0
     out = []
@@ -93,7 +172,38 @@ def api618(modes, rpm: float, orders: int = 10, sep_running=SEP_RUNNING, sep_ord
 
 def plot_campbell(path, rpm, band, orders, modes, sweep=None, title="Campbell diagram"):
     """PNG: natural frequencies (swept curves if ``sweep`` = (rpms, F) else horizontal lines),
-    order lines 1…orders, the ±band around running speed shaded, in-band crossings marked."""
+    order lines 1…orders, the ±band around running speed shaded, in-band crossings marked.
+
+    Parameters
+    ----------
+    path : str or Path
+        The PNG file (its folder is created).
+    rpm : float
+        Running speed [rpm]; the speed axis spans 0 … 2·rpm.
+    band : float
+        Half-width of the shaded band as a fraction of ``rpm`` [-].
+    orders : int
+        Order lines drawn, 1…orders.
+    modes : sequence of (float, str)
+        Natural frequency [Hz] and mode label of each mode.
+        Non-empty (the frequency axis spans 0 … 1.15 × the highest).
+    sweep : (ndarray, ndarray), optional
+        (rpms [rpm], shape (k,); F [Hz], shape (k, len(modes))) as from
+        :func:`modal.campbell_sweep`; None: each mode as a horizontal line.
+    title : str
+        Figure title (the marker legend is appended).
+
+    Returns
+    -------
+    Path
+        The written PNG.
+
+    Raises
+    ------
+    CampbellInputError
+        ``rpm``, ``band`` or ``orders`` out of range (from :func:`resonance_table`,
+        after the figure was started).
+    """
     plt = pyplot()
 
     n_max = 2.0 * rpm
@@ -133,7 +243,36 @@ def plot_campbell(path, rpm, band, orders, modes, sweep=None, title="Campbell di
 
 
 def report(modes, rpm, band=0.10, orders=10, extra=None):
-    """The JSON object of the CLI: modes, resonances, api618 (+ ``extra`` keys)."""
+    """The JSON object of the CLI: modes, resonances, api618 (+ ``extra`` keys).
+
+    Parameters
+    ----------
+    modes : sequence of tuple
+        ``(f_hz, label)`` or ``(f_hz, label, more)`` per mode, frequency in Hz; ``more``
+        (a dict, e.g. ``{"fractions": …}``, or None) is merged into that mode's entry.
+    rpm : float
+        Running speed [rpm], finite and > 0.
+    band : float
+        Half-width of the resonance band as a fraction of ``rpm`` [-], in [0, 1).
+    orders : int
+        Highest excitation order (>= 1).
+    extra : dict, optional
+        Further keys of the object (``case``, ``damped_modes``, ``source`` …); they
+        replace computed keys of the same name.
+
+    Returns
+    -------
+    dict
+        ``rpm``, ``band``, ``orders``, ``modes`` (list of dicts ``f_hz``, ``label`` and the
+        ``more`` keys), ``resonances`` (:func:`resonance_table`), ``api618``
+        (:func:`api618`), ``resonance_points`` (in-band crossings of torsional modes)
+        and the ``extra`` keys.
+
+    Raises
+    ------
+    CampbellInputError
+        ``rpm``, ``band`` or ``orders`` out of range.
+    """
     mode_dicts = []
     for f, lab, *more in modes:
         d = {"f_hz": float(f), "label": lab}
@@ -149,6 +288,21 @@ def report(modes, rpm, band=0.10, orders=10, extra=None):
 
 
 def format_text(rep) -> str:
+    """The CLI's text report of a :func:`report` object.
+
+    Parameters
+    ----------
+    rep : dict
+        As :func:`report` returns it; used if present: ``case``, per-mode
+        ``fractions`` (keys torsion, bending, axial), ``damped_modes`` (dicts with
+        ``f_hz``, ``f_damped_hz``, ``zeta``, ``label``) and ``png``.
+
+    Returns
+    -------
+    str
+        Multi-line text: natural frequencies, damped modes, the resonance crossings up
+        to 2 × running speed, the resonance points and the API 618 verdicts.
+    """
     rpm, band = rep["rpm"], rep["band"]
     L = [f"running speed {rpm:g} rpm ({rpm / 60:.2f} Hz), band ±{100 * band:g} % "
          f"({rpm * (1 - band):.1f}…{rpm * (1 + band):.1f} rpm), orders 1…{rep['orders']}"]

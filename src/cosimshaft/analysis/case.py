@@ -123,35 +123,51 @@ def case_details(result, system, n_rev: int = 10, samples_per_rev: int = 256,
 def case_metrics(result, system, n_rev: int = 10) -> dict[str, float]:
     """The paper's figures of merit of one run, all floats in SI units.
 
-    ``result``: the :class:`~cosimshaft.cosim.results.Result` of ``Master(system, …).run()``
-    (or ``Result.from_csv`` of its CSV); ``system``: the System that was run (its
-    CrankTrain component gives the output prefix, normally ``crank``, and the parameters).
-
     Every time-domain metric is taken over the steady window of
     :func:`metrics.steady_window`: the last ``n_rev`` whole revolutions (fewer if the run
     is short: all whole revolutions but the first), f0 from the mean crankshaft speed.
 
-    Keys (see :data:`METRIC_UNITS`):
+    Parameters
+    ----------
+    result : Result
+        The :class:`~cosimshaft.cosim.results.Result` of ``Master(system, …).run()``
+        (or ``Result.from_csv`` of its CSV).
+    system : System
+        The System that was run (its CrankTrain component gives the output prefix,
+        normally ``crank``, and the parameters).
+    n_rev : int
+        Revolutions of the steady window.
 
-    * ``peak_T_motor_end``, ``peak_T_crank_end`` [N·m]: max |T| at the coupling's motor
-      and crankshaft ends;
-    * ``lag_rate`` [-]: share of the area of T_motor_end − T_crank_end above zero (§3.2.2);
-    * ``zeta`` [-]: (ω_max − ω_min)/ω_mean of the crankshaft speed (eq. 13);
-    * ``angular_amplitude`` [rad]: half peak-to-peak of the torsional vibration angle of
-      throw 1 (crank angle minus its mean-speed rotation);
-    * ``max_x_err`` [m], ``max_v_err`` [m/s], ``max_a_err`` [m/s²]: largest |piston
-      error| against the ideal joint over all throws (0 for ideal pins);
-    * ``max_rub`` [m]: largest rub depth (eccentricity beyond the bearing clearance) over
-      the main journals (0 for rigid journals);
-    * ``peak_stress`` [Pa]: largest equivalent stress estimate over the journal and pin
-      fillets (:mod:`cosimshaft.analysis.stress`: section forces × stated K factors);
-    * ``resonance_count`` [-]: torsional Campbell crossings inside ±10 % of the running
-      speed for the scenario's modal case (:func:`resonance_count`, ≈1 s of modal analysis;
-      0 if the modal analysis fails).
+    Returns
+    -------
+    dict of str to float
+        Keys (see :data:`METRIC_UNITS`):
 
-    A metric whose outputs were not recorded is 0 (:func:`case_details` says why); a run
-    without the coupling torques, throw-1 angle or journal-1 speed raises
-    :class:`CaseError` naming the variable."""
+        * ``peak_T_motor_end``, ``peak_T_crank_end`` [N·m]: max |T| at the coupling's motor
+          and crankshaft ends;
+        * ``lag_rate`` [-]: share of the area of T_motor_end − T_crank_end above zero (§3.2.2);
+        * ``zeta`` [-]: (ω_max − ω_min)/ω_mean of the crankshaft speed (eq. 13);
+        * ``angular_amplitude`` [rad]: half peak-to-peak of the torsional vibration angle of
+          throw 1 (crank angle minus its mean-speed rotation);
+        * ``max_x_err`` [m], ``max_v_err`` [m/s], ``max_a_err`` [m/s²]: largest |piston
+          error| against the ideal joint over all throws (0 for ideal pins);
+        * ``max_rub`` [m]: largest rub depth (eccentricity beyond the bearing clearance) over
+          the main journals (0 for rigid journals);
+        * ``peak_stress`` [Pa]: largest equivalent stress estimate over the journal and pin
+          fillets (:mod:`cosimshaft.analysis.stress`: section forces × stated K factors);
+        * ``resonance_count`` [-]: torsional Campbell crossings inside ±10 % of the running
+          speed for the scenario's modal case (:func:`resonance_count`, ≈1 s of modal analysis;
+          0 if the modal analysis fails).
+
+        A metric whose outputs were not recorded is 0 (:func:`case_details` says why).
+
+    Raises
+    ------
+    CaseError
+        A run without the coupling torques, throw-1 angle or journal-1 speed (naming
+        the variable), a system without exactly one CrankTrain component, or a metric
+        that is not finite.
+    """
     return case_details(result, system, n_rev)["metrics"]
 
 

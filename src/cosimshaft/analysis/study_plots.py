@@ -5,7 +5,6 @@ All plots use the steady window of :func:`cosimshaft.analysis.case.case_details`
 """
 from __future__ import annotations
 
-from pathlib import Path
 
 import numpy as np
 

@@ -70,6 +70,10 @@ class Execution:
 
     Attributes
     ----------
+    system : System
+        What runs.
+    algorithm : Algorithm
+        How the FMUs step.
     instances : dict of str to Instance
         The FMUs, by component name (while initialised).
     Y, Y_start, Y_prev : ndarray
@@ -85,6 +89,14 @@ class Execution:
         ``rollback_optional``).
     stats : dict
         The algorithm's run statistics.
+    signal_received : int or None
+        SIGINT or SIGTERM when one arrived during :meth:`run`, else None.
+
+    Raises
+    ------
+    ScenarioError
+        The system is invalid, ``discard_retries`` is not an integer >= 0, or it is
+        given for an algorithm that does not take it (variable-step, multirate).
     """
 
     signal_received: int | None = None
@@ -112,13 +124,36 @@ class Execution:
 
     @property
     def stats(self) -> dict:
-        """Run statistics of the algorithm (accepted/rejected steps, iterations …)."""
+        """Run statistics of the algorithm (accepted/rejected steps, iterations …).
+
+        Returns
+        -------
+        dict
+            The algorithm's own dict (not a copy); with ``discard_retries`` the retried
+            steps under ``"discard_retries"`` as (t [s], component, substeps).
+        """
         return self.algorithm.stats
 
     def check_state_support(self, required: bool) -> list[str]:
         """Names of the components whose FMU cannot get and set its state; with
         ``required`` a :class:`ScenarioError` naming the first one, before any FMU is
-        instantiated."""
+        instantiated.
+
+        Parameters
+        ----------
+        required : bool
+            Raise when a component's FMU lacks ``canGetAndSetFMUstate``.
+
+        Returns
+        -------
+        list of str
+            The components without state support, in component order.
+
+        Raises
+        ------
+        ScenarioError
+            ``required`` and a component lacks state support, or an FMU is not found.
+        """
         missing = []
         for comp in self.system.components.values():
             path = resolve_fmu(comp.fmu, self.fmu_dir).resolve()
@@ -247,7 +282,17 @@ class Execution:
 
     def initialize(self) -> None:
         """Instantiate, set parameters, wire the connections, leave initialisation mode
-        consistently, then initialise the algorithm."""
+        consistently, then initialise the algorithm.
+
+        Raises
+        ------
+        ScenarioError
+            An FMU not found or without the state support the algorithm needs, an
+            unknown parameter or a value of the wrong type, a connection end that is
+            not a Real output / input.
+        MasterError
+            An FMU fails to instantiate, to take a parameter or to leave initialisation.
+        """
         alg = self.algorithm
         self.without_state = (self.check_state_support(required=not alg.rollback_optional)
                               if alg.needs_rollback else [])
@@ -294,7 +339,21 @@ class Execution:
     def set_stepping(self, order: list[str], gauss_seidel: bool) -> list[Instance]:
         """The instances of ``order``, in that order; with ``gauss_seidel`` each one's
         ``in_fresh`` marks the sources stepped before it (those of every other instance
-        are cleared)."""
+        are cleared).
+
+        Parameters
+        ----------
+        order : list of str
+            Component names in calling order (a subset of :attr:`instances`).
+        gauss_seidel : bool
+            Mark the inputs whose source is stepped earlier in ``order`` as fresh; False:
+            none is.
+
+        Returns
+        -------
+        list of Instance
+            The instances of ``order``.
+        """
         stepping = [self.instances[n] for n in order]
         for inst in self.instances.values():
             inst.in_fresh = np.zeros(inst.n_in, dtype=bool)
@@ -309,7 +368,23 @@ class Execution:
         """One FMU's step (:meth:`Instance.step`). Ctrl-C is taken here, between FMU
         calls: raised inside a pythonfmu slave's Python code it would reach pythonfmu as
         an exception (fmi2Fatal, and a corrupted interpreter, measured for exceptions in
-        slaves)."""
+        slaves).
+
+        Parameters
+        ----------
+        inst : Instance
+            The FMU (its ``in_buf`` already gathered).
+        t, h : float
+            Start and size of the step [s].
+
+        Raises
+        ------
+        KeyboardInterrupt
+            A Ctrl-C or SIGTERM arrived since the last call (``t`` is kept as the
+            interruption time); the FMU is not stepped.
+        FMICallException
+            An FMU call returned a status above warning.
+        """
         if self._sigint:
             self._t_interrupt = t
             raise KeyboardInterrupt
@@ -319,7 +394,29 @@ class Execution:
               gauss_seidel: bool, failure: Callable[..., Exception]) -> None:
         """Step ``insts`` from t over h: Jacobi (every input gathered first) or
         Gauss–Seidel (each FMU's inputs gathered just before its step); a failed FMU call
-        raises ``failure(inst, t, h, exc)``."""
+        raises ``failure(inst, t, h, exc)``.
+
+        Parameters
+        ----------
+        insts : list of Instance
+            The FMUs, in calling order.
+        t, h : float
+            Start and size of the step [s].
+        gather : callable
+            ``gather(inst)`` fills the instance's input buffer.
+        gauss_seidel : bool
+            Gather each input just before its FMU's step (else all before the first).
+        failure : callable
+            ``failure(inst, t, h, exc)`` → the exception to raise for an
+            ``FMICallException`` (e.g. :func:`~cosimshaft.cosim.errors.step_failure`).
+
+        Raises
+        ------
+        Exception
+            What ``failure`` returns, for a failed FMU call.
+        KeyboardInterrupt
+            A pending Ctrl-C or SIGTERM (:meth:`push_and_step`).
+        """
         if not gauss_seidel:
             for inst in insts:
                 gather(inst)
@@ -332,18 +429,49 @@ class Execution:
                 raise failure(inst, t, h, exc) from None
 
     def all_finite(self) -> bool:
-        """Every output in ``Y`` is finite."""
+        """Every output in ``Y`` is finite.
+
+        Returns
+        -------
+        bool
+            No NaN or infinite entry in ``Y``.
+        """
         return bool(np.isfinite(self.Y).all())
 
     def check_finite(self, t: float) -> None:
-        """Raise the error naming the first output in ``Y`` that is not finite at ``t``."""
+        """Raise the error naming the first output in ``Y`` that is not finite at ``t``.
+
+        Parameters
+        ----------
+        t : float
+            Time of the outputs [s], for the message.
+
+        Raises
+        ------
+        MasterError
+            An output in ``Y`` is NaN or infinite (the first one is named).
+        """
         if not np.isfinite(self.Y).all():
             raise not_finite(self.out_names[int(np.flatnonzero(~np.isfinite(self.Y))[0])], t)
 
     # ---- stepping ---------------------------------------------------------------------
     def do_step(self, t: float, h: float, t_end: float | None = None) -> StepOutcome:
         """One communication step from t over h, by the algorithm (see
-        :meth:`Algorithm.do_step <cosimshaft.cosim.algorithm.Algorithm.do_step>`)."""
+        :meth:`Algorithm.do_step <cosimshaft.cosim.algorithm.Algorithm.do_step>`).
+
+        Parameters
+        ----------
+        t, h : float
+            Start and size of the step [s].
+        t_end : float, optional
+            The communication point the step lands on when it was shortened to reach it;
+            None: t + h.
+
+        Returns
+        -------
+        StepOutcome
+            Accepted, or rejected with a reason (the FMUs are back at t).
+        """
         return self.algorithm.do_step(t, h, t_end)
 
     def _step_with_retries(self, t: float, h: float) -> None:
@@ -447,7 +575,38 @@ class Execution:
     def run(self, out_csv: str | Path | None = None) -> Result:
         """Run the experiment; on an error or Ctrl-C the results recorded so far are
         written to ``out_csv`` before the exception propagates, and its message says
-        what happened, at which time and where the results are."""
+        what happened, at which time and where the results are.
+
+        Ctrl-C and SIGTERM are taken (on the main thread only) at the next FMU call
+        boundary; a second one interrupts at once. The FMUs are terminated and freed on
+        every way out.
+
+        Parameters
+        ----------
+        out_csv : str or Path, optional
+            Results file (:meth:`Result.to_csv`); None: nothing written. Unwritable: the
+            results go to a temporary file, named in the error.
+
+        Returns
+        -------
+        Result
+            Every recorded communication point, with the run's wall time, time spent
+            in each FMU and the algorithm's statistics.
+
+        Raises
+        ------
+        MasterError
+            A failed FMU call, a non-finite output, a failed initialisation, or
+            ``out_csv`` not writable; ``exc.result`` holds what was recorded (None for
+            a failure before the start point was recorded), written to ``out_csv``
+            first, which the message says.
+        RunInterrupted
+            Ctrl-C or SIGTERM: ``result`` and ``signum`` set, the results written to
+            ``out_csv`` unless interrupted during initialisation.
+        ScenarioError
+            A scenario problem found while setting up (FMU, parameter, connection, a
+            record larger than the machine's memory); nothing is written.
+        """
         wall0 = time.perf_counter()
         result = None
         self._retry_states = None

@@ -91,6 +91,12 @@ class Master(Execution):
     instances, Y, Y_prev, out_names, out_units, order, stats
         As for :class:`~cosimshaft.cosim.execution.Execution`.
 
+    Raises
+    ------
+    ScenarioError
+        The system is invalid, its algorithm unknown, or ``discard_retries`` not
+        accepted (see :class:`~cosimshaft.cosim.execution.Execution`).
+
     See Also
     --------
     Execution : the same run with an algorithm of one's own choosing.
@@ -104,7 +110,13 @@ class Master(Execution):
 
     @property
     def needs_rollback(self) -> bool:
-        """Does the algorithm roll FMUs back (needs canGetAndSetFMUstate)?"""
+        """Does the algorithm roll FMUs back (needs canGetAndSetFMUstate)?
+
+        Returns
+        -------
+        bool
+            True for the iterative and variable-step algorithms.
+        """
         return self.algorithm.needs_rollback
 
     @property

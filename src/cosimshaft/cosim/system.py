@@ -198,6 +198,30 @@ class Connection:
 
 @dataclass
 class System:
+    """A co-simulation system: components (FMU instances), connections, power bonds and
+    the experiment; built with :meth:`add`, :meth:`connect`, :meth:`bond` or read by
+    :meth:`from_toml` / :meth:`from_dict` (the scenario format of the module doc).
+
+    Attributes
+    ----------
+    name : str
+        The system's name (the scenario's, or the file stem).
+    description : str
+        Free text.
+    components : dict of str to Component
+        The FMU instances by component name, in definition order.
+    connections : list of Connection
+        Output → input connections.
+    experiment : Experiment
+        Times [s], step size [s], algorithm and its settings.
+    source : str or None
+        The scenario file it was read from (``"<dict>"`` or the given ``source`` for
+        :meth:`from_dict`); None when built in Python.
+    power_bonds : list of PowerBond
+        The energy ports (variable-step energy control, SSP export).
+    fmu_dir : Path or None
+        The folder of the system's own FMUs (see below); not compared.
+    """
     name: str = "system"
     description: str = ""
     components: dict[str, Component] = field(default_factory=dict)
@@ -212,6 +236,28 @@ class System:
 
     # ---- Python API ---------------------------------------------------------------
     def add(self, name: str, fmu: str, **parameters) -> Component:
+        """Add a component.
+
+        Parameters
+        ----------
+        name : str
+            Component name: letters, digits and _, not starting with a digit; unique.
+        fmu : str
+            Model name in the FMU folder, or a path to a ``.fmu``.
+        **parameters
+            Parameter values by FMU variable name (numbers, booleans, strings), in the
+            FMU's units (SI); checked against the FMU when the run instantiates it.
+
+        Returns
+        -------
+        Component
+            The new component (already in :attr:`components`).
+
+        Raises
+        ------
+        ScenarioError
+            ``name`` is taken or not an identifier.
+        """
         if name in self.components:
             raise ScenarioError(f"component {name!r} defined twice")
         if not re.fullmatch(r"[A-Za-z_][A-Za-z0-9_]*", name):
@@ -221,13 +267,57 @@ class System:
         return c
 
     def connect(self, src: str, dst: str, extrapolation: int | None = None) -> Connection:
+        """Connect an output to an input.
+
+        Parameters
+        ----------
+        src : str
+            The output, ``"component.variable"``.
+        dst : str
+            The input, ``"component.variable"``; each input takes one connection.
+        extrapolation : int, optional
+            0 (hold) or 1 (linear) for this connection; None: the experiment's.
+
+        Returns
+        -------
+        Connection
+            The new connection (already in :attr:`connections`).
+
+        Raises
+        ------
+        ScenarioError
+            A reference without ``.``, an unknown component, an extrapolation other than
+            0 or 1, or ``dst`` already connected. Whether the variables exist is checked
+            when the run wires the FMUs.
+        """
         c = Connection(src, dst, extrapolation)
         self._check_connection(c)
         self.connections.append(c)
         return c
 
     def bond(self, effort: str, flow: str, name: str = "") -> PowerBond:
-        """Declare a power bond (see :class:`PowerBond`)."""
+        """Declare a power bond (see :class:`PowerBond`).
+
+        Parameters
+        ----------
+        effort : str
+            The effort output (torque [N·m], force [N]), ``"component.variable"``.
+        flow : str
+            The flow output (speed [rad/s], velocity [m/s]) of another component.
+        name : str
+            Bond name, unique; "": ``bond<k>`` with k the bond's 1-based number.
+
+        Returns
+        -------
+        PowerBond
+            The new bond (already in :attr:`power_bonds`).
+
+        Raises
+        ------
+        ScenarioError
+            A bad reference or unknown component, effort and flow of one component,
+            either not connected to an input of the other component, or the name taken.
+        """
         b = PowerBond(effort, flow, name or f"bond{len(self.power_bonds) + 1}")
         self._check_bond(b)
         self.power_bonds.append(b)
@@ -255,14 +345,48 @@ class System:
             raise ScenarioError(f"{where}: name = {b.name!r}: power bond defined twice")
 
     def bond_inputs(self, b: PowerBond) -> tuple[str, str]:
-        """The inputs fed by a bond's effort and flow: (effort input, flow input)."""
+        """The inputs fed by a bond's effort and flow: (effort input, flow input).
+
+        Parameters
+        ----------
+        b : PowerBond
+            A bond whose effort and flow are connected to inputs of each other's
+            component (as :meth:`bond` and :meth:`validate` check).
+
+        Returns
+        -------
+        effort_input, flow_input : str
+            ``"component.variable"`` of the input the effort feeds (of the flow's
+            component) and of the input the flow feeds (of the effort's component).
+
+        Raises
+        ------
+        StopIteration
+            A side of ``b`` is not connected that way (an unchecked bond).
+        """
         ce, cf = b.effort.split(".", 1)[0], b.flow.split(".", 1)[0]
         e_in = next(c.dst for c in self.connections if c.src == b.effort and c.dst.split(".", 1)[0] == cf)
         f_in = next(c.dst for c in self.connections if c.src == b.flow and c.dst.split(".", 1)[0] == ce)
         return e_in, f_in
 
     def set(self, name: str, value: Any) -> None:
-        """Set a parameter by its dotted name ``component.parameter``."""
+        """Set a parameter by its dotted name ``component.parameter``.
+
+        Parameters
+        ----------
+        name : str
+            ``component.parameter`` (split at the first ``.``).
+        value : Any
+            The value (in the FMU's units, SI); replaces an earlier one. Checked
+            against the FMU when the run instantiates it.
+
+        Raises
+        ------
+        ScenarioError
+            Unknown component.
+        ValueError
+            ``name`` has no ``.``.
+        """
         comp, par = name.split(".", 1)
         if comp not in self.components:
             raise ScenarioError(f"unknown component {comp!r}; defined: {', '.join(self.components)}")
@@ -282,6 +406,16 @@ class System:
             raise ScenarioError(f"{c.where or 'connection'}: input {c.dst} is connected twice")
 
     def validate(self) -> None:
+        """Check the system as a whole: the experiment (:meth:`Experiment.validate`), the
+        connections' components, the step multiples (integers >= 1, other than 1 only
+        with the multirate algorithm), the power bonds, and that energy step control
+        has a power bond.
+
+        Raises
+        ------
+        ScenarioError
+            The first problem found, naming the key (and file:line when known).
+        """
         self.experiment.validate()
         for c in self.connections:
             self._check_connection_ends(c)
@@ -307,6 +441,28 @@ class System:
     # ---- TOML -----------------------------------------------------------------------
     @classmethod
     def from_toml(cls, path: str | Path) -> "System":
+        """Read a scenario file (module doc), resolving ``[scenario] extends``: the base
+        scenario (a sibling file's stem or a path) is read and validated first, then its
+        experiment keys and component parameters are overridden and its components,
+        connections and power bonds extended.
+
+        Parameters
+        ----------
+        path : str or Path
+            The ``.toml`` file (UTF-8).
+
+        Returns
+        -------
+        System
+            The system, validated, with ``source`` the path.
+
+        Raises
+        ------
+        ScenarioError
+            The file cannot be read, is not UTF-8 or not TOML, an ``extends`` names the
+            file itself, a missing file or closes a cycle, or the scenario is invalid;
+            the message names file, line and key.
+        """
         path = Path(path)
         text = _read_scenario_text(path)
         try:
@@ -329,6 +485,34 @@ class System:
 
     @classmethod
     def from_dict(cls, data: dict, source: str = "<dict>", text: str = "") -> "System":
+        """Build a system from scenario data (the parsed TOML of the module doc).
+
+        ``[scenario] extends`` is accepted but not resolved here (see :meth:`from_toml`).
+        Integer values of float experiment keys are taken as floats.
+
+        Parameters
+        ----------
+        data : dict
+            Sections ``scenario``, ``experiment``, ``components``, ``connections``,
+            ``power_bonds``; any other key is refused.
+        source : str
+            Where the data came from: the ``file`` in messages, the system's
+            ``source`` and, without ``[scenario] name``, the name (its stem).
+        text : str
+            The TOML text of ``data``, used to give messages a line number ("": none).
+
+        Returns
+        -------
+        System
+            The system, validated.
+
+        Raises
+        ------
+        ScenarioError
+            An unknown key or section, a value of the wrong type, no components, a
+            component without ``fmu``, a bad connection or power bond, or an invalid
+            experiment or system (:meth:`validate`).
+        """
         loc = _Locator(source, text)
         _only(data, {"scenario", "experiment", "components", "connections", "power_bonds"}, "", loc)
         sc = data.get("scenario", {})
@@ -401,6 +585,17 @@ class System:
         return sysm
 
     def to_dict(self) -> dict:
+        """The system as scenario data (:meth:`from_dict` reads it back).
+
+        Returns
+        -------
+        dict
+            ``scenario`` (name, description), ``experiment`` (the keys that are not
+            None), ``components`` (``fmu``, ``parameters``, ``step_multiple`` when not 1),
+            ``connections`` (``from``, ``to``, ``extrapolation`` when set) and
+            ``power_bonds`` when there are any. ``source``, ``fmu_dir`` and the
+            file:line locations are not included.
+        """
         ex = {k: v for k, v in self.experiment.__dict__.items() if v is not None}
         return {
             "scenario": {"name": self.name, "description": self.description},
@@ -414,37 +609,6 @@ class System:
             **({"power_bonds": [{"effort": b.effort, "flow": b.flow, "name": b.name} for b in self.power_bonds]}
                if self.power_bonds else {}),
         }
-
-
-def load_system(scenario: str | Path | None) -> "System":
-    """The system of a scenario named on the command line.
-
-    Parameters
-    ----------
-    scenario : str or Path or None
-        A scenario file (``.toml``, or ``.ssp``: an SSP archive, whose FMUs are unpacked
-        and become the system's :attr:`System.fmu_dir`), the name of an embedded scenario
-        (``default``, ``rigid``, ``mc``, …: ``DATA/<name>.toml``, used when no such file
-        exists), or None for :data:`DEFAULT_SCENARIO`.
-
-    Returns
-    -------
-    System
-        The system, validated.
-
-    Raises
-    ------
-    ScenarioError
-        The file cannot be read or is not a valid scenario (for an SSP archive its
-        subclass :class:`~cosimshaft.cosim.ssp.SSPError`).
-    """
-    path = Path(scenario) if scenario else DEFAULT_SCENARIO
-    if path.suffix == ".ssp":
-        from .ssp import read_ssp           # ssp imports this module
-        return read_ssp(path)
-    if not path.exists() and (DATA / f"{path.name}.toml").exists():
-        path = DATA / f"{path.name}.toml"   # embedded scenario by name
-    return System.from_toml(path)
 
 
 #: the scenario files whose ``extends`` chain is being resolved (a cycle check)

@@ -167,28 +167,109 @@ def _film_force(m, x, y, vx, vy, omega, L, D, c, mu):
 
 # ---- numpy API ------------------------------------------------------------------------
 def load_number(eps):
-    """Dimensionless short-bearing load f(ε) = W / (μ ω R L³ / (4 c²))."""
+    """Dimensionless short-bearing load f(ε) = W / (μ ω R L³ / (4 c²)).
+
+    Parameters
+    ----------
+    eps : float or array_like
+        Eccentricity ratio e/c [-], in [0, 1) (f → ∞ as ε → 1).
+
+    Returns
+    -------
+    ndarray
+        f(ε) [-], the shape of ``eps`` (0-d for a scalar).
+    """
     return _load_number(_NP, np.asarray(eps, dtype=float))
 
 
 def load_capacity(eps, L, D, c, mu, omega):
-    """Static load W (N) carried at eccentricity ratio ε."""
+    """Static load W (N) carried at eccentricity ratio ε.
+
+    Parameters
+    ----------
+    eps : float or array_like
+        Eccentricity ratio e/c [-], in [0, 1).
+    L : float
+        Bearing length [m].
+    D : float
+        Journal diameter [m] (R = D/2).
+    c : float
+        Radial clearance [m].
+    mu : float
+        Dynamic viscosity of the oil [Pa·s].
+    omega : float
+        Journal speed [rad/s].
+
+    Returns
+    -------
+    ndarray
+        W = μωRL³/(4c²)·f(ε) [N], the shape of ``eps`` (broadcast with the other
+        arguments).
+    """
     return mu * omega * (0.5 * D) * L**3 / (4.0 * c**2) * load_number(eps)
 
 
 def sommerfeld_number(W, L, D, c, mu, omega):
-    """Sommerfeld number S = μ N L D (R/c)² / W, N = ω/2π in rev/s (dimensionless)."""
+    """Sommerfeld number S = μ N L D (R/c)² / W, N = ω/2π in rev/s (dimensionless).
+
+    Parameters
+    ----------
+    W : float or array_like
+        Static load [N] (W = 0 divides by zero).
+    L, D, c : float
+        Bearing length, journal diameter and radial clearance [m].
+    mu : float
+        Dynamic viscosity [Pa·s].
+    omega : float
+        Journal speed [rad/s].
+
+    Returns
+    -------
+    float or ndarray
+        S [-] (numpy broadcasting of the arguments).
+    """
     return mu * omega / (2.0 * PI) * L * D * (0.5 * D / c) ** 2 / W
 
 
 def eccentricity_from_load(W, L, D, c, mu, omega):
-    """Equilibrium eccentricity ratio ε for the static load W (N), ε ≥ EPS_FLOOR."""
+    """Equilibrium eccentricity ratio ε for the static load W (N), ε ≥ EPS_FLOOR.
+
+    Solves f(ε) = W / (μωRL³/(4c²)) by :data:`N_BISECT` bisection steps on [0, 1].
+
+    Parameters
+    ----------
+    W : float or array_like
+        Static load on the journal [N]; W ≤ 0 (or below the load at :data:`EPS_FLOOR`)
+        gives ε = EPS_FLOOR.
+    L, D, c : float
+        Bearing length, journal diameter and radial clearance [m].
+    mu : float
+        Dynamic viscosity [Pa·s].
+    omega : float
+        Journal speed [rad/s], > 0.
+
+    Returns
+    -------
+    ndarray
+        ε [-] in [EPS_FLOOR, 1), the shape of ``W`` (0-d for a scalar).
+    """
     wbar = np.asarray(W, dtype=float) / (mu * omega * (0.5 * D) * L**3 / (4.0 * c**2))
     return np.maximum(_bisect_eps(_NP, wbar), EPS_FLOOR)
 
 
 def attitude_angle(eps):
-    """Attitude angle φ (rad) between the load line and the line of centres."""
+    """Attitude angle φ (rad) between the load line and the line of centres.
+
+    Parameters
+    ----------
+    eps : float or array_like
+        Eccentricity ratio [-], in [0, 1]: tan φ = π√(1-ε²)/(4ε).
+
+    Returns
+    -------
+    ndarray
+        φ [rad] in [0, π/2] (π/2 at ε = 0), the shape of ``eps``.
+    """
     return _attitude(_NP, np.asarray(eps, dtype=float))
 
 
@@ -201,7 +282,25 @@ class Equilibrium:
 
 
 def equilibrium(W, L, D, c, mu, omega) -> Equilibrium:
-    """Static equilibrium under a load W (N) acting on the journal in -y."""
+    """Static equilibrium under a load W (N) acting on the journal in -y.
+
+    Parameters
+    ----------
+    W : float
+        Static load [N] (see :func:`eccentricity_from_load` for W ≤ 0).
+    L, D, c : float
+        Bearing length, journal diameter and radial clearance [m].
+    mu : float
+        Dynamic viscosity [Pa·s].
+    omega : float
+        Journal speed [rad/s], > 0.
+
+    Returns
+    -------
+    Equilibrium
+        ε [-], the attitude angle φ [rad] and the journal centre x = e sin φ,
+        y = -e cos φ [m] (e = ε c).
+    """
     eps = float(eccentricity_from_load(W, L, D, c, mu, omega))
     phi = float(attitude_angle(eps))
     e = eps * c
@@ -209,20 +308,73 @@ def equilibrium(W, L, D, c, mu, omega) -> Equilibrium:
 
 
 def film_force(x, y, vx, vy, omega, L, D, c, mu):
-    """Film force (Fx, Fy) in N on a journal at (x, y) m moving at (vx, vy) m/s."""
+    """Film force (Fx, Fy) in N on a journal at (x, y) m moving at (vx, vy) m/s.
+
+    Parameters
+    ----------
+    x, y : float or array_like
+        Journal centre relative to the bearing centre [m], bearing frame (module doc);
+        the eccentricity √(x²+y²) must stay below ``c``.
+    vx, vy : float or array_like
+        Velocity of the journal centre [m/s].
+    omega : float or array_like
+        Journal speed [rad/s].
+    L, D, c : float
+        Bearing length, journal diameter and radial clearance [m].
+    mu : float
+        Dynamic viscosity [Pa·s].
+
+    Returns
+    -------
+    Fx, Fy : ndarray
+        Cavitated (π-film) force on the journal [N], the broadcast shape of the state
+        arguments.
+    """
     args = [np.asarray(v, dtype=float) for v in (x, y, vx, vy, omega)]
     return _film_force(_NP, *args, L, D, c, mu)
 
 
 def dimensionless_coefficients(eps):
-    """K̄ (2×2), C̄ (2×2) at equilibrium ε: K̄ = K c/W, C̄ = C c ω/W."""
+    """K̄ (2×2), C̄ (2×2) at equilibrium ε: K̄ = K c/W, C̄ = C c ω/W.
+
+    Parameters
+    ----------
+    eps : float
+        Equilibrium eccentricity ratio [-], in (0, 1) (the formulas divide by ε and
+        √(1-ε²)).
+
+    Returns
+    -------
+    Kbar, Cbar : ndarray, shape (2, 2)
+        Dimensionless stiffness and damping in (x, y), rows (xx, xy), (yx, yy).
+    """
     v = _dimensionless_coefficients(_NP, float(eps))
     return np.array(v[:4]).reshape(2, 2), np.array(v[4:]).reshape(2, 2)
 
 
 def dynamic_coefficients(W, L, D, c, mu, omega):
     """Stiffness K (N/m) and damping C (N·s/m), 2×2 in (x, y), about the equilibrium
-    for the static load W (N) at speed ω (rad/s); ΔF = -K Δq - C Δq̇."""
+    for the static load W (N) at speed ω (rad/s); ΔF = -K Δq - C Δq̇.
+
+    Parameters
+    ----------
+    W : float
+        Static load on the journal in -y [N]. Below the load at :data:`EPS_FLOOR` the
+        coefficients are those of the floor equilibrium (scaled by its load, not W).
+    L, D, c : float
+        Bearing length, journal diameter and radial clearance [m].
+    mu : float
+        Dynamic viscosity [Pa·s].
+    omega : float
+        Journal speed [rad/s], > 0.
+
+    Returns
+    -------
+    K : ndarray, shape (2, 2)
+        Stiffness [N/m], rows (xx, xy), (yx, yy).
+    C : ndarray, shape (2, 2)
+        Damping [N·s/m].
+    """
     eps = float(eccentricity_from_load(W, L, D, c, mu, omega))
     W_eff = float(load_capacity(eps, L, D, c, mu, omega))  # = W unless W < floor load
     Kb, Cb = dimensionless_coefficients(eps)
@@ -238,6 +390,15 @@ def casadi_functions():
       linearisation K = -∂F/∂(x, y), C = -∂F/∂(vx, vy), row-major (xx, xy, yx, yy)
     * ``equilibrium(W, omega, p[4]) -> (eps, attitude, x0, y0, Kb[4], Cb[4], W_eff)``
       with the closed-form dimensionless coefficients at the equilibrium.
+
+    Arguments in SI units as in :func:`film_force` and :func:`equilibrium`: q in m and
+    m/s, omega in rad/s, p = (L [m], D [m], c [m], mu [Pa·s]), W in N; outputs F, W_eff
+    in N, K in N/m, C in N·s/m, x0, y0 in m, attitude in rad, Kb, Cb dimensionless.
+
+    Returns
+    -------
+    dict of str to casadi.Function
+        ``"force"``, ``"force_jac"`` and ``"equilibrium"`` as above.
     """
     import casadi as ca
     m = _casadi_backend()

@@ -67,6 +67,23 @@ def _code_fingerprint(text: str, only: tuple[str, ...] | None = None) -> str:
 
 @dataclass(frozen=True)
 class TableSpec:
+    """What the tables are solved for (part of the cache key, :meth:`key`).
+
+    Attributes
+    ----------
+    ld : tuple of float
+        L/D values [-], ascending: one pair of tables each.
+    eps_coef : tuple of float
+        Eccentricity ratios [-] of the coefficient table, ascending.
+    eps_force : tuple of float
+        Eccentricity ratios [-] of the force table, ascending (0 … 0.97).
+    n_psi : int
+        ψ intervals over 2π of the force table.
+    m, n : int
+        Circumferential and axial grid intervals of the FD solver (even).
+    tol : float
+        SOR convergence tolerance (ε0 of eq. 18 of :mod:`reynolds_sor`).
+    """
     ld: tuple[float, ...] = (0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.85, 1.0, 1.25, 1.5)
     eps_coef: tuple[float, ...] = tuple(float(v) for v in np.round(np.linspace(0.05, 0.95, 37), 6))
     eps_force: tuple[float, ...] = field(default_factory=_eps_force_default)
@@ -76,15 +93,35 @@ class TableSpec:
     tol: float = 1e-7
 
     def settings(self) -> rs.Settings:
+        """The solver settings of the spec.
+
+        Returns
+        -------
+        reynolds_sor.Settings
+            Grid ``m`` × ``n`` and ``tol`` of this spec, the other settings at their defaults.
+        """
         return rs.Settings(m=self.m, n=self.n, tol=self.tol)
 
     @property
     def psi(self) -> np.ndarray:
+        """The ψ grid of the force table.
+
+        Returns
+        -------
+        ndarray, shape (n_psi + 1,)
+            ψ [rad], equally spaced over [0, 2π] (both ends included).
+        """
         return np.linspace(0.0, 2 * np.pi, self.n_psi + 1)
 
     def key(self) -> str:
         """Hash of the solver code (the sources' syntax trees without docstrings, so that
-        comments and documentation do not invalidate the cache) and of the spec."""
+        comments and documentation do not invalidate the cache) and of the spec.
+
+        Returns
+        -------
+        str
+            The first 16 hex digits of the SHA-256 (the cache file's name, :func:`table_path`).
+        """
         h = hashlib.sha256()
         for name in _SOURCES:
             only = _TABLE_CODE if name == "bearing_tables.py" else None
@@ -111,6 +148,28 @@ class Tables:
 
     # ---- numpy look-ups (linear interpolation; the FMU has its own CasADi ones) ----
     def coefficients_at(self, ld: float, eps: float) -> dict:
+        """The coefficient table at one point, linearly interpolated (in ε along each L/D
+        row, then in L/D; W̄ through its logarithm).
+
+        Parameters
+        ----------
+        ld : float
+            L/D [-], inside the tables' L/D range.
+        eps : float
+            Eccentricity ratio [-], inside ``eps_coef``.
+
+        Returns
+        -------
+        dict
+            ``"Wbar"`` load number W c²/(μωR³L) [-], ``"attitude"`` [rad], ``"Kbar"``
+            K c/W and ``"Cbar"`` C c ω/W (ndarray, shape (2, 2), cosimshaft frame, rows
+            (xx, xy), (yx, yy)).
+
+        Raises
+        ------
+        ValueError
+            ``ld`` or ``eps`` outside the tables.
+        """
         self.check_ld(ld)
         if not (self.eps_coef[0] <= eps <= self.eps_coef[-1]):
             raise ValueError(f"eps = {eps} outside the table [{self.eps_coef[0]}, {self.eps_coef[-1]}]")
@@ -123,13 +182,45 @@ class Tables:
         return {"Wbar": Wb, "attitude": at(self.attitude), "Kbar": K / Wb, "Cbar": C / Wb}
 
     def check_ld(self, ld: float) -> None:
+        """Refuse an L/D outside the tables.
+
+        Parameters
+        ----------
+        ld : float
+            L/D [-].
+
+        Raises
+        ------
+        ValueError
+            ``ld`` outside [ld[0], ld[-1]].
+        """
         if not (self.ld[0] <= ld <= self.ld[-1]):
             raise ValueError(f"L/D = {ld:.4g} outside the tables [{self.ld[0]}, {self.ld[-1]}]")
 
 
 def force_table_row(eps: float, ld: float, psi: np.ndarray, settings: rs.Settings,
                     grid: rs.Grid | None = None) -> tuple[np.ndarray, np.ndarray]:
-    """F̂_r, F̂_t (not scaled) at one ε for every ψ (warm-started along ψ)."""
+    """F̂_r, F̂_t (not scaled) at one ε for every ψ (warm-started along ψ).
+
+    Parameters
+    ----------
+    eps : float
+        Eccentricity ratio [-].
+    ld : float
+        L/D [-].
+    psi : ndarray, shape (k,)
+        Directions ψ = atan2(b, a) [rad] of the right-hand side 3 sin(θ + ψ).
+    settings : reynolds_sor.Settings
+        FD grid and tolerance.
+    grid : reynolds_sor.Grid, optional
+        The grid of ``ld`` and ``settings`` (None: made here).
+
+    Returns
+    -------
+    fr, ft : ndarray, shape (k,)
+        Dimensionless film force along the line of centres and in the direction of
+        rotation (not multiplied by (1 - ε²)² as stored in the tables).
+    """
     grid = grid or rs.Grid.make(ld, settings)
     op = rs.Operator.make(grid, eps)
     fr, ft = np.empty(len(psi)), np.empty(len(psi))
@@ -164,7 +255,24 @@ def _build_one_ld(args):
 
 
 def build_tables(spec: TableSpec = TableSpec(), workers: int | None = None, progress=None) -> Tables:
-    """Solve every table of ``spec`` (in ``workers`` processes, default: the CPU count)."""
+    """Solve every table of ``spec`` (in ``workers`` processes, default: the CPU count).
+
+    Parameters
+    ----------
+    spec : TableSpec
+        What to solve.
+    workers : int, optional
+        Processes (one L/D each, at most ``len(spec.ld)``); None: the CPU count. More
+        than one forks a :mod:`multiprocessing` pool.
+    progress : callable, optional
+        Called with each L/D value when its tables are done; only in the single-process
+        path (``workers`` 1, or a single L/D).
+
+    Returns
+    -------
+    Tables
+        The tables, with ``build_seconds`` the wall time [s] and no ``path``.
+    """
     t0 = time.perf_counter()
     jobs = [(ld, spec) for ld in spec.ld]
     workers = min(len(jobs), workers or os.cpu_count() or 1)
@@ -185,10 +293,37 @@ def build_tables(spec: TableSpec = TableSpec(), workers: int | None = None, prog
 
 
 def table_path(spec: TableSpec = TableSpec()) -> Path:
+    """Where the tables of ``spec`` are cached.
+
+    Parameters
+    ----------
+    spec : TableSpec
+        The spec (its :meth:`TableSpec.key` names the file).
+
+    Returns
+    -------
+    Path
+        ``cache_root()/tables/bearing_<key>.npz`` (the file need not exist).
+    """
     return rs.cache_root() / "tables" / f"bearing_{spec.key()}.npz"
 
 
 def save(t: Tables, path: Path) -> Path:
+    """Write tables to a compressed ``.npz``, atomically (a temporary file in the same
+    folder, renamed over ``path``); the folder is created if needed.
+
+    Parameters
+    ----------
+    t : Tables
+        The tables (their ``path`` is not written).
+    path : Path
+        The file.
+
+    Returns
+    -------
+    Path
+        ``path``.
+    """
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(dir=path.parent, suffix=".npz")
     os.close(fd)
@@ -201,6 +336,24 @@ def save(t: Tables, path: Path) -> Path:
 
 
 def load(path: Path) -> Tables:
+    """Read tables written by :func:`save`.
+
+    Parameters
+    ----------
+    path : Path
+        The ``.npz`` file.
+
+    Returns
+    -------
+    Tables
+        The tables, with ``path`` set to ``path``.
+
+    Raises
+    ------
+    OSError, ValueError, KeyError
+        From :func:`numpy.load` and the look-up of the arrays: the file is missing,
+        unreadable, or not such a table file.
+    """
     with np.load(path) as z:
         d = json.loads(str(z["spec"]))
         spec = TableSpec(**{k: tuple(v) if isinstance(v, list) else v for k, v in d.items()})
@@ -209,7 +362,23 @@ def load(path: Path) -> Tables:
 
 
 def get_tables(spec: TableSpec = TableSpec(), rebuild: bool = False, progress=None) -> Tables:
-    """The cached tables for ``spec``, built (and saved) when missing or stale."""
+    """The cached tables for ``spec``, built (and saved) when missing or stale.
+
+    Parameters
+    ----------
+    spec : TableSpec
+        What the tables are for.
+    rebuild : bool
+        Build and save even when a readable cache file exists.
+    progress : callable, optional
+        Passed to :func:`build_tables` (called there only in the single-process path).
+
+    Returns
+    -------
+    Tables
+        Loaded from :func:`table_path`, or built with the default workers and saved
+        there (an unreadable file is rebuilt); ``path`` set in both cases.
+    """
     path = table_path(spec)
     if path.exists() and not rebuild:
         try:
@@ -237,6 +406,25 @@ def casadi_functions(t: Tables, interp: str = "bspline", ld_degree: int = 3) -> 
       the tabulated Reynolds-BC film force at the state q = (x, y, vx, vy) and its local
       linearisation K = -∂F/∂(x, y), C = -∂F/∂(vx, vy); ε is clamped to the table edge
       (the caller reports contact).
+
+    W in N, omega in rad/s, p = (L [m], D [m], c [m], mu [Pa·s]), q in m and m/s;
+    outputs eps [-], attitude [rad], x0, y0 [m], F [N], K [N/m], C [N·s/m].
+
+    Parameters
+    ----------
+    t : Tables
+        The tables (:func:`get_tables`).
+    interp : str
+        ``"linear"`` or ``"bspline"`` (casadi.interpolant).
+    ld_degree : int
+        B-spline degree along L/D (``bspline`` only; ε and ψ use degree 3).
+
+    Returns
+    -------
+    dict of str to casadi.Function
+        ``"equilibrium"``, ``"force"``, ``"force_jac"`` as above and the raw
+        interpolants ``"coef"`` ((ε, L/D) → (ln W̄, attitude, K̂[4], Ĉ[4])) and
+        ``"ftab"`` ((ε, ψ, L/D) → (F̂_r, F̂_t)·(1 - ε²)²).
     """
     import casadi as ca
     ld, ec = [float(v) for v in t.ld], [float(v) for v in t.eps_coef]

@@ -74,7 +74,21 @@ class ModalError(RuntimeError):
 
 @dataclass(frozen=True)
 class Bearing:
-    """One main bearing (defaults: the paper's Table 2)."""
+    """One main bearing (defaults: the paper's Table 2).
+
+    Attributes
+    ----------
+    L : float
+        Bearing length [m].
+    D : float
+        Journal diameter [m].
+    c : float
+        Radial clearance [m].
+    mu : float
+        Dynamic viscosity of the oil [Pa·s].
+    W_static : float
+        Static load the film coefficients are evaluated at [N].
+    """
     L: float = 0.0482
     D: float = 0.089
     c: float = 0.10e-3
@@ -101,11 +115,35 @@ class PinContact:
 
     @classmethod
     def from_crank(cls, p: CrankTrainParams, throw: int = 0, **kw) -> "PinContact":
+        """The contact of one throw from the crank parameters.
+
+        Parameters
+        ----------
+        p : CrankTrainParams
+            Pin radius ``R_pin`` [m], moduli ``E_pin``, ``E_bush`` [Pa] and Poisson ratios,
+            and the per-throw ``clearance`` [m].
+        throw : int
+            0-based throw index; its clearance is used when > 0, else 0.10 mm.
+        **kw
+            Further fields (``n``, ``F_mean``, ``k_override``).
+
+        Returns
+        -------
+        PinContact
+        """
         c = p.clearance[throw] if p.clearance[throw] > 0 else cls.clearance
         return cls(R_pin=p.R_pin, clearance=c, E_pin=p.E_pin, nu_pin=p.nu_pin, E_bush=p.E_bush,
                    nu_bush=p.nu_bush, **kw)
 
     def stiffness(self) -> float:
+        """The linearised contact stiffness.
+
+        Returns
+        -------
+        float
+            k = n K h0^(n−1) [N/m] at the penetration h0 of ``F_mean``, or
+            ``k_override`` when set.
+        """
         if self.k_override is not None:
             return float(self.k_override)
         K = pin_contact.ln_stiffness(self.R_pin, self.clearance,
@@ -118,7 +156,24 @@ class PinContact:
 def fd_table_coefficients(tables):
     """Coefficient source from the finite-bearing tables (:mod:`bearing_tables`): the
     eccentricity whose load number W̄ = W c²/(μωR³L) matches, then K = K̄·W̄·μωR³L/c³,
-    C = C̄·W̄·μR³L/c³. Use as ``TrainSpec(coefficients=fd_table_coefficients(t))``."""
+    C = C̄·W̄·μR³L/c³. Use as ``TrainSpec(coefficients=fd_table_coefficients(t))``.
+
+    Parameters
+    ----------
+    tables : bearing_tables.Tables
+        Or any object with ``eps_coef`` (ascending ε [-]) and
+        ``coefficients_at(ld, eps)`` → dict with ``Wbar``, ``Kbar``, ``Cbar``.
+
+    Returns
+    -------
+    callable
+        ``coefficients(W, L, D, c, mu, omega) -> (K, C)``: load W [N], length L [m],
+        diameter D [m], radial clearance c [m], viscosity mu [Pa·s], speed omega
+        [rad/s] → K [N/m], C [N·s/m] (2×2, cosimshaft frame). ε is found by 60
+        bisection steps on the tables' W̄(ε); the callable raises :class:`ModalError`
+        when W̄ is outside the tables' ε range (and ``coefficients_at``'s ValueError
+        for an L/D outside them).
+    """
     def coefficients(W, L, D, c, mu, omega):
         R = 0.5 * D
         scale = mu * omega * R**3 * L / c**3
@@ -140,6 +195,35 @@ def fd_table_coefficients(tables):
 
 @dataclass
 class TrainSpec:
+    """What the linear train is built from (module doc).
+
+    Attributes
+    ----------
+    crank : CrankTrainParams
+        Inertias [kg·m²], stiffnesses [N·m/rad], dampings [N·m·s/rad], conrod masses
+        [kg], throw drag ``c_abs`` [N·m·s/rad] and pin data.
+    geometry : crankshaft_fe.CrankshaftGeometry
+        The crankshaft of the FE model.
+    motor_inertia : float or None
+        Rotor inertia [kg·m²]; None: rotor held (prescribed speed).
+    bearings : tuple of Bearing
+        One per main journal, or one for all; () → the Table 2 :class:`Bearing` for all.
+    coefficients : callable
+        Film coefficient source ``(W, L, D, c, mu, omega) -> (K, C)`` in N, m, Pa·s,
+        rad/s → N/m, N·s/m (2×2).
+    pin : PinContact or None
+        Pin contact of every throw; None: :meth:`PinContact.from_crank` per throw.
+    hub_radius : float
+        Flywheel disk radius [m] (hub mass 2J/R²).
+    n_modes_cb : int
+        Craig–Bampton fixed-interface modes kept.
+    prestress : bool
+        Add the geometric stiffness of the prestress load case.
+    mean_torque : float
+        Mean transmitted torque of the prestress case [N·m].
+    pin_forces : tuple
+        Optional static pin forces [N], one 3-vector (x, y, z) per throw, in throw order.
+    """
     crank: CrankTrainParams = field(default_factory=CrankTrainParams)
     geometry: fe.CrankshaftGeometry = field(default_factory=fe.CrankshaftGeometry.default)
     motor_inertia: float | None = None          # None: rotor held (prescribed speed)
@@ -155,6 +239,21 @@ class TrainSpec:
 
 @dataclass
 class Mode:
+    """One mode of the train.
+
+    Attributes
+    ----------
+    f_hz : float
+        Natural frequency [Hz] (damped analysis: |λ|/2π).
+    label : str
+        One of :data:`LABELS`.
+    fractions : dict
+        Strain-energy fractions [-] by category (``torsion``, ``bending``, ``axial``).
+    zeta : float or None
+        Damping ratio −Re λ/|λ| [-]; None for an undamped mode.
+    f_damped_hz : float or None
+        Damped frequency Im λ/2π [Hz]; None for an undamped mode.
+    """
     f_hz: float
     label: str
     fractions: dict                 # torsion / bending / axial strain-energy fractions
@@ -162,6 +261,14 @@ class Mode:
     f_damped_hz: float | None = None
 
     def as_dict(self):
+        """The mode as JSON-ready data.
+
+        Returns
+        -------
+        dict
+            ``f_hz``, ``label``, ``fractions`` (rounded to 4 decimals) and, for a damped
+            mode, ``zeta`` and ``f_damped_hz``.
+        """
         d = {"f_hz": self.f_hz, "label": self.label,
              "fractions": {k: round(v, 4) for k, v in self.fractions.items()}}
         if self.zeta is not None:
@@ -170,6 +277,19 @@ class Mode:
 
 
 def label_from_fractions(fr: dict) -> str:
+    """The mode label of strain-energy fractions (module doc).
+
+    Parameters
+    ----------
+    fr : dict
+        ``torsion``, ``bending``, ``axial`` fractions [-] (a missing key counts 0).
+
+    Returns
+    -------
+    str
+        ``"bending-torsion"`` when torsion and bending are both ≥ :data:`MIXED`, else
+        ``"torsion"``, ``"bending"`` or ``"tension-compression"`` (the largest).
+    """
     t, b, a = fr.get("torsion", 0.0), fr.get("bending", 0.0), fr.get("axial", 0.0)
     if t >= MIXED and b >= MIXED:
         return "bending-torsion"
@@ -178,6 +298,18 @@ def label_from_fractions(fr: dict) -> str:
 
 
 def mean_xp2(p: CrankTrainParams) -> float:
+    """Mean of the squared slider-crank velocity ratio over a revolution.
+
+    Parameters
+    ----------
+    p : CrankTrainParams
+        Crank radius ``r`` and conrod length ``l`` [m].
+
+    Returns
+    -------
+    float
+        ⟨x'(θ)²⟩ [m²/rad²], x' = dx/dθ, the mean over 720 equally spaced crank angles.
+    """
     th = np.linspace(0.0, 2 * np.pi, 721)[:-1]
     return float(np.mean(sc.dx_dtheta(th, p.r, p.l) ** 2))
 
@@ -185,6 +317,28 @@ def mean_xp2(p: CrankTrainParams) -> float:
 # ---- the linear train ----------------------------------------------------------------------
 @dataclass
 class Train:
+    """The linearised train of one case at one speed (:meth:`TrainBuilder.train`).
+
+    Attributes
+    ----------
+    M : ndarray, shape (m, m)
+        Mass matrix, SI in the DOFs' units (m, rad, Craig–Bampton modal amplitudes).
+    K_sym : ndarray, shape (m, m)
+        Stiffness of the undamped problem (film direct terms only), symmetric.
+    K : ndarray, shape (m, m)
+        Full stiffness (with the film cross-coupling), non-symmetric.
+    C : ndarray, shape (m, m)
+        Damping (coupling, motor shaft, throw drag, films).
+    parts : dict of str to ndarray
+        Stiffness parts by energy category (``torsion``, ``bending``, ``axial``),
+        shape (m, m) each.
+    dofs : list of str
+        DOF names (held DOFs removed).
+    case : str
+        The case (:data:`CASES`).
+    rpm : float
+        The speed [rpm].
+    """
     M: np.ndarray
     K_sym: np.ndarray       # undamped problem (film direct terms)
     K: np.ndarray           # full (film cross-coupling)
@@ -196,7 +350,33 @@ class Train:
 
 
 class TrainBuilder:
-    """Builds the reduced crankshaft once; :meth:`train` assembles a case at a speed."""
+    """Builds the reduced crankshaft once; :meth:`train` assembles a case at a speed.
+
+    Parameters
+    ----------
+    spec : TrainSpec, optional
+        What to build; None: ``TrainSpec()``.
+    shaft : craig_bampton.ReducedShaft, optional
+        A reduced crankshaft to reuse (it should be that of ``spec.geometry`` and
+        ``spec.n_modes_cb``; not checked); None: reduced here.
+
+    Attributes
+    ----------
+    spec : TrainSpec
+    shaft : craig_bampton.ReducedShaft
+    journals, pins : list of str
+        Interface node names of the main journals and the crank pins.
+    shaft_parts : dict of str to ndarray
+        Reduced stiffness parts of the shaft by energy category.
+    K_shaft : ndarray
+        Reduced shaft stiffness (with the geometric stiffness when ``spec.prestress``).
+
+    Raises
+    ------
+    ModalError
+        The shaft's throws and the crank parameters disagree, the number of bearings is
+        neither 0, 1 nor one per journal, or the prestress static problem is singular.
+    """
 
     def __init__(self, spec: TrainSpec | None = None, shaft: cbm.ReducedShaft | None = None):
         self.spec = spec or TrainSpec()
@@ -217,11 +397,36 @@ class TrainBuilder:
             self.K_shaft = self.K_shaft + self.geometric_stiffness()
 
     def bearing(self, j: int) -> Bearing:
+        """The bearing of a main journal.
+
+        Parameters
+        ----------
+        j : int
+            0-based journal index.
+
+        Returns
+        -------
+        Bearing
+            ``spec.bearings[j]``, the single one given for all, or the default.
+        """
         b = self.spec.bearings
         return Bearing() if not b else (b[0] if len(b) == 1 else b[j])
 
     def geometric_stiffness(self):
-        """Reduced geometric stiffness of the prestress load case (module doc)."""
+        """Reduced geometric stiffness of the prestress load case (module doc).
+
+        Returns
+        -------
+        ndarray, shape (len(shaft.dofs), len(shaft.dofs))
+            The beam geometric stiffness of the static solution's axial forces, reduced
+            with the Craig–Bampton basis.
+
+        Raises
+        ------
+        ModalError
+            The static problem (journals held laterally, journal 1 axially, the coupling
+            angle held) is singular.
+        """
         s, p = self.shaft, self.spec
         i = s.index
         held = [i(f"{j}.{d}") for j in self.journals for d in ("ux", "uy")]
@@ -245,10 +450,42 @@ class TrainBuilder:
         return s.cb.reduce(s.model.geometric_stiffness(u))
 
     def train(self, case: str = "SBC", rpm: float = 1486.0) -> Train:
+        """The linear train of one case at one speed (module doc: what is assembled).
+
+        Parameters
+        ----------
+        case : str
+            ``"CPC"``, ``"SBC"``, ``"MC"`` or ``"rigid"`` (:data:`CASES`: journal support
+            rigid or film, crosshead pins ideal or with contact).
+        rpm : float
+            Running speed [rpm] at which the film coefficients are evaluated
+            (ω = rpm·π/30 rad/s; unused for rigid journals).
+
+        Returns
+        -------
+        Train
+            M, K_sym, K, C and the energy parts over the train's DOFs (the held ones
+            removed), SI in the DOFs' units (m, rad, Craig–Bampton modal amplitudes).
+
+        Raises
+        ------
+        ModalError
+            Unknown ``case``, or a bearing's film coefficients are not finite.
+        """
         if case not in CASES:
             raise ModalError(f"case {case!r}: allowed {', '.join(CASES)}")
         support, contact = CASES[case]
-        sp, p, s = self.spec, self.spec.crank, self.shaft
+        a = self._shaft_matrices(contact)
+        self._add_drive_line(a)
+        self._add_throw_masses(a, contact)
+        held = self._add_journal_supports(a, support, rpm)
+        return a.reduced(held, case, rpm)
+
+    def _shaft_matrices(self, contact: bool) -> _TrainMatrices:
+        """The train's DOFs (the reduced crankshaft's, the motor hub, the rotor if free,
+        a crosshead per throw with pin contact) and its matrices holding the crankshaft
+        alone (M, the possibly prestressed K and its energy parts; C zero)."""
+        sp, s = self.spec, self.shaft
         ns = len(s.dofs)
         extra = ["hub_motor.rz"] + (["rotor.rz"] if sp.motor_inertia is not None else [])
         if contact:
@@ -265,29 +502,32 @@ class TrainBuilder:
         Kd[:ns, :ns] = self.K_shaft
         for c in fe.CATEGORIES:
             parts[c][:ns, :ns] = self.shaft_parts[c]
+        return _TrainMatrices(dofs, ix, M, Kd, Kx, C, parts)
 
-        def spring(a, b, k, cat, damp=0.0):     # between DOF a and DOF b (None: ground)
-            v = np.zeros(n)
-            v[ix[a]] = 1.0
-            if b is not None:
-                v[ix[b]] = -1.0
-            Kd[:] += k * np.outer(v, v)
-            parts[cat][:] += k * np.outer(v, v)
-            C[:] += damp * np.outer(v, v)
-
-        # coupling-side hub + flywheel disk on the coupling node
+    def _add_drive_line(self, a: _TrainMatrices) -> None:
+        """Coupling-side hub + flywheel disk on the coupling node, the motor hub, the
+        coupling and the motor shaft (to the free rotor, or to ground for a held one)."""
+        sp, p = self.spec, self.spec.crank
+        M, ix = a.M, a.ix
         J = p.J_hub_crank
         m_hub = 2.0 * J / sp.hub_radius**2
         cpl = [ix[f"coupling.{d}"] for d in fe.DOF_NAMES]
         M[np.ix_(cpl, cpl)] += np.diag([m_hub, m_hub, m_hub, J / 2, J / 2, J])
         M[ix["hub_motor.rz"], ix["hub_motor.rz"]] += p.J_hub_motor
-        spring("hub_motor.rz", "coupling.rz", p.k_coupling, "torsion", p.c_coupling)
+        a.spring("hub_motor.rz", "coupling.rz", p.k_coupling, "torsion", p.c_coupling)
         if sp.motor_inertia is not None:
             M[ix["rotor.rz"], ix["rotor.rz"]] += sp.motor_inertia
-            spring("rotor.rz", "hub_motor.rz", p.k_motor_shaft, "torsion", p.c_motor_shaft)
+            a.spring("rotor.rz", "hub_motor.rz", p.k_motor_shaft, "torsion", p.c_motor_shaft)
         else:
-            spring("hub_motor.rz", None, p.k_motor_shaft, "torsion", p.c_motor_shaft)
-        # conrods and reciprocating masses at the pins
+            a.spring("hub_motor.rz", None, p.k_motor_shaft, "torsion", p.c_motor_shaft)
+
+    def _add_throw_masses(self, a: _TrainMatrices, contact: bool) -> None:
+        """Conrod rotating masses and throw drag at the pins; the reciprocating masses
+        by their mean torsional effect (ideal pins) or as crosshead DOFs on the
+        linearised pin-contact springs (``contact``)."""
+        sp, p, s = self.spec, self.spec.crank, self.shaft
+        M, Kd, C, parts, ix = a.M, a.Kd, a.C, a.parts, a.ix
+        n = len(a.dofs)
         xp2 = mean_xp2(p)
         for k, pn in enumerate(self.pins):
             r, psi = s.model.radius[pn]
@@ -305,7 +545,13 @@ class TrainBuilder:
                 parts["torsion"][:] += k_pin * np.outer(g, g)
             else:
                 M[np.ix_(ii, ii)] += p.m_rec[k] * xp2 / r**2 * np.outer(et, et)
-        # supports
+
+    def _add_journal_supports(self, a: _TrainMatrices, support: str, rpm: float) -> list[int]:
+        """The supports: journal 1 held axially; the journals held in x, y (``support``
+        "rigid") or on their films' K, C at ``rpm`` (direct stiffness terms in the
+        symmetric part, cross-coupling apart). Returns the held DOF indices."""
+        sp = self.spec
+        Kd, Kx, C, parts, ix = a.Kd, a.Kx, a.C, a.parts, a.ix
         held = [ix["journal_1.uz"]]
         omega = rpm * math.pi / 30.0
         for j, jn in enumerate(self.journals):
@@ -323,10 +569,39 @@ class TrainBuilder:
             parts["bending"][np.ix_(jj, jj)] += D
             Kx[np.ix_(jj, jj)] += Kb - D
             C[np.ix_(jj, jj)] += Cb
-        keep = np.setdiff1d(np.arange(n), held)
+        return held
+
+
+@dataclass
+class _TrainMatrices:
+    """The train's matrices while :meth:`TrainBuilder.train` assembles them, over
+    ``dofs`` (``ix``: DOF name → index): M, the symmetric stiffness ``Kd`` (undamped
+    problem), the film cross-coupling ``Kx`` (damped problem), C and the energy parts."""
+    dofs: list
+    ix: dict
+    M: np.ndarray
+    Kd: np.ndarray
+    Kx: np.ndarray
+    C: np.ndarray
+    parts: dict
+
+    def spring(self, a, b, k, cat, damp=0.0):
+        """Spring ``k`` (energy category ``cat``) and damper ``damp`` between DOF a and
+        DOF b (None: ground)."""
+        v = np.zeros(len(self.dofs))
+        v[self.ix[a]] = 1.0
+        if b is not None:
+            v[self.ix[b]] = -1.0
+        self.Kd[:] += k * np.outer(v, v)
+        self.parts[cat][:] += k * np.outer(v, v)
+        self.C[:] += damp * np.outer(v, v)
+
+    def reduced(self, held: list[int], case: str, rpm: float) -> Train:
+        """The :class:`Train` without the ``held`` DOFs (K = Kd + Kx)."""
+        keep = np.setdiff1d(np.arange(len(self.dofs)), held)
         sub = np.ix_(keep, keep)
-        return Train(M[sub], Kd[sub], (Kd + Kx)[sub], C[sub], {c: v[sub] for c, v in parts.items()},
-                     [dofs[k] for k in keep], case, rpm)
+        return Train(self.M[sub], self.Kd[sub], (self.Kd + self.Kx)[sub], self.C[sub],
+                     {c: v[sub] for c, v in self.parts.items()}, [self.dofs[k] for k in keep], case, rpm)
 
 
 # ---- eigen-solutions -------------------------------------------------------------------------
@@ -342,6 +617,28 @@ def _check(A, what):
 
 
 def undamped_modes(train: Train, n: int = 10, include_rigid: bool = False):
+    """The lowest modes of K_sym φ = ω² M φ (module doc: undamped analysis).
+
+    Parameters
+    ----------
+    train : Train
+        The linear train.
+    n : int
+        Modes wanted (of the lowest n + 8 eigenpairs).
+    include_rigid : bool
+        Keep the rigid-body modes (below :data:`RIGID_HZ`); False skips them.
+
+    Returns
+    -------
+    list of Mode
+        n modes, ascending in frequency [Hz], labelled; ``zeta`` None.
+
+    Raises
+    ------
+    ModalError
+        Non-finite M or K_sym, M not positive definite, the eigensolver failed, a
+        negative eigenvalue, or fewer than n modes found.
+    """
     _check(train.M, "mass matrix")
     _check(train.K_sym, "stiffness matrix")
     try:
@@ -373,7 +670,27 @@ def undamped_modes(train: Train, n: int = 10, include_rigid: bool = False):
 
 
 def damped_modes(train: Train, n: int = 10):
-    """Complex modes of M q̈ + C q̇ + K q = 0 (full film K, C); lowest n oscillatory ones."""
+    """Complex modes of M q̈ + C q̇ + K q = 0 (full film K, C); lowest n oscillatory ones.
+
+    Parameters
+    ----------
+    train : Train
+        The linear train.
+    n : int
+        Modes wanted: eigenvalues with Im λ > 2π·:data:`RIGID_HZ`, by ascending |λ|.
+
+    Returns
+    -------
+    list of Mode
+        n modes: ``f_hz`` = |λ|/2π [Hz], ``zeta`` = −Re λ/|λ| [-], ``f_damped_hz`` =
+        Im λ/2π [Hz], the label from the mode's strain-energy fractions.
+
+    Raises
+    ------
+    ModalError
+        Non-finite M, K or C, a singular M, the eigensolver failed, or fewer than n
+        oscillatory modes.
+    """
     M, K, C = train.M, train.K, train.C
     for A, w in ((M, "mass"), (K, "stiffness"), (C, "damping")):
         _check(A, f"{w} matrix")
@@ -402,7 +719,35 @@ def damped_modes(train: Train, n: int = 10):
 
 def analyse(case="SBC", rpm=1486.0, n=10, spec: TrainSpec | None = None, builder: TrainBuilder | None = None,
             damped=True):
-    """Undamped (and damped) modes of one case at one speed → (undamped, damped or None)."""
+    """Undamped (and damped) modes of one case at one speed → (undamped, damped or None).
+
+    Parameters
+    ----------
+    case : str
+        ``"CPC"``, ``"SBC"``, ``"MC"`` or ``"rigid"`` (:data:`CASES`).
+    rpm : float
+        Running speed [rpm].
+    n : int
+        Modes wanted of each analysis.
+    spec : TrainSpec, optional
+        What to build when no ``builder`` is given (None: ``TrainSpec()``).
+    builder : TrainBuilder, optional
+        A builder to reuse (its reduced crankshaft); ``spec`` is then ignored.
+    damped : bool
+        Also compute the damped modes.
+
+    Returns
+    -------
+    undamped : list of Mode
+        :func:`undamped_modes` (rigid-body modes skipped).
+    damped : list of Mode or None
+        :func:`damped_modes`, or None when ``damped`` is False.
+
+    Raises
+    ------
+    ModalError
+        From building the train or either eigenproblem.
+    """
     b = builder or TrainBuilder(spec)
     tr = b.train(case, rpm)
     return undamped_modes(tr, n), (damped_modes(tr, n) if damped else None)
@@ -410,7 +755,33 @@ def analyse(case="SBC", rpm=1486.0, n=10, spec: TrainSpec | None = None, builder
 
 def campbell_sweep(rpms, case="SBC", n=10, spec: TrainSpec | None = None, builder: TrainBuilder | None = None):
     """Undamped natural frequencies (Hz) at each speed: array (len(rpms), n), modes sorted
-    by frequency at each speed (no mode tracking across veerings), plus the labels."""
+    by frequency at each speed (no mode tracking across veerings), plus the labels.
+
+    Parameters
+    ----------
+    rpms : sequence of float
+        Speeds [rpm].
+    case : str
+        ``"CPC"``, ``"SBC"``, ``"MC"`` or ``"rigid"`` (:data:`CASES`).
+    n : int
+        Modes per speed.
+    spec : TrainSpec, optional
+        What to build when no ``builder`` is given (None: ``TrainSpec()``).
+    builder : TrainBuilder, optional
+        A builder to reuse; ``spec`` is then ignored.
+
+    Returns
+    -------
+    F : ndarray, shape (len(rpms), n)
+        Undamped natural frequencies [Hz].
+    labels : list of list of str
+        The mode labels at each speed.
+
+    Raises
+    ------
+    ModalError
+        From building a train or its eigenproblem.
+    """
     b = builder or TrainBuilder(spec)
     F = np.zeros((len(rpms), n))
     labels = []
@@ -426,7 +797,31 @@ def spec_from_system(system) -> tuple[TrainSpec, float]:
     the CrankTrain component's parameters (scalars and ``name_i`` arrays), the
     OilFilmBearing components' L, D, c, mu, W_static (in component order) and their
     coefficient source (``method`` fd → the finite-bearing tables, short → closed form),
-    the motor's mode (``prescribed`` → rotor held) and J_rotor / rpm_set."""
+    the motor's mode (``prescribed`` → rotor held) and J_rotor / rpm_set.
+
+    Parameters
+    ----------
+    system : System
+        The scenario; the first MotorDrive component (if any) gives the motor data,
+        otherwise the :class:`~cosimshaft.physics.motor.MotorParams` defaults.
+
+    Returns
+    -------
+    spec : TrainSpec
+        Geometry: the default crankshaft with the crank radius ``r`` and the crank
+        phases of the parameters. With any bearing of ``method`` fd (the default) the
+        coefficient source is :func:`fd_table_coefficients` of
+        :func:`bearing_tables.get_tables` (built on first use) for all bearings.
+    rpm : float
+        Running speed [rpm] (the motor's ``rpm_set``).
+
+    Raises
+    ------
+    ModalError
+        Not exactly one CrankTrain component, crank parameters that fail their check,
+        or a number of bearings other than 0, 1 or one per journal that are not all
+        equal.
+    """
     from .motor import MotorParams
 
     comps = list(system.components.values())
@@ -480,7 +875,19 @@ def spec_from_system(system) -> tuple[TrainSpec, float]:
 
 def default_case(system) -> str:
     """From the CrankTrain parameters: film journals → SBC (ideal pins) or MC (any pin
-    clearance_i > 0); rigid journals → rigid (ideal pins) or CPC (pin clearance)."""
+    clearance_i > 0); rigid journals → rigid (ideal pins) or CPC (pin clearance).
+
+    Parameters
+    ----------
+    system : System
+        The scenario (its first CrankTrain component's ``journal_support`` and
+        ``clearance_i`` parameters; without one, the defaults: film, no clearance).
+
+    Returns
+    -------
+    str
+        ``"SBC"``, ``"MC"``, ``"rigid"`` or ``"CPC"``.
+    """
     crank = [c for c in system.components.values() if c.fmu == "CrankTrain"]
     pars = crank[0].parameters if crank else {}
     film = str(pars.get("journal_support", "film")) == "film"

@@ -96,22 +96,73 @@ class Coefficients:
     iterations: int = 0
 
     def dimensional(self, W: float, c: float, omega: float) -> tuple[np.ndarray, np.ndarray]:
-        """K (N/m), C (N·s/m) for the load W (N)."""
+        """K (N/m), C (N·s/m) for the load W (N).
+
+        Parameters
+        ----------
+        W : float
+            Static load on the bearing [N] (the load of this eccentricity, W̄ μωR³L/c²,
+            for consistent numbers).
+        c : float
+            Radial clearance [m].
+        omega : float
+            Journal speed [rad/s].
+
+        Returns
+        -------
+        K : ndarray, shape (2, 2)
+            Stiffness K̄ W/c [N/m], cosimshaft frame.
+        C : ndarray, shape (2, 2)
+            Damping C̄ W/(c ω) [N·s/m].
+        """
         return self.Kbar * W / c, self.Cbar * W / (c * omega)
 
     def as_vector(self) -> np.ndarray:
-        """(K̄xx, K̄xy, K̄yx, K̄yy, C̄xx, C̄xy, C̄yx, C̄yy)."""
+        """(K̄xx, K̄xy, K̄yx, K̄yy, C̄xx, C̄xy, C̄yx, C̄yy).
+
+        Returns
+        -------
+        ndarray, shape (8,)
+            The dimensionless coefficients K c/W, C c ω/W, cosimshaft frame, row-major.
+        """
         return np.concatenate([self.Kbar.ravel(), self.Cbar.ravel()])
 
 
 def rotation(attitude: float) -> np.ndarray:
-    """Q = [e_r e_t] in the cosimshaft frame for the equilibrium with this attitude."""
+    """Q = [e_r e_t] in the cosimshaft frame for the equilibrium with this attitude.
+
+    Parameters
+    ----------
+    attitude : float
+        Attitude angle [rad], from the load line (-y) to the line of centres in the
+        direction of rotation (line of centres at φ_e = attitude - π/2).
+
+    Returns
+    -------
+    ndarray, shape (2, 2)
+        Columns e_r (along the line of centres) and e_t (direction of rotation); a
+        tensor A in the (r, t) frame is Q A Qᵀ in (x, y).
+    """
     phi_e = attitude - 0.5 * math.pi
     return np.array([[math.cos(phi_e), -math.sin(phi_e)], [math.sin(phi_e), math.cos(phi_e)]])
 
 
 def perturbation_pressures(film: rs.Film) -> dict[str, np.ndarray]:
-    """P_r, P_t, P_r', P_t' (each (n+1, m)) about the steady film."""
+    """P_r, P_t, P_r', P_t' (each (n+1, m)) about the steady film.
+
+    Parameters
+    ----------
+    film : reynolds_sor.Film
+        The steady Reynolds-BC film (:func:`reynolds_sor.solve_film`); its grid and
+        operator are used.
+
+    Returns
+    -------
+    dict of str to ndarray
+        ``"r"``, ``"t"``: ∂P/∂Δr, ∂P/∂Δt (displacement in units of c); ``"r'"``,
+        ``"t'"``: ∂P/∂ṙ, ∂P/∂ṫ (velocity in units of cω). Dimensionless like the film's
+        P, each shape (n+1, m), zero outside the pressurised zone.
+    """
     g, op, P0 = film.grid, film.op, film.P
     eps = op.eps
     tp, tm = g.half_nodes()
@@ -142,7 +193,25 @@ def perturbation_pressures(film: rs.Film) -> dict[str, np.ndarray]:
 
 def coefficients(eps: float, ld: float, settings: rs.Settings = rs.Settings(),
                  film: rs.Film | None = None) -> Coefficients:
-    """The 8 dynamic coefficients of the finite bearing at eccentricity ratio ε."""
+    """The 8 dynamic coefficients of the finite bearing at eccentricity ratio ε.
+
+    Parameters
+    ----------
+    eps : float
+        Eccentricity ratio [-] (stored as given; not checked against ``film``).
+    ld : float
+        L/D [-].
+    settings : reynolds_sor.Settings
+        FD grid and tolerance when the film is solved here (unused with ``film``).
+    film : reynolds_sor.Film, optional
+        The steady film at ``eps`` and ``ld`` if already solved; None: solved here.
+
+    Returns
+    -------
+    Coefficients
+        W̄, S, attitude [rad], K̂, Ĉ in the (r, t) frame and K̄ = K c/W, C̄ = C c ω/W in
+        the cosimshaft frame, and the SOR iterations of the steady film.
+    """
     film = film or rs.solve_film(eps, ld, settings=settings)
     sp = rs.steady(eps, ld, settings, film)
     pp = perturbation_pressures(film)
@@ -156,7 +225,19 @@ def coefficients(eps: float, ld: float, settings: rs.Settings = rs.Settings(),
 
 def short_coefficients(eps: float) -> Coefficients:
     """The closed-form infinitely-short bearing values in the same container (no load
-    number: Wbar, S are per (L/D)² and left NaN)."""
+    number: Wbar, S are per (L/D)² and left NaN).
+
+    Parameters
+    ----------
+    eps : float
+        Eccentricity ratio [-], in (0, 1).
+
+    Returns
+    -------
+    Coefficients
+        ``Kbar``, ``Cbar`` of :func:`bearing_short.dimensionless_coefficients`, the
+        short-bearing attitude [rad]; ``ld``, ``Wbar``, ``S``, ``K_loc``, ``C_loc`` NaN.
+    """
     from . import bearing_short as bs
     Kb, Cb = bs.dimensionless_coefficients(eps)
     nan = float("nan")
@@ -174,6 +255,16 @@ def frames(c: Coefficients) -> dict[str, tuple[np.ndarray, np.ndarray]]:
     * ``paper_eq20``: eq. 20's axes (y along the line of centres, x 90° ahead of it in
       the rotation direction), scaled by W;
     * ``*_Fs``: the same, scaled by μωR³L/c² instead of W (eq. 22 taken literally).
+
+    Parameters
+    ----------
+    c : Coefficients
+        A finite-bearing solution (:func:`coefficients`; needs ``K_loc``, ``C_loc``).
+
+    Returns
+    -------
+    dict of str to (ndarray, ndarray)
+        Frame name → (K, C), each shape (2, 2), dimensionless as listed above.
     """
     K, C, W = c.K_loc, c.C_loc, c.Wbar
     swap = np.array([[0, 1], [1, 0]])
@@ -189,7 +280,20 @@ def frames(c: Coefficients) -> dict[str, tuple[np.ndarray, np.ndarray]]:
 
 
 def paper_comparison(settings: rs.Settings = rs.Settings()) -> dict[str, dict[str, float]]:
-    """Percent deviation of Table 2 from the solution in every frame of :func:`frames`."""
+    """Percent deviation of Table 2 from the solution in every frame of :func:`frames`.
+
+    Parameters
+    ----------
+    settings : reynolds_sor.Settings
+        FD grid and tolerance of the solution (at ε = 0.6, L/D = 48.2/89).
+
+    Returns
+    -------
+    dict of str to dict of str to float
+        Frame name → the solution's eight coefficients in that frame under the keys of
+        :data:`PAPER_TABLE2` (``Kxx`` … ``Cyy``). These are the solved values, not
+        deviations: the comparison with :data:`PAPER_TABLE2` is left to the caller.
+    """
     c = coefficients(0.6, 48.2 / 89.0, settings)
     res = {}
     for name, (K, C) in frames(c).items():
