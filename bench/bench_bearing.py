@@ -109,9 +109,9 @@ def bench_fmu(rows):
     from fmpy import extract, read_model_description
     from fmpy.fmi2 import FMU2Slave
 
-    from cosimshaft.fmubuild.native import build_bearing_fmu
+    from cosimshaft.commands.build import build_definition
     with tempfile.TemporaryDirectory() as tmp:
-        fmu = build_bearing_fmu(Path(tmp))
+        fmu = build_definition("oilfilm_bearing", Path(tmp))
         md = read_model_description(fmu)
         d = extract(fmu, unzipdir=Path(tmp) / "unz")
         vr = {v.name: v.valueReference for v in md.modelVariables}

@@ -13,7 +13,7 @@ from fmpy import extract, read_model_description, simulate_fmu
 from fmpy.fmi1 import FMICallException
 from fmpy.validation import validate_fmu
 
-from cosimshaft.fmubuild.native import build_bearing_fmu
+from cosimshaft.commands.build import build_definition
 from cosimshaft.physics import bearing_short as bs
 from cosimshaft.physics import reynolds_perturbation as rp
 from cosimshaft.physics import reynolds_sor as rs
@@ -29,7 +29,7 @@ def _geo(p):
 
 @pytest.fixture(scope="module")
 def fmu(tmp_path_factory):
-    return build_bearing_fmu(tmp_path_factory.mktemp("fmu"))
+    return build_definition("oilfilm_bearing", tmp_path_factory.mktemp("fmu"))
 
 
 @pytest.fixture(scope="module")

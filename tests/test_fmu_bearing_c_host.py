@@ -14,7 +14,8 @@ import numpy as np
 import pytest
 from fmpy import read_model_description
 
-from cosimshaft.fmubuild.native import build_bearing_fmu, fmi_headers_dir
+from cosimshaft.commands.build import build_definition
+from cosimshaft.fmubuild.native import fmi_headers_dir
 from cosimshaft.physics import bearing_short as bs
 
 HOST_C = Path(__file__).with_name("c") / "bearing_host.c"
@@ -26,7 +27,7 @@ def host(tmp_path_factory):
     if shutil.which("gcc") is None:
         pytest.skip("no C compiler")
     d = tmp_path_factory.mktemp("chost")
-    fmu = build_bearing_fmu(d)
+    fmu = build_definition("oilfilm_bearing", d)
     with zipfile.ZipFile(fmu) as z:
         z.extractall(d / "unz")
     exe = d / "bearing_host"

@@ -2,7 +2,7 @@
 
 This module builds the parser, runs the command and turns its errors into exit codes
 (:func:`main`, :func:`entry`). The commands live in :mod:`cosimshaft.commands`, one module
-each; :func:`~cosimshaft.cosim.system.load_system` in :mod:`cosimshaft.cosim.system`.
+each; :func:`~cosimshaft.cosim.scenarios.load_system` in :mod:`cosimshaft.cosim.scenarios`.
 The names below the imports are re-exported for the scripts and tests that import them
 from here.
 """
@@ -17,7 +17,8 @@ from cosimshaft.commands import DEFAULT_FMU_DIR, error
 from cosimshaft.commands.build import FMU_SOURCES, build_all, cmd_build
 from cosimshaft.commands.export_ssp import cmd_export_ssp
 from cosimshaft.commands.run import cmd_run, results_folder
-from cosimshaft.cosim.system import DATA, DEFAULT_SCENARIO, load_system
+from cosimshaft.cosim.scenarios import load_system
+from cosimshaft.cosim.system import DATA, DEFAULT_SCENARIO
 
 __all__ = ["main", "entry", "load_system", "build_all", "results_folder", "cmd_build", "cmd_run",
            "cmd_export_ssp", "DATA", "DEFAULT_SCENARIO", "DEFAULT_FMU_DIR", "FMU_SOURCES"]

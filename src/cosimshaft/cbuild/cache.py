@@ -9,7 +9,7 @@ library, and the build goes into a private temporary folder renamed into place w
 complete, so two processes building at once both end up with one whole library.
 
 Layout: ``cache_root()/<kind>/<hash>/<name>.so``, the sources it was built from beside
-it. The compiler call itself is :func:`cosimshaft.fmubuild.native.compile_shared`.
+it. The compiler call itself is :func:`cosimshaft.cbuild.compiler.compile_shared`.
 """
 from __future__ import annotations
 
@@ -20,13 +20,13 @@ import tempfile
 from pathlib import Path
 from typing import Callable, Sequence, Tuple, Union
 
+from .compiler import CFLAGS, compile_shared
+
 #: a source: a file (copied into the build folder), or (file name, text) for generated C
 Source = Union[Path, Tuple[str, str]]
 #: sources written on demand: ``write(build_dir) -> files to compile`` (needs a ``key``)
 Writer = Callable[[Path], Sequence[Path]]
 
-#: the package's own C (drivers, kernels, the FMI wrapper)
-C_DIR = Path(__file__).with_name("c")
 HASH_LEN = 16
 
 
@@ -54,10 +54,9 @@ def compile_cached(kind: str, name: str, sources: Sequence[Source] | Writer, *,
     the include path. Or a callable writing the sources into the build folder and
     returning the files to compile, for sources expensive to produce (generated code):
     it runs only on a cache miss, and ``key`` must then identify what it writes.
-    ``flags`` default to :data:`cosimshaft.fmubuild.native.CFLAGS`. Raises RuntimeError
+    ``flags`` default to :data:`cosimshaft.cbuild.compiler.CFLAGS`. Raises RuntimeError
     (compiler output) when the compilation fails, OSError without the compiler.
     """
-    from .native import CFLAGS
     flags = tuple(CFLAGS if flags is None else flags)
     if callable(sources) and not key:
         raise ValueError("sources written on demand need a key describing them")
@@ -115,7 +114,6 @@ def _digest(cc, flags, libs, include_dirs, items, key: str) -> str:
 
 def _compile(build_dir: Path, filename: str, sources, include_dirs, flags, libs, cc) -> None:
     """Write the sources into build_dir and compile the ``.c`` ones into build_dir/filename."""
-    from .native import compile_shared
     if callable(sources):
         c_files = [Path(p) for p in sources(build_dir)]
     else:

@@ -7,6 +7,7 @@ from pathlib import Path
 
 from cosimshaft import fmu_definitions
 from cosimshaft.commands import DEFAULT_FMU_DIR, error
+from cosimshaft.fmubuild.native import load_definition
 
 #: the FMU definitions: a folder per model
 FMU_SOURCES = fmu_definitions.SOURCES
@@ -25,6 +26,12 @@ def _load_module(path: Path, name: str):
     return mod
 
 
+def build_definition(name: str, out: Path) -> Path:
+    """Build the native FMU of definition ``name`` (``fmus/<name>/model.py``, e.g.
+    ``"oilfilm_bearing"``) into the folder ``out``; the FMU's path."""
+    return Path(load_definition(FMU_SOURCES / name / "model.py").build_fmu(Path(out)))
+
+
 def build_all(out: Path, sources: Path = FMU_SOURCES, quiet: bool = False) -> list[Path]:
     """Build every FMU of ``sources``: the native models ``*/model.py`` (each with a
     ``build_fmu(out_dir)``) and the pythonfmu scripts ``*/*_fmu.py``."""
@@ -34,8 +41,7 @@ def build_all(out: Path, sources: Path = FMU_SOURCES, quiet: bool = False) -> li
     out.mkdir(parents=True, exist_ok=True)
     built = []
     for definition in sorted(Path(sources).glob("*/model.py")):
-        mod = _load_module(definition, f"cosimshaft_fmudef_{definition.parent.name}")
-        built.append(Path(mod.build_fmu(out)))
+        built.append(Path(load_definition(definition).build_fmu(out)))
         if not quiet:
             print(f"built {built[-1]}")
     for script in sorted(Path(sources).glob("*/*_fmu.py")):

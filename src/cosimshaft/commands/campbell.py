@@ -59,7 +59,7 @@ def run(a) -> int:
             sweep = None
             title = "Campbell diagram (given frequencies)"
         else:
-            from cosimshaft.cosim.system import load_system
+            from cosimshaft.cosim.scenarios import load_system
             system = load_system(a.scenario)
             spec, rpm_s = modal.spec_from_system(system)
             spec.prestress = a.prestress

@@ -17,7 +17,7 @@ def register(subparsers) -> None:
 
 def cmd_export_ssp(a) -> int:
     from cosimshaft.cosim.ssp import write_ssp
-    from cosimshaft.cosim.system import load_system
+    from cosimshaft.cosim.scenarios import load_system
 
     system = load_system(a.scenario)
     path = write_ssp(system, Path(a.output), Path(a.fmus))

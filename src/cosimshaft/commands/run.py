@@ -45,14 +45,14 @@ def cmd_run(a) -> int:
     from cosimshaft.analysis.plots import run_plots
     from cosimshaft.analysis.summary import has_train, human, run_facts, summarize
     from cosimshaft.cosim.master import Master, MasterError
-    from cosimshaft.cosim.system import load_system
+    from cosimshaft.cosim.scenarios import load_system
 
     system = load_system(a.scenario)
     if a.stop_time is not None:
         system.experiment.stop_time = a.stop_time
     out = results_folder(a.out)
     if getattr(a, "monolithic", False):
-        from cosimshaft.cosim.monolithic import run_monolithic
+        from cosimshaft.reference import run_monolithic
         try:
             result = run_monolithic(system, out_csv=out / "results.csv")
         except FloatingPointError as exc:

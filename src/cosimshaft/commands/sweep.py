@@ -62,7 +62,7 @@ def axes_from_args(a) -> list:
 def run(a) -> int:
     from cosimshaft.analysis.sweep_plots import plot_sweep
     from cosimshaft.analysis.sweep_ranking import CRITERIA, format_ranking, rank, write_tables
-    from cosimshaft.cosim.system import load_system
+    from cosimshaft.cosim.scenarios import load_system
     from cosimshaft.cosim.sweep_plan import SweepError, plan
     from cosimshaft.cosim.sweep_run import CaseStore, local_client, run_sweep
     from cosimshaft.cosim.system import ScenarioError

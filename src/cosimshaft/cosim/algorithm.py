@@ -20,9 +20,12 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 if TYPE_CHECKING:
-    from .execution import Execution
     from .instance import Instance
     from .results import Result
+
+# The interface names its user only in words (``execution``: the
+# :class:`~cosimshaft.cosim.execution.Execution` running it): the execution imports this
+# module, never the other way round.
 
 
 @dataclass(frozen=True)
@@ -88,12 +91,12 @@ class Algorithm:
     raises_step_discarded = False
 
     def __init__(self):
-        self.execution: Execution | None = None
+        self.execution = None               # the Execution, set by initialize
         self.stepping: list[Instance] = []
         self.gauss_seidel = False
         self.stats: dict = {}
 
-    def initialize(self, execution: Execution) -> None:
+    def initialize(self, execution) -> None:
         """Set up for ``execution`` once its FMUs are wired and initialised (they are in
         step mode, their outputs in ``execution.Y``)."""
         raise NotImplementedError
@@ -127,7 +130,7 @@ class Algorithm:
         at ``t``."""
         return t, self.execution.Y
 
-    def fast_loop(self, execution: Execution, result: Result):
+    def fast_loop(self, execution, result: Result):
         """A compiled runner of the fixed-grid loop (``run(n_steps, rec_every, start, h,
         bar)``), or None for the Python loop."""
         return None

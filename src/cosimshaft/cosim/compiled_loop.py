@@ -56,7 +56,7 @@ def library():
 def _load():
     """The loop compiled once per source into ``cache_root()/hot_loop`` and checked
     against the ctypes structures; None when it cannot be built or does not match."""
-    from ..fmubuild.ccache import compile_cached
+    from ..cbuild.cache import compile_cached
     try:
         lib = ctypes.CDLL(str(compile_cached("hot_loop", "fixed_step_loop", [SOURCE])))
     except (OSError, RuntimeError):

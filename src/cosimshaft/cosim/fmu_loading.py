@@ -3,7 +3,7 @@
 An FMU file is unzipped once per process (per file version); its library is loaded once
 and shared by every instance and every run, as FMI intends, and unloaded once at exit.
 Used by the execution and, through :func:`resolve_fmu`, by the SSP writer, the parameter
-sweep and the external hosts (which import it from :mod:`cosimshaft.cosim.master`).
+sweep and the external hosts.
 """
 from __future__ import annotations
 

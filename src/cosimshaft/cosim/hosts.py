@@ -85,7 +85,7 @@ def run_libcosim_ecco(ssp: str | Path, stop_time: float, signals: list[str], par
 
     from fmpy import read_model_description
 
-    from .master import resolve_fmu
+    from .fmu_loading import resolve_fmu
 
     log_output_level(CosimLogLevel.ERROR)
     with zipfile.ZipFile(ssp) as z:

@@ -276,7 +276,7 @@ class _Catalogue:
     def __init__(self, system: System, fmu_dir: Path | None):
         from fmpy import read_model_description
 
-        from .master import resolve_fmu
+        from .fmu_loading import resolve_fmu
         self.system, self.vars, self.guids = system, {}, {}
         mds = {}
         for name, comp in system.components.items():

@@ -3,7 +3,7 @@ plus a small C driver (``c/cranktrain_driver.c``) that runs n substeps in one ca
 Python loop), loaded through ctypes.
 
 Built on demand into the build cache (:func:`cached_library`, through
-:func:`cosimshaft.fmubuild.ccache.compile_cached`), or into a given folder
+:func:`cosimshaft.cbuild.cache.compile_cached`), or into a given folder
 (:func:`build_library`): ``cranktrain_stepper.so`` with its sources beside it.
 """
 from __future__ import annotations
@@ -17,8 +17,9 @@ import numpy as np
 
 from ..physics import crank_train as ct
 from ..physics import crankshaft_fe, pin_contact, slider_crank
-from .ccache import C_DIR, compile_cached
-from .native import casadi_c, compile_shared
+from ..cbuild.cache import compile_cached
+from ..cbuild.compiler import compile_shared
+from .native import C_DIR, casadi_c
 
 LIB_NAME = "cranktrain_stepper.so"
 
@@ -77,7 +78,7 @@ def build_library(out_dir: Path) -> Path:
 
 def cached_library(cache: Path | None = None) -> Path:
     """The compiled stepper for the current sources, built once into a cache folder
-    (``cranktrain/`` of :func:`~cosimshaft.fmubuild.ccache.cache_root`: the checkout's
+    (``cranktrain/`` of :func:`~cosimshaft.cbuild.cache.cache_root`: the checkout's
     ``build/``, $COSIMSHAFT_CACHE, or a temporary folder for an installed package); the
     code is generated only when it is not cached (keyed on :func:`source_hash`)."""
     return compile_cached("cranktrain", Path(LIB_NAME).stem, generate, key=source_hash(), root=cache)

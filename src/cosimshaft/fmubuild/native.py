@@ -29,7 +29,6 @@ import importlib.util
 import json
 import math
 import shutil
-import subprocess
 import tempfile
 import uuid
 import zipfile
@@ -39,14 +38,13 @@ from typing import Sequence
 
 from lxml import etree
 
+from ..cbuild.compiler import (CFLAGS, WIN64_CC, WIN64_CFLAGS, _start_compile, _start_win64, _wait,  # noqa: F401
+                               compile_shared, compile_win64)
 from .units import UNITS, unit_definitions_xml
 
 C_DIR = Path(__file__).with_name("c")
 WRAPPER_C = C_DIR / "fmi2_cs_wrapper.c"
 WRAPPER_H = C_DIR / "fmi2_cs_wrapper.h"
-CFLAGS = ["-O2", "-fPIC", "-shared", "-std=c99", "-fvisibility=hidden", "-Wall"]
-WIN64_CC = "x86_64-w64-mingw32-gcc"
-WIN64_CFLAGS = ["-O2", "-shared", "-std=c99", "-Wall", "-s", "-static-libgcc"]
 _GUID_NS = uuid.UUID("5b1f0a4e-7c55-4a53-9a7e-0c0511fa2f01")
 
 
@@ -314,42 +312,6 @@ def fmi_headers_dir() -> Path:
     return Path(fmpy.__file__).parent / "c-code"
 
 
-def compile_shared(sources: Sequence[Path], include_dirs: Sequence[Path], out: Path,
-                   cc: str = "gcc", libs: Sequence[str] = ("-lm",), flags: Sequence[str] = CFLAGS) -> Path:
-    """cc -O2 -fPIC -shared ... -lm; raises RuntimeError with the compiler output."""
-    return _wait(_start_compile(sources, include_dirs, out, cc, libs, flags))
-
-
-def _start_compile(sources, include_dirs, out: Path, cc: str, libs, flags):
-    cmd = [cc, *flags, *[f"-I{d}" for d in include_dirs], *map(str, sources), "-o", str(out), *libs]
-    return cmd, out, subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-
-
-def _wait(job) -> Path:
-    cmd, out, proc = job
-    _, err = proc.communicate()
-    if proc.returncode != 0:
-        raise RuntimeError(f"compilation failed:\n{' '.join(cmd)}\n{err}")
-    return out
-
-
-def compile_win64(sources: Sequence[Path], include_dirs: Sequence[Path], out: Path) -> list[Path]:
-    """The win64 DLL cross-compiled by Debian's mingw-w64 (``x86_64-w64-mingw32-gcc``,
-    package gcc-mingw-w64-x86-64; libgcc linked statically, so the DLL needs only
-    KERNEL32 and msvcrt): ``[out]``, or ``[]`` without that compiler (the FMU then ships,
-    and so declares, linux64 only)."""
-    job = _start_win64(sources, include_dirs, out)
-    return [_wait(job)] if job else []
-
-
-def _start_win64(sources, include_dirs, out: Path):
-    cc = shutil.which(WIN64_CC)
-    if cc is None:
-        return None
-    out.parent.mkdir(parents=True, exist_ok=True)
-    return _start_compile(sources, include_dirs, out, cc, (), WIN64_CFLAGS)
-
-
 def _built_guid(fmu: Path) -> str | None:
     """GUID of an existing FMU and whether it ships what a build here would (win64 too)."""
     try:
@@ -519,8 +481,3 @@ def load_definition(path: Path):
     return mod
 
 
-def build_bearing_fmu(out_dir: Path) -> Path:
-    """Build ``OilFilmBearing.fmu`` into ``out_dir`` (definition in
-    ``fmus/oilfilm_bearing/model.py``, installed as ``cosimshaft.fmu_definitions``)."""
-    from cosimshaft import fmu_definitions
-    return load_definition(fmu_definitions.SOURCES / "oilfilm_bearing" / "model.py").build_fmu(out_dir)

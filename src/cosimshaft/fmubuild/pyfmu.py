@@ -35,7 +35,8 @@ from typing import Iterable
 
 from lxml import etree
 
-from .native import C_DIR, compile_shared, fmi_headers_dir
+from ..cbuild.compiler import compile_shared
+from .native import C_DIR, fmi_headers_dir
 
 SHIM_C = C_DIR / "pyfmu_status_shim.c"
 PACKAGE_DIR = Path(__file__).resolve().parents[1]   # src/cosimshaft

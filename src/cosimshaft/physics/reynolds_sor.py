@@ -50,7 +50,7 @@ Force on the journal (dimensionless, scale F_s = μ ω R³ L / c²), Simpson's r
 Steady: W̄ = |F̄| = W c²/(μωR³L), attitude angle φ = atan2(F̄_t, -F̄_r) between the load
 line and the line of centres, Sommerfeld number S = μ N L D (R/c)²/W = 1/(π W̄).
 
-Backends: a small C kernel (lexicographic projected SOR, ``fmubuild/c/reynolds_sor.c``,
+Backends: a small C kernel (lexicographic projected SOR, ``physics/c/reynolds_sor.c``,
 compiled with the system C compiler on first use and cached under ``build/``) or a
 vectorised numpy red-black sweep (no per-node Python loop); ``backend="auto"`` takes C
 when a compiler is found.
@@ -61,17 +61,18 @@ import ctypes
 import math
 import os
 import shutil
+from pathlib import Path
 from dataclasses import dataclass, field
 
 import numpy as np
 
-# cache_root lives in fmubuild.ccache; re-exported here, where callers have imported it from
-from ..fmubuild.ccache import C_DIR, cache_root, compile_cached  # noqa: F401
+# cache_root lives in cbuild.cache; re-exported here, where callers have imported it from
+from ..cbuild.cache import cache_root, compile_cached  # noqa: F401
 
 PI = math.pi
 
 #: the C kernel (lexicographic projected SOR) and its flags, compiled on first use
-SOR_SOURCE = C_DIR / "reynolds_sor.c"
+SOR_SOURCE = Path(__file__).with_name("c") / "reynolds_sor.c"
 SOR_FLAGS = ("-O3", "-fPIC", "-shared", "-std=c99")
 
 

@@ -1,5 +1,5 @@
 /* The Reynolds equation's projected SOR kernel (cosimshaft.physics.reynolds_sor), compiled
- * on first use with -O3 through cosimshaft.fmubuild.ccache and called through ctypes. */
+ * on first use with -O3 through cosimshaft.cbuild.cache and called through ctypes. */
 #include <math.h>
 #include <stddef.h>
 /* Projected SOR for the Reynolds equation on a periodic-in-theta grid.
