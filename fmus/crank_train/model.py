@@ -110,6 +110,7 @@ OUT_META = {
     "vyj": ("m/s", None, "Main journal {i} velocity y, bearing frame"),
     "omegaj": ("rad/s", "rpm", "Main journal {i} spin speed"),
     "rub": ("m", "um", "Rub depth at main bearing {i}: eccentricity beyond the clearance"),
+    "M_rub": ("N.m", None, "Rub friction moment on main journal {i}'s spin (opposes it; 0 off the bush)"),
 }
 #: the FMU inputs: the stepper's u without the references it fills itself
 INPUT_NAMES = [n for n in ct.u_index() if "_ref_" not in n]

@@ -79,7 +79,8 @@ crank pins), whose matrices travel in the parameter vector like the shaft block'
 The film force uses the bearing's Jacobian (DESIGN §4): F_film ≈ F_k − K·(q − q_k) −
 C·(q̇ − q̇_k), q_k the state the bearing saw at the start of the step; the stiff rub contact
 F_rub = −(K_rub·δ + C_rub·δ̇)·n − μ_rub·|F_n|·t acts when the eccentricity exceeds the
-bearing clearance by δ > 0. The block is solved with A = M_bb − M_bm·M_mb factored (LDLᵀ)
+bearing clearance by δ > 0, and its friction moment −μ_rub·|F_n|·R on the spin of the
+throw the journal turns with (output ``M_rub_j``). The block is solved with A = M_bb − M_bm·M_mb factored (LDLᵀ)
 at parameter time: A·a = Q_b − M_bm·f_ζ, q̈_b = a − g·ŷ, ζ̈ = f_ζ − M_mb·a.
 
 Stepping: classical RK4 substeps of one CasADi function of (x, u, p, h) per variant

@@ -135,7 +135,7 @@ _FILM_KC = np.array([2 + N_THROWS + len(BEARING_PORTS) * j + k
 # ---- outputs y -----------------------------------------------------------------------------
 THROW_OUTPUTS = ("theta", "x", "v", "a", "x_err", "v_err", "a_err", "F_contact", "pen", "F_friction",
                  "contact")
-JOURNAL_OUTPUTS = ("xj", "yj", "vxj", "vyj", "omegaj", "rub")
+JOURNAL_OUTPUTS = ("xj", "yj", "vxj", "vyj", "omegaj", "rub", "M_rub")
 OUTPUT_NAMES = (["T_motor_end", "T_crank_end"]
                 + [f"{q}_{i + 1}" for q in THROW_OUTPUTS for i in range(N_THROWS)]
                 + [f"{q}_{j + 1}" for q in JOURNAL_OUTPUTS for j in range(N_JOURNALS)]

@@ -113,12 +113,14 @@ def _torsional_chain(X, U, par):
                            etad=etad, f_m=f_m, V_el=V_el, T_kin=T_kin)
 
 
-def _shaft_block(par, chain, thr, dX):
+def _shaft_block(par, chain, thr, M_rub, dX):
     """Solve the shaft block, η̈ = f_m − M_mb q̈_b, (S + diag(J_hub_crank, m_eff)) q̈_b =
-    Q_shaft − M_bm f_m, into dX (hub_c, modes); returns (q̈_b, crank-end torque)."""
+    Q_shaft − M_bm f_m, into dX (hub_c, modes); ``M_rub``: the rub friction moment on each
+    throw row. Returns (q̈_b, crank-end torque)."""
     ns, Mbm, f_m = N_SHAFT, chain.Mbm, chain.f_m
     m_eff = [tr["m_eff"] for tr in thr]
-    Q_shaft = [chain.T_cp - chain.T_sh[0]] + [thr[i]["f_eff"] - chain.T_sh[1 + i] for i in range(N_THROWS)]
+    Q_shaft = [chain.T_cp - chain.T_sh[0]] + [thr[i]["f_eff"] + M_rub[i] - chain.T_sh[1 + i]
+                                              for i in range(N_THROWS)]
     Q_shaft = [Q_shaft[k] - sum(Mbm[k][m] * f_m[m] for m in range(N_MODES)) for k in range(ns)]
     A = [[chain.S[i][k] + (([par["J_hub_crank"]] + m_eff)[i] if i == k else 0.0) for k in range(ns)]
          for i in range(ns)]
@@ -304,7 +306,9 @@ def _journal_forces(X, U, par, om, j, jb):
     Film: F ≈ F_k − K·Δq − C·Δq̇ about the reference state the stepper stored in U
     (the Jacobian-augmented coupling). Rub: a stiff, damped contact once the
     eccentricity exceeds the bearing clearance, with Coulomb friction (tanh-smoothed)
-    against the journal surface's slip. Returns (F_film_x, F_film_y, F_rub, delta)."""
+    against the journal surface's slip. The friction acts at the contact point, R·n from
+    the centre: on the centre as a force and on the spin as the moment R·(n × F_t) =
+    −μ·F_n·R·tanh(v_slide/v_ref). Returns (F_film_x, F_film_y, F_rub, delta, M_rub)."""
     nb = len(BEARING_PORTS)
     ix, iy, ivx, ivy = idx_journal(j)
     b0 = 2 + N_THROWS + nb * jb
@@ -323,31 +327,53 @@ def _journal_forces(X, U, par, om, j, jb):
     Fn_rub = ca.if_else(delta > 0, ca.fmax(par["K_rub"] * delta + par["C_rub"] * ca.dot(vj, nj), 0.0), 0.0)
     # journal surface slides with ω·R relative to the bush: friction opposes it
     v_slide = om[2 + jb] * JOURNAL_RADIUS + ca.dot(vj, tj)
-    F_rub = -Fn_rub * nj - par["mu_rub"] * Fn_rub * ca.tanh(v_slide / 1e-2) * tj
-    return Fbx, Fby, F_rub, delta
+    F_t = par["mu_rub"] * Fn_rub * ca.tanh(v_slide / 1e-2)       # friction magnitude, along −t
+    F_rub = -Fn_rub * nj - F_t * tj
+    M_rub = -F_t * JOURNAL_RADIUS
+    return Fbx, Fby, F_rub, delta, M_rub
 
 
-def _journal_outputs(outs, X, om, j, delta):
-    """Append journal j's outputs (JOURNAL_OUTPUTS order: centre, velocity, spin, rub depth)."""
+def _journal_loads(X, U, par, om, lateral: bool) -> list:
+    """Film and rub loads of every journal the variant integrates (lumped: 4; lateral
+    block: the FE shaft's 5, the 5th on bearing 4's film): ``(jb, loads)`` per journal,
+    ``jb`` the bearing (and throw) whose film and spin it shares."""
+    n = N_FE_JOURNALS if lateral else N_JOURNALS
+    return [(min(j, N_JOURNALS - 1), _journal_forces(X, U, par, om, j, min(j, N_JOURNALS - 1)))
+            for j in range(n)]
+
+
+def _rub_moments(loads) -> list:
+    """The rub friction moment on each throw's spin row of the shaft block: a journal's
+    moment acts on the throw whose speed is its spin (the torsional chain has no
+    journal DOFs of its own)."""
+    M = [0.0] * N_THROWS
+    for jb, (_, _, _, _, M_rub) in loads:
+        M[jb] = M[jb] + M_rub
+    return M
+
+
+def _journal_outputs(outs, X, om, j, delta, M_rub):
+    """Append journal j's outputs (JOURNAL_OUTPUTS order: centre, velocity, spin, rub
+    depth, rub friction moment)."""
     ix, iy, ivx, ivy = idx_journal(j)
-    for name, v in zip(JOURNAL_OUTPUTS, (X[ix], X[iy], X[ivx], X[ivy], om[2 + j], ca.fmax(0.0, delta))):
+    for name, v in zip(JOURNAL_OUTPUTS, (X[ix], X[iy], X[ivx], X[ivy], om[2 + j], ca.fmax(0.0, delta), M_rub)):
         outs[name].append(v)
 
 
-def _lumped_journals(X, U, par, om, big_end, dX, outs_j):
+def _lumped_journals(X, par, om, big_end, loads, dX, outs_j):
     """Lumped journals: m_j·q̈ = R_j + F_film + F_rub − m_j·g·ŷ (journal 5, ζ inert)."""
     free = par["film"]
     for j in range(N_JOURNALS):
         ix, iy, ivx, ivy = idx_journal(j)
-        Fbx, Fby, F_rub, delta = _journal_forces(X, U, par, om, j, j)
+        Fbx, Fby, F_rub, delta, M_rub = loads[j][1]
         m = par["m_journal"][j]
         dX[ix], dX[iy] = free * X[ivx], free * X[ivy]
         dX[ivx] = free * ((big_end[j][0] + Fbx + F_rub[0]) / m)
         dX[ivy] = free * ((big_end[j][1] + Fby + F_rub[1]) / m - par["g"])
-        _journal_outputs(outs_j, X, om, j, delta)
+        _journal_outputs(outs_j, X, om, j, delta, M_rub)
 
 
-def _lateral_loads(X, U, par, om, F_pin, outs_j):
+def _lateral_loads(X, par, om, F_pin, loads, outs_j):
     """The lateral block's generalised forces on the journals' DOFs, Q_lat = G·R + F_film +
     F_rub − K·(q + β·q̇) (before the modes' share), and which journals exist; appends the
     bearing ports' journal outputs."""
@@ -358,8 +384,7 @@ def _lateral_loads(X, U, par, om, F_pin, outs_j):
         ix, iy, ivx, ivy = idx_journal(j)
         q_kd += [X[ix] + par["bend_beta"][0] * X[ivx], X[iy] + par["bend_beta"][0] * X[ivy]]   # q + β·q̇
     for j in range(N_FE_JOURNALS):
-        jb = min(j, N_JOURNALS - 1)                # the 5th journal runs on bearing 4's film
-        Fbx, Fby, F_rub, delta = _journal_forces(X, U, par, om, j, jb)
+        Fbx, Fby, F_rub, delta, M_rub = loads[j][1]
         for xy, (Fb_c, Fr_c) in enumerate(((Fbx, F_rub[0]), (Fby, F_rub[1]))):
             row = 2 * j + xy
             R_c = sum(Gb[row][k] * F_pin[k] for k in range(2 * N_THROWS))
@@ -367,7 +392,7 @@ def _lateral_loads(X, U, par, om, F_pin, outs_j):
                          - sum(Kbb[row][k] * q_kd[k] for k in range(nl)))
         on.append(par["journal_on"][j])
         if j < N_JOURNALS:
-            _journal_outputs(outs_j, X, om, j, delta)
+            _journal_outputs(outs_j, X, om, j, delta, M_rub)
     return Q_lat, on
 
 
@@ -403,11 +428,11 @@ def _lateral_solve(X, par, Q_lat, on, F_pin, dX):
         dX[izd] = f_z[m] - sum(Mbb_m[k][m] * a_act[k] for k in range(nl))
 
 
-def _lateral_block(X, U, par, om, big_end, dX, outs_j):
+def _lateral_block(X, par, om, big_end, loads, dX, outs_j):
     """The journals' lateral block (lumped matrices: A = diag(m_journal), G = I, the rest
     zero ⇒ q̈ = (R_j + F_film + F_rub)/m − g·ŷ, as :func:`_lumped_journals`)."""
     F_pin = [big_end[i][xy] for i in range(N_THROWS) for xy in range(2)]
-    Q_lat, on = _lateral_loads(X, U, par, om, F_pin, outs_j)
+    Q_lat, on = _lateral_loads(X, par, om, F_pin, loads, outs_j)
     _lateral_solve(X, par, Q_lat, on, F_pin, dX)
 
 
@@ -426,7 +451,8 @@ def _model(lateral: bool = False):
         dX[idx_angle(k)] = chain.om[k]
     # pass 1: each throw's effective inertia and generalised force on its shaft row
     thr = [_throw_joint(X, par, i, chain.phi, chain.om, chain.F_gas[i]) for i in range(N_THROWS)]
-    acc, T_ce = _shaft_block(par, chain, thr, dX)
+    loads = _journal_loads(X, U, par, chain.om, lateral)      # film and rub: states only
+    acc, T_ce = _shaft_block(par, chain, thr, _rub_moments(loads), dX)
     # pass 2: per throw, the joint's accelerations and reactions
     outs = {n: [] for n in THROW_OUTPUTS}
     big_end = []                      # force of the conrod on the crank pin, bearing frame
@@ -439,7 +465,7 @@ def _model(lateral: bool = False):
         big_end.append(R_big)
         imp_update.append(_throw_outputs(X, par, i, thr[i], alpha, yy, F_rod, outs, energy))
     outs_j = {n: [] for n in JOURNAL_OUTPUTS}
-    (_lateral_block if lateral else _lumped_journals)(X, U, par, chain.om, big_end, dX, outs_j)
+    (_lateral_block if lateral else _lumped_journals)(X, par, chain.om, big_end, loads, dX, outs_j)
     dX[IDX_TAU] = ca.SX(1.0)
     f = ca.Function("ct_rhs", [X, U, P], [ca.vertcat(*dX)], ["x", "u", "p"], ["xdot"])
     y = [chain.T_me, T_ce]
