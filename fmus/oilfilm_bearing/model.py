@@ -14,7 +14,8 @@ Modes (String parameter ``mode``):
   W_static at omega_nominal and the 8 coefficients there (fd: perturbation equations,
   eqs. 20-22, interpolated in the (L/D, ε) table; short: closed form); during the run
   F = (0, W_static) - K (q - q0) - C v with constant K, C (the paper's SBC treatment);
-  the ``omega`` input is not used.
+  the ``omega`` input is not used. Driven past ε = 0.9 it logs a warning (fmi2Warning,
+  once, with ε; the largest ε at fmi2Terminate): the linearisation no longer holds.
 * ``nonlinear``: the film force at the current (x, y, vx, vy, omega) and its local
   linearisation as K, C (what the crank train needs for the implicit coupling); fd: the
   tabulated Reynolds-BC force over (L/D, ε, ψ); short: the closed form. A journal at or
@@ -36,7 +37,7 @@ from pathlib import Path
 
 import casadi as ca
 
-from cosimshaft.fmubuild.native import NativeModel, Variable, build_native_fmu
+from cosimshaft.fmubuild.native import NativeModel, Variable, build_native_fmu, warning_status
 from cosimshaft.physics import bearing_short as bs
 from cosimshaft.physics import bearing_tables as bt
 
@@ -47,6 +48,12 @@ METHODS = ("fd", "short")
 #: coefficients 0.1 % vs 1.4 %, random states median 0.02 % vs 0.4 % for linear)
 INTERP = "bspline"
 EPS_MAX = 0.99          # short method: beyond, the force is held at the edge
+#: a linear film beyond this eccentricity ratio is far outside its linearisation (the
+#: film stiffens without bound as ε → 1; K, C of ε0 do not): warned once, largest ε at the end
+EPS_LINEAR_VALID = 0.9
+WARNINGS = (("mode linear: the journal is driven past eps = 0.9, far outside the film's "
+             "linearisation about W_static (K, C of the static equilibrium); "
+             "use mode = nonlinear for loads like these", "eps"),)
 DEFAULTS = dict(L=0.0482, D=0.089, c=0.10e-3, mu=0.018, W_static=1344.0, omega_nominal=155.6)
 
 
@@ -160,7 +167,8 @@ def functions(model: NativeModel, fd: dict) -> tuple[ca.Function, ca.Function]:
     Y_nl = ca.if_else(short, ca.vertcat(F_s, K_s, C_s), ca.vertcat(F_f, K_f2, C_f2), True)
     Y = ca.vertcat(ca.if_else(linear, Y_lin, Y_nl, True), e / c, ca.atan2(U[0], -U[1]), c - e,
                    ca.if_else(e >= c, 1.0, 0.0))
-    output = ca.Function("output", [P, Ss, U, t], [Y, 0.0 * t])
+    status = ca.if_else(ca.logic_and(linear, e / c > EPS_LINEAR_VALID), warning_status(0), 0.0 * t)
+    output = ca.Function("output", [P, Ss, U, t], [Y, status])
     return init, output
 
 
@@ -173,7 +181,7 @@ def make_model(tables: bt.Tables | None = None) -> NativeModel:
                     "boundary conditions, perturbation coefficients, B-spline tables) or "
                     "infinitely-short theory; film force on the journal and dynamic coefficients "
                     "(dF = -K dq - C dv)" + _FRAME,
-        variables=variables(fd), init=None, output=None, messages=messages(tables),
+        variables=variables(fd), init=None, output=None, messages=messages(tables), warnings=WARNINGS,
         default_experiment=(0.0, 1.0, 1e-3))
     m.init, m.output = functions(m, fd)
     return m

@@ -11,7 +11,8 @@ calling convention of ``c/fmi2_cs_wrapper.h``:
 ``P`` holds the Real parameters in declaration order followed by the index of each
 String parameter's value in its ``choices``; ``U``/``Y`` the inputs/outputs in
 declaration order. Status 0 is success, k > 0 selects ``messages[k-1]`` (which should
-name the variables involved). Anything CasADi can code-generate fits, in particular
+name the variables involved); from ``output``, ``WARNING_BASE + k`` is warning k of
+``warnings`` (logged once with the value of its output, the largest value at the end). Anything CasADi can code-generate fits, in particular
 ``casadi.interpolant`` tables, so the ports stay fixed when the physics behind them
 changes.
 
@@ -83,6 +84,9 @@ class NativeModel:
     output: object
     update: object | None = None
     messages: tuple[str, ...] = ()
+    #: (message, output name) per model warning: ``output`` returns status
+    #: ``WARNING_BASE + k`` for warning k (see :func:`warning_status`)
+    warnings: tuple[tuple[str, str], ...] = ()
     default_experiment: tuple[float, float, float] = (0.0, 1.0, 1e-3)  # start, stop, step (s)
     version: str = "0.1.0"
     author: str = "cosimshaft"
@@ -133,6 +137,15 @@ class NativeModel:
     @property
     def n_state(self) -> int:
         return int(self.init.size1_out(0) * self.init.size2_out(0))
+
+
+#: output status of model warning k: WARNING_BASE + k (c/fmi2_cs_wrapper.h)
+WARNING_BASE = 1000
+
+
+def warning_status(k: int) -> int:
+    """The ``output`` status that raises model warning ``k`` (0-based in ``warnings``)."""
+    return WARNING_BASE + k + 1
 
 
 def first_violated(rules):
@@ -189,8 +202,11 @@ def check_model(m: NativeModel) -> None:
         if got_in != ins or got_out != outs:
             raise ValueError(f"{m.identifier}.{key}: inputs {got_in} / outputs {got_out}, "
                              f"expected {ins} / {outs} (P, S, U, t[, dt][, D]) -> (.., status)")
-    if any("%" in s for s in m.messages):
+    if any("%" in s for s in m.messages + tuple(w for w, _ in m.warnings)):
         raise ValueError("messages may not contain %")
+    unknown = [o for _, o in m.warnings if o not in m.output_names()]
+    if unknown:
+        raise ValueError(f"{m.identifier}: warnings report {unknown}, which are not outputs")
 
 
 # ---- code generation -------------------------------------------------------------------
@@ -302,7 +318,15 @@ def glue_header(m: NativeModel, guid: str) -> str:
     lines.append(f"#define MODEL_N_MESSAGES {len(m.messages)}")
     lines.append("static const char *const MODEL_MESSAGES[] = {")
     lines += [f"    {_c_str(s)}," for s in msgs]
-    lines += ["};", "#endif", ""]
+    lines += ["};"]
+    warns = m.warnings or (("(no warning)", m.output_names()[0] if m.output_names() else ""),)
+    lines.append(f"#define MODEL_N_WARNINGS {len(m.warnings)}")
+    lines.append("static const char *const MODEL_WARNINGS[] = {" + ", ".join(_c_str(w) for w, _ in warns) + "};")
+    lines.append("static const char *const MODEL_WARNING_NAME[] = {" + ", ".join(_c_str(o) for _, o in warns) + "};")
+    outs = m.output_names()
+    lines.append("static const int MODEL_WARNING_OUTPUT[] = {"
+                 + ", ".join(str(outs.index(o) if o in outs else 0) for _, o in warns) + "};")
+    lines += ["#endif", ""]
     return "\n".join(lines)
 
 
@@ -447,7 +471,8 @@ def _build(m: NativeModel, out_dir: Path, build_dir: Path, cc: str) -> Path:
     digest = hashlib.sha256()
     for p in (model_c, src / WRAPPER_C.name, src / WRAPPER_H.name, src / "fmu_params.h", *own_c):
         digest.update(p.read_bytes())
-    digest.update(repr([(v, m.messages, m.default_experiment, m.c_defines) for v in m.variables]).encode())
+    digest.update(repr([(v, m.messages, m.warnings, m.default_experiment, m.c_defines)
+                        for v in m.variables]).encode())
     digest.update(repr((CFLAGS, WIN64_CFLAGS)).encode())
     guid = "{" + str(uuid.uuid5(_GUID_NS, digest.hexdigest())) + "}"
     fmu = out_dir / f"{m.identifier}.fmu"

@@ -58,6 +58,10 @@ typedef struct {
     double P_data[N_P > 0 ? N_P : 1]; /* the parameters D was prepared from */
     char *text_data[MODEL_N_STRINGS > 0 ? MODEL_N_STRINGS : 1]; /* and the free texts */
     int have_data;
+    /* model warnings: when first logged, and the largest value of their output since */
+    int warned[MODEL_N_WARNINGS > 0 ? MODEL_N_WARNINGS : 1];
+    double warn_max[MODEL_N_WARNINGS > 0 ? MODEL_N_WARNINGS : 1];
+    double warn_t[MODEL_N_WARNINGS > 0 ? MODEL_N_WARNINGS : 1];
     const casadi_real **arg;
     casadi_real **res;
     casadi_int *iw;
@@ -188,17 +192,47 @@ static fmi2Status call_init(Instance *c) {
     return model_status(c, "initialisation", MODEL_INIT(c->arg, c->res, c->iw, c->w, 0));
 }
 
+/* A model warning (status MODEL_WARNING_BASE + k of the outputs): logged once with the
+ * value of its output, then only its largest value tracked (reported at fmi2Terminate). */
+static void note_warning(Instance *c) {
+    int k = (int)c->status - MODEL_WARNING_BASE - 1;
+    double v;
+    c->status = 0.0;
+    if (k < 0 || k >= MODEL_N_WARNINGS) return;
+    v = c->Y[MODEL_WARNING_OUTPUT[k]];
+    if (!c->warned[k]) {
+        c->warned[k] = 1;
+        c->warn_max[k] = v;
+        c->warn_t[k] = c->time;
+        logmsg(c, fmi2Warning, "%s: t = %.9g s: %s (%s = %.4g)", MODEL_IDENTIFIER, c->time,
+               MODEL_WARNINGS[k], MODEL_WARNING_NAME[k], v);
+    } else if (v > c->warn_max[k]) {
+        c->warn_max[k] = v;
+        c->warn_t[k] = c->time;
+    }
+}
+
+static void report_warnings(Instance *c) {
+    for (int k = 0; k < MODEL_N_WARNINGS; ++k)
+        if (c->warned[k])
+            logmsg(c, fmi2Warning, "%s: %s: largest %s = %.4g, at t = %.9g s", MODEL_IDENTIFIER,
+                   MODEL_WARNINGS[k], MODEL_WARNING_NAME[k], c->warn_max[k], c->warn_t[k]);
+}
+
 /* Outputs from the current parameters, state and inputs; refuses to publish non-finite
  * values (the previous outputs are kept). */
 static fmi2Status call_output(Instance *c) {
     fmi2Status st;
+    int rc;
     double t = c->time;
     gather(c);
     c->arg[0] = c->P; c->arg[1] = c->s; c->arg[2] = c->U; c->arg[3] = &t;
     if (N_ARG_DATA) c->arg[4] = c->D;
     c->res[0] = c->Y; c->res[1] = &c->status;
     c->status = 0.0;
-    st = model_status(c, "output evaluation", MODEL_OUTPUT(c->arg, c->res, c->iw, c->w, 0));
+    rc = MODEL_OUTPUT(c->arg, c->res, c->iw, c->w, 0);
+    if (rc == 0 && c->status > MODEL_WARNING_BASE) note_warning(c);
+    st = model_status(c, "output evaluation", rc);
     if (st != fmi2OK) return st;
     for (int i = 0, o = 0; i < MODEL_N_REALS; ++i) {
         if (MODEL_REALS[i].causality != FMU_OUTPUT) continue;
@@ -242,6 +276,7 @@ static void set_start_values(Instance *c) {
     for (int j = 0; j < MODEL_N_STRINGS; ++j) c->sidx[j] = MODEL_STRINGS[j].start;
     clear_texts(c);
     memset(c->s, 0, sizeof c->s);
+    memset(c->warned, 0, sizeof c->warned);
     c->time = 0.0;
     c->dirty = 1;
     c->phase = PH_INSTANTIATED;
@@ -400,6 +435,7 @@ fmi2Status fmi2ExitInitializationMode(fmi2Component comp) {
 fmi2Status fmi2Terminate(fmi2Component comp) {
     Instance *c = (Instance *)comp;
     if (bad_phase(c, "fmi2Terminate", PH_STEP | PH_INIT)) return fmi2Error;
+    report_warnings(c);
     c->phase = PH_TERMINATED;
     return fmi2OK;
 }

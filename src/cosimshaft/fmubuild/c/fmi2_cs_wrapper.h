@@ -14,7 +14,10 @@
  * variable number of generated substeps.
  * P = the Real parameters in value-reference order, then the index of each String
  * parameter's value in its list of allowed values (0 for a free-text String). status 0 =
- * ok, k > 0 = failure with message MODEL_MESSAGES[k-1].
+ * ok, k > 0 = failure with message MODEL_MESSAGES[k-1]. From MODEL_OUTPUT, status
+ * MODEL_WARNING_BASE + k (k >= 1) is no failure but warning k: the wrapper logs
+ * MODEL_WARNINGS[k-1] with the value of output MODEL_WARNING_OUTPUT[k-1] the first time,
+ * and the largest value reached when the instance terminates.
  *
  * Optional model data (MODEL_N_DATA > 0, e.g. a table read from a file): the model's own C
  * function MODEL_LOAD_DATA fills D[MODEL_N_DATA] once, when initialisation ends, before
@@ -23,6 +26,8 @@
  * restored parameters differ from those it was prepared from. */
 #ifndef FMI2_CS_WRAPPER_H
 #define FMI2_CS_WRAPPER_H
+
+#define MODEL_WARNING_BASE 1000
 
 #include <stddef.h>
 
