@@ -345,3 +345,24 @@ def test_fd_rub_and_ld_range(unzipped):
     b.s.freeInstance()
     # the closed form has no table: the same bearing initialises with method short
     Slave(unzipped, "short").init(method="short", L=0.2).close()
+
+
+@pytest.mark.parametrize("mode, x_max, warned", [("linear", 1.2, True), ("linear", 0.85, False),
+                                                 ("nonlinear", 1.2, False)])
+def test_linear_film_past_its_validity_warns_with_the_eps_reached(unzipped, mode, x_max, warned):
+    # the journal pushed out along +x in ten steps to x_max·c: eps = |(x, y)|/c exactly
+    s = Slave(unzipped).init(mode=mode)
+    c = DEF["c"]
+    for k in range(1, 11):
+        s.set(x=x_max * c * k / 10, y=0.0)
+        s.s.doStep(0.1 * (k - 1), 0.1)
+    s.close()
+    warnings = [m for st, m in s.log if st == 1]
+    if not warned:
+        assert warnings == []
+        return
+    first, last = warnings
+    k_first = next(k for k in range(1, 11) if x_max * k / 10 > 0.9)     # first step past 0.9
+    assert "mode linear" in first and "use mode = nonlinear" in first
+    assert f"(eps = {x_max * k_first / 10:.4g})" in first
+    assert f"largest eps = {x_max:.4g}, at t = 1 s" in last

@@ -17,11 +17,13 @@ def has_train(result) -> bool:
 
 
 def run_facts(result, scenario: str) -> dict:
-    """What every run has: its name, the simulated and wall time, steps, time per FMU."""
+    """What every run has: its name, the simulated and wall time, steps, time per FMU, and
+    the warnings its FMUs logged."""
     t = result.time
     return {"scenario": scenario, "sim_time_s": float(t[-1] - t[0]), "wall_time_s": float(result.wall_time_s),
             "macro_steps": int(result.macro_steps),
-            "fmu_seconds": {k: float(v) for k, v in result.fmu_seconds.items()}}
+            "fmu_seconds": {k: float(v) for k, v in result.fmu_seconds.items()},
+            "warnings": list(getattr(result, "fmu_warnings", []))}
 
 
 def summarize(result, scenario: str, n_rev: int = 10, max_order: int = 10) -> dict:
@@ -59,4 +61,10 @@ def human(s: dict) -> str:
         f"  peak coupling torque: motor end {s['peak_T_motor_end'] / 1e3:.3f} kN·m, "
         f"crank end {s['peak_T_crank_end'] / 1e3:.3f} kN·m (mean {s['mean_T_crank_end'] / 1e3:.3f} kN·m)",
         "  strongest crank-end torque orders: " + ", ".join(f"{k}× {v:.0f} N·m" for k, v in top),
+        *warning_lines(s),
     ])
+
+
+def warning_lines(s: dict) -> list[str]:
+    """The summary's warnings, one line each, for the console."""
+    return [f"  warning: {w}" for w in s.get("warnings", [])]

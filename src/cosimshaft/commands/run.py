@@ -43,7 +43,7 @@ def results_folder(path: str) -> Path:
 
 def cmd_run(a) -> int:
     from cosimshaft.analysis.plots import run_plots
-    from cosimshaft.analysis.summary import has_train, human, run_facts, summarize
+    from cosimshaft.analysis.summary import has_train, human, run_facts, summarize, warning_lines
     from cosimshaft.cosim.master import Master, MasterError
     from cosimshaft.cosim.scenarios import load_system
 
@@ -65,6 +65,8 @@ def cmd_run(a) -> int:
         (out / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
         print(f"scenario {system.name}: {summary['sim_time_s']:.3g} s simulated in {summary['wall_time_s']:.2f} s "
               f"({summary['macro_steps']} steps); no crank train, so no torsional summary or plots")
+        for line in warning_lines(summary):
+            print(line)
         print(f"results in {out}/: results.csv, summary.json")
         return 0
     summary = summarize(result, system.name)

@@ -642,7 +642,9 @@ class Execution:
             if self._retry_states is not None:
                 self._retry_states.free()
                 self._retry_states = None
-            self._terminate()
+            warnings = self._terminate()
+            if result is not None:
+                result.fmu_warnings = warnings
         if out_csv:
             self._write(result, out_csv)
         return result
@@ -713,7 +715,8 @@ class Execution:
     def _terminate(self):
         """Release the algorithm's FMU states, terminate and free every instance (the
         libraries stay loaded: unloading and reloading pythonfmu's library in one
-        process corrupts the heap at exit, measured)."""
+        process corrupts the heap at exit, measured). Returns the warnings the FMUs
+        logged (:func:`fmu_warnings`), those of fmi2Terminate included."""
         self.algorithm.release()
         for inst in self.instances.values():
             try:
@@ -724,4 +727,23 @@ class Execution:
                 inst.fmu.fmi2FreeInstance(inst.fmu.component)
             except Exception:
                 pass
+        warnings = fmu_warnings(self.instances.values())
         self.instances = {}
+        return warnings
+
+
+#: warnings kept per instance in ``Result.fmu_warnings`` (a discard retried at every
+#: step would log thousands)
+WARNINGS_PER_INSTANCE = 5
+
+
+def fmu_warnings(instances) -> list[str]:
+    """The fmi2Warning messages the instances logged, ``"<instance>: <message>"``, the
+    first :data:`WARNINGS_PER_INSTANCE` of each and a count of the rest."""
+    out = []
+    for inst in instances:
+        msgs = list(dict.fromkeys(m for s, m in inst.log if s == 1))
+        out += [f"{inst.name}: {' '.join(m.split())}" for m in msgs[:WARNINGS_PER_INSTANCE]]
+        if len(msgs) > WARNINGS_PER_INSTANCE:
+            out.append(f"{inst.name}: … and {len(msgs) - WARNINGS_PER_INSTANCE} more warnings")
+    return out

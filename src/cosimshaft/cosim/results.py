@@ -46,6 +46,8 @@ class Result:
     stats : dict
         The algorithm's run statistics; set by the execution when the run ends (a
         Result made otherwise, e.g. by :meth:`from_csv`, has no ``stats``).
+    fmu_warnings : list of str
+        The warnings the FMUs logged, ``"<instance>: <message>"`` (set when the run ends).
     """
 
     def __init__(self, name: str, names: list[str], units: list[str], capacity: int = 0):
@@ -59,6 +61,7 @@ class Result:
         self.macro_steps = 0
         self.wall_time_s = 0.0
         self.fmu_seconds: dict[str, float] = {}
+        self.fmu_warnings: list[str] = []
 
     def record(self, t: float, values: np.ndarray) -> None:
         """Append one row (copied).
