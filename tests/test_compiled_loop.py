@@ -22,10 +22,12 @@ def _run(system, fmu_dir, compiled: bool, monkeypatch):
         return Master(copy.deepcopy(system), fmu_dir, progress=False).run()
 
 
-# (Jacobi with extrapolated film forces diverges on the film systems: rigid journals there)
+# (Jacobi with extrapolated film forces diverges on the film systems: rigid journals
+# there; Gauss–Seidel with extrapolated inputs diverges on the nonlinear films, whose K
+# grows without bound as ε → 1: their linear variants there)
 @pytest.mark.parametrize("scenario, algorithm, extrapolation", [
-    ("sbc", "jacobi", 0), ("sbc", "gauss-seidel", 0), ("sbc", "gauss-seidel", 1),
-    ("default", "jacobi", 0), ("default", "gauss-seidel", 0), ("default", "gauss-seidel", 1),
+    ("sbc", "jacobi", 0), ("sbc", "gauss-seidel", 0), ("sbc-linear", "gauss-seidel", 1),
+    ("default", "jacobi", 0), ("default", "gauss-seidel", 0), ("mc-linear", "gauss-seidel", 1),
     ("rigid", "jacobi", 1)])
 def test_compiled_loop_records_what_the_python_loop_records(fmu_dir, monkeypatch, scenario, algorithm,
                                                             extrapolation):

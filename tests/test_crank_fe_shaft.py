@@ -100,10 +100,14 @@ def test_undamped_unforced_fe_train_conserves_energy(ct_lib, clearance):
 @pytest.fixture(scope="module")
 def fe_and_default(fmu_dir):
     """Summaries (last 5 revolutions of 0.5 s) and, under "<name>_journals", per journal
-    j: x- and y-orbit peak-to-peak and max rub depth [m] over the same window."""
+    j: x- and y-orbit peak-to-peak and max rub depth [m] over the same window; the
+    default films (nonlinear) and the paper's linear ones ("mc-linear", "fe-linear")."""
     runs = {}
-    for name in ("default", "fe"):
-        s = System.from_toml(DATA / f"{name}.toml")
+    for name in ("default", "fe", "mc-linear", "fe-linear"):
+        s = System.from_toml(DATA / f"{name.replace('-linear', '')}.toml")
+        if name.endswith("-linear"):                      # the paper's films, linear K, C
+            for j in range(1, 5):
+                s.components[f"bearing{j}"].parameters["mode"] = "linear"
         s.experiment.stop_time = 0.5
         res = Master(s, fmu_dir, progress=False).run()
         runs[name] = summarize(res, name, n_rev=5)
@@ -135,11 +139,12 @@ def test_fe_scenario_journal_orbits_follow_the_shafts_load_sharing(fe_and_defaul
     """Lumped, each throw's whole load goes to one journal: four alike orbits (x peak-to-peak
     252–260 µm) rubbing 32–38 µm beyond the 0.1 mm clearance. On the FE shaft a throw's
     load is shared through the shaft, and journals 2 and 4 sit between throws with opposed
-    cylinders (1–2, 3–4), whose loads partly cancel there. Bands around the measured
-    values (0.5 s, last 5 revolutions): fe journals 2, 4 x orbit 129, 152 µm (≤ 0.75 ×
-    lumped) and no rub at them (≤ 0.5 × lumped); deepest fe rub 24.1 µm (journal 3)
-    ≤ 0.8 × lumped's 38.1 µm."""
-    d, f = fe_and_default["default_journals"], fe_and_default["fe_journals"]
+    cylinders (1–2, 3–4), whose loads partly cancel there. On the paper's linear films,
+    bands around the measured values (0.5 s, last 5 revolutions): fe journals 2, 4 x orbit
+    130, 150 µm (≤ 0.75 × lumped's 260) and no rub at them (≤ 0.5 × lumped); deepest fe
+    rub 23.6 µm (journal 3) ≤ 0.8 × lumped's 38.6 µm. (On the nonlinear films neither
+    rubs; the fe orbits of journals 2, 4 are 95, 116 µm against 175 µm lumped.)"""
+    d, f = fe_and_default["mc-linear_journals"], fe_and_default["fe-linear_journals"]
     assert all(j["finite"] for j in d + f)
     for j in (1, 3):                                   # journals 2, 4 (0-based)
         assert f[j]["ptp_x"] <= 0.75 * d[j]["ptp_x"], (j + 1, f[j], d[j])

@@ -363,6 +363,6 @@ def test_linear_film_past_its_validity_warns_with_the_eps_reached(unzipped, mode
         return
     first, last = warnings
     k_first = next(k for k in range(1, 11) if x_max * k / 10 > 0.9)     # first step past 0.9
-    assert "mode linear" in first and "use mode = nonlinear" in first
+    assert "linear film driven past eps = 0.9" in first and "use mode = nonlinear" in first
     assert f"(eps = {x_max * k_first / 10:.4g})" in first
     assert f"largest eps = {x_max:.4g}, at t = 1 s" in last

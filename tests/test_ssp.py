@@ -64,8 +64,12 @@ def _scenarios():
     # round-off: a host's time grid differing in the last bit (libcosim's ulp steps, Ecos'
     # accumulated t fed to the prescribed motor) grows to 0.1–0.3 % of the torque range
     # within 10–20 ms (measured). The round-off comparison therefore runs the film
-    # system without pin clearance (sbc) and the rigid one.
-    return ["rigid", "sbc"]
+    # system without pin clearance and the rigid one. The film system on its linear
+    # films: on the nonlinear ones (sbc) the crank train's substep count follows the
+    # film's K, C (its stability bound), so a last-bit difference of the journal state can
+    # flip ceil(dt·λ) and move the torques by RK4 truncation, 1.2e-9 of their range in
+    # libcosim (measured), which is no misalignment.
+    return ["rigid", "sbc-linear"]
 
 
 @pytest.fixture(params=_scenarios())

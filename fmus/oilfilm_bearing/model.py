@@ -51,9 +51,8 @@ EPS_MAX = 0.99          # short method: beyond, the force is held at the edge
 #: a linear film beyond this eccentricity ratio is far outside its linearisation (the
 #: film stiffens without bound as ε → 1; K, C of ε0 do not): warned once, largest ε at the end
 EPS_LINEAR_VALID = 0.9
-WARNINGS = (("mode linear: the journal is driven past eps = 0.9, far outside the film's "
-             "linearisation about W_static (K, C of the static equilibrium); "
-             "use mode = nonlinear for loads like these", "eps"),)
+WARNINGS = (("linear film driven past eps = 0.9, outside its linearisation about W_static "
+             "(use mode = nonlinear)", "eps"),)
 DEFAULTS = dict(L=0.0482, D=0.089, c=0.10e-3, mu=0.018, W_static=1344.0, omega_nominal=155.6)
 
 
