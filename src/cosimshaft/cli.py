@@ -32,6 +32,7 @@ def main(argv=None) -> int:
     sub = ap.add_subparsers(dest="cmd", required=True)
     commands.register_all(sub)
     ap.add_argument("--debug", action="store_true", help="show the Python traceback of an unexpected error")
+    ap.add_argument("--version", action="version", version=f"cosimshaft {cosimshaft.__version__}")
     args = ap.parse_args(argv)
     from cosimshaft.cosim.master import MasterError
     from cosimshaft.cosim.system import ScenarioError

@@ -2,8 +2,11 @@ r"""Campbell diagram, resonance table and the API 618 torsional margin check.
 
 Resonance table (the paper's Fig. 17 reading): every natural frequency f (a horizontal
 line, the value at the running speed) crosses the order line f = n·N/60 at
-N = 60 f / n rpm; the crossing is *in band* when |N − N0| ≤ band·N0 (inclusive). The
-paper counts the in-band crossings of the torsional modes ("resonance points").
+N = 60 f / n rpm; the crossing is *in band* when |N − N0| ≤ band·N0 (inclusive), for any
+mode and order. The paper counts the in-band crossings of the torsional modes
+("resonance points"). The two checks differ: with band = 0.10 a torsional crossing of
+order n ≥ 2 between 5 % and 10 % from N0 is in band and still passes API 618 — the text
+report says which is which.
 
 API 618 (torsional natural frequencies, DESIGN §4): a torsional mode passes when it is
 more than 10 % away from running speed, |f − f0|/f0 > 0.10, and more than 5 % away from
@@ -330,15 +333,20 @@ def format_text(rep) -> str:
     L.append("")
     lim = 2.0 * rpm
     rows = [r for r in rep["resonances"] if r["rpm"] <= lim]
+    pct = f"±{100 * band:g} %"
     L.append(f"resonances: crossing speed N = 60 f / n (crossings above {lim:g} rpm omitted here, all in --json)")
-    L.append("  mode    f [Hz]  label                order   N [rpm]  in band")
+    L.append(f"  mode    f [Hz]  label                order   N [rpm]  N within {pct} of {rpm:g} rpm")
     for r in rows:
         L.append(f"  {r['mode']:4d} {r['f_hz']:9.2f}  {r['label']:<19s} {r['order']:5d} {r['rpm']:9.1f}  "
                  f"{'YES' if r['in_band'] else 'no'}")
-    L.append(f"resonance points (torsional modes, in band): {rep['resonance_points']}")
+    L.append(f"resonance points (crossings of torsional modes with N within {pct} of running speed): "
+             f"{rep['resonance_points']}")
+    L.append(f"  (the band is a speed window for every mode and order; API 618 below judges torsional "
+             f"modes only, by their distance from each order: {100 * SEP_RUNNING:g} % from 1×, "
+             f"{100 * SEP_ORDERS:g} % from 2×…{rep['orders']}×, so a crossing in the band can still pass)")
     L.append("")
-    L.append(f"API 618: torsional modes ≥ {100 * SEP_RUNNING:g} % from 1×, ≥ {100 * SEP_ORDERS:g} % from "
-             f"2×…{rep['orders']}×")
+    L.append(f"API 618 at {rpm:g} rpm: each torsional mode must lie more than {100 * SEP_RUNNING:g} % from "
+             f"1× ({rpm / 60:.2f} Hz) and more than {100 * SEP_ORDERS:g} % from every multiple 2×…{rep['orders']}×")
     if not rep["api618"]:
         L.append("  (no torsional mode)")
     for a in rep["api618"]:
@@ -347,7 +355,16 @@ def format_text(rep) -> str:
                  f"({a['order'] * rpm / 60:.2f} Hz), margin {100 * a['margin']:.1f} % "
                  f"(required > {100 * a['required']:g} %)")
     n_fail = sum(not a["passed"] for a in rep["api618"])
-    L.append(f"  verdict: {'PASS' if n_fail == 0 else f'FAIL ({n_fail} torsional mode(s) inside a margin)'}")
+    if not rep["api618"]:
+        verdict = "PASS (no torsional mode to judge)"
+    elif n_fail == 0:
+        verdict = (f"PASS: no order 1×…{rep['orders']}× of {rpm:g} rpm lies within its separation margin "
+                   f"of a torsional mode ({100 * SEP_RUNNING:g} % for 1×, {100 * SEP_ORDERS:g} % for the "
+                   "others); checked at this running speed only, not over a speed range")
+    else:
+        verdict = (f"FAIL: {n_fail} torsional mode(s) within the separation margin of an order "
+                   f"({100 * SEP_RUNNING:g} % for 1×, {100 * SEP_ORDERS:g} % for 2×…{rep['orders']}×)")
+    L.append(f"  verdict: {verdict}")
     if rep.get("png"):
         L.append("")
         L.append(f"Campbell diagram: {rep['png']}")

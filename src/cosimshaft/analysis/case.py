@@ -11,7 +11,7 @@ import math
 
 import numpy as np
 
-from . import journal, metrics, piston, stress, torsion
+from . import journal, metrics, piston, stress, torsion, window
 
 #: keys of :func:`case_metrics`, with units
 METRIC_UNITS = {
@@ -62,11 +62,18 @@ def resonance_count(system, band: float = 0.10, orders: int = 10, n_modes: int =
 
 
 def case_details(result, system, n_rev: int = 10, samples_per_rev: int = 256,
-                 with_resonance: bool = True) -> dict:
+                 with_resonance: bool = True, analysis_start: float | None = None) -> dict:
     """Every metric of the run with its breakdown. ``"metrics"`` is :func:`case_metrics`'
     dict; ``"reasons"`` says why a metric is 0 (e.g. no journals); further keys:
     ``"section"`` (:func:`torsion.section_analysis`), ``"piston"``, ``"journal"``,
-    ``"stress"``, ``"resonance"``, ``"harmonics_T_crank"`` (orders 1…10, N·m)."""
+    ``"stress"``, ``"resonance"``, ``"harmonics_T_crank"`` (orders 1…10, N·m),
+    ``"window"`` (:meth:`window.Window.as_dict`: start, end, revolutions, settled start,
+    criterion) and ``"warnings"`` (the window's, as in summary.json: it overlaps the
+    start-up, was shortened, or holds too few revolutions for ζ of a clearance train).
+
+    The window (:func:`window.analysis_window`): the last ``n_rev`` whole revolutions,
+    never before the run settled (not settled: the last 5); with ``analysis_start`` [s] all whole revolutions from
+    it (:class:`window.WindowError` when that leaves none)."""
     pre = crank_name(system)
     reasons: dict[str, str] = {}
     for v in ("T_motor_end", "T_crank_end", "theta_1", "omegaj_1"):
@@ -75,7 +82,9 @@ def case_details(result, system, n_rev: int = 10, samples_per_rev: int = 256,
                             "window and the coupling torques)")
     # torsion's default names are "crank.*"; give it this system's prefix
     view = _Prefixed(result, pre)
-    sec = torsion.section_analysis(view, n_rev, samples_per_rev)
+    win = window.analysis_window(view, "crank", n_rev, analysis_start, samples_per_rev,
+                                 clearance=window.has_clearance(system))
+    sec = torsion.section_analysis(view, n_rev, samples_per_rev, window=win)
     mask = sec["mask"]
     pst = piston.piston_errors(result, mask, pre)
     if not pst["throws"]:
@@ -117,15 +126,19 @@ def case_details(result, system, n_rev: int = 10, samples_per_rev: int = 256,
     if bad:
         raise CaseError(f"run of {system.name!r}: non-finite metric(s) {', '.join(bad)}")
     return {"metrics": m, "reasons": reasons, "section": sec, "piston": pst, "journal": jr,
-            "stress": st, "resonance": res, "harmonics_T_crank": harm, "prefix": pre}
+            "stress": st, "resonance": res, "harmonics_T_crank": harm, "prefix": pre,
+            "window": win.as_dict(), "warnings": list(win.warnings)}
 
 
-def case_metrics(result, system, n_rev: int = 10) -> dict[str, float]:
+def case_metrics(result, system, n_rev: int = 10, analysis_start: float | None = None) -> dict[str, float]:
     """The paper's figures of merit of one run, all floats in SI units.
 
-    Every time-domain metric is taken over the steady window of
-    :func:`metrics.steady_window`: the last ``n_rev`` whole revolutions (fewer if the run
-    is short: all whole revolutions but the first), f0 from the mean crankshaft speed.
+    Every time-domain metric is taken over the analysis window of
+    :func:`window.analysis_window`: the last ``n_rev`` whole revolutions (fewer if the run
+    is short: all whole revolutions but the first), but never starting before the run
+    settled (:func:`window.settle`; a run that has not settled: its last 5 revolutions);
+    f0 from the mean crankshaft speed. The window's
+    warnings are in :func:`case_details`' ``"warnings"``.
 
     Parameters
     ----------
@@ -137,6 +150,8 @@ def case_metrics(result, system, n_rev: int = 10) -> dict[str, float]:
         normally ``crank``, and the parameters).
     n_rev : int
         Revolutions of the steady window.
+    analysis_start : float, optional
+        Start of the window [s]: then all whole revolutions from it to the end.
 
     Returns
     -------
@@ -167,8 +182,10 @@ def case_metrics(result, system, n_rev: int = 10) -> dict[str, float]:
         A run without the coupling torques, throw-1 angle or journal-1 speed (naming
         the variable), a system without exactly one CrankTrain component, or a metric
         that is not finite.
+    WindowError
+        ``analysis_start`` leaves no whole revolution of the record.
     """
-    return case_details(result, system, n_rev)["metrics"]
+    return case_details(result, system, n_rev, analysis_start=analysis_start)["metrics"]
 
 
 class _Prefixed:

@@ -180,7 +180,8 @@ def _intro_lines(tol: float, errors: dict | None, meta: dict) -> list[str]:
     """Title, the cases, the run facts of ``meta``, the agreement rule and the failed runs."""
     L = ["# Study: the paper's four cases, its figures and ours", ""]
     L.append("Cases: `ideal` (no clearance), `cpc` (crosshead-pin clearance 0.10 mm, rigid journals), "
-             "`sbc` (linearised oil-film journals, ideal pins), `mc` (both). The paper's §3 model "
+             "`sbc` (oil-film journals, nonlinear finite-difference film, ideal pins), `mc` (both). "
+             "The paper's §3 model "
              "(pin clearance, rigid supports) is compared with `ideal`/`cpc`, its §4 FE model with "
              "`cpc`/`sbc`/`mc`.")
     if meta:
@@ -253,9 +254,9 @@ def _notes_lines(metrics_by_case: dict) -> list[str]:
     for a, b in identical_torsion(metrics_by_case):
         L.append(f"* **`{a}` = `{b}` in torsion**: every torsional metric of `{a}` equals `{b}`'s within "
                  "0.01 %: in our crank train the journals' lateral motion on the film is driven by the "
-                 "throws but does not act back on the torsional chain (no journal-to-torsion coupling), so "
-                 "the oil film changes the orbits and rub, not the torque, ζ or angle. The paper's FE "
-                 "model couples them; this is a limit of our model, not a finding.")
+                 "throws and acts back on the torsional chain only through the rub contact's friction "
+                 "moment; journals that do not rub leave the torque, ζ and angle as they are. The "
+                 "paper's FE model couples them fully; this is a limit of our model, not a finding.")
     L += [
         "* **Angular displacement**: the torsional vibration angle of throw 1 (crank angle minus "
         "the uniform rotation at the mean speed), half peak-to-peak. The paper's two models give "

@@ -19,9 +19,9 @@ def plot_sweep(result, criteria, path: str | Path) -> Path | None:
     """Write ``path`` (PNG): one panel per criterion ``(key, label, unit, scale)``. A 2-D
     grid gives heat maps (first axis down, second across; failed cases hatched), a 1-D grid
     lines; other grids give no plot (returns None)."""
-    import matplotlib
-    matplotlib.use("Agg", force=False)
-    import matplotlib.pyplot as plt
+    from .figures import pyplot
+
+    plt = pyplot()
 
     axes = result.axes
     if len(axes) not in (1, 2) or not criteria:

@@ -26,6 +26,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import metrics
+from . import window as window_mod
 
 T_MOTOR = "crank.T_motor_end"
 T_CRANK = "crank.T_crank_end"
@@ -121,14 +122,19 @@ def closure_test(states: np.ndarray, samples_per_rev: int, k_max: int = 3, tol: 
     return Closure(False, 0, gaps, tol)
 
 
-def section_analysis(result, n_rev: int = 10, samples_per_rev: int = 256) -> dict:
-    """Torques, lag rate, vibration angle, phase trajectory and closure of one run's steady
-    window. Returns arrays (``t_u``, ``T_motor``, ``T_crank``, ``dT``, ``angle_v``,
-    ``omega_u``) and scalars (``f0``, ``n_rev``, ``lag_rate``, ``zeta``,
-    ``angular_amplitude`` [rad], ``closure``)."""
+def section_analysis(result, n_rev: int = 10, samples_per_rev: int = 256, window=None,
+                     analysis_start: float | None = None) -> dict:
+    """Torques, lag rate, vibration angle, phase trajectory and closure of one run's
+    analysis window (``window``, a :class:`~cosimshaft.analysis.window.Window`; by default
+    :func:`~cosimshaft.analysis.window.analysis_window` of ``n_rev`` and
+    ``analysis_start``). Returns arrays (``t_u``, ``T_motor``, ``T_crank``, ``dT``,
+    ``angle_v``, ``omega_u``) and scalars (``f0``, ``n_rev``, ``lag_rate``, ``zeta``,
+    ``angular_amplitude`` [rad], ``closure``) and the ``window``."""
     t = result.time
     om = result[OMEGA]
-    t_u, f0, mask = metrics.steady_window(t, om, n_rev, samples_per_rev)
+    if window is None:
+        window = window_mod.analysis_window(result, "crank", n_rev, analysis_start, samples_per_rev)
+    t_u, f0, mask = window.t_u, window.f0, window.mask
     n = int(round(len(t_u) / samples_per_rev))
     Tm = np.interp(t_u, t, result[T_MOTOR])
     Tc = np.interp(t_u, t, result[T_CRANK])
@@ -141,4 +147,5 @@ def section_analysis(result, n_rev: int = 10, samples_per_rev: int = 256) -> dic
         "zeta": metrics.nonuniformity(om[mask]),
         "angular_amplitude": amplitude(ang),
         "closure": closure_test(np.column_stack([ang, om_u]), samples_per_rev),
+        "window": window,
     }

@@ -8,6 +8,8 @@ from pathlib import Path
 
 import numpy as np
 
+from cosimshaft.commands import length
+
 KEYS = ("W", "S", "eps", "attitude_deg", "K", "C", "Kbar", "Cbar", "frame")
 
 
@@ -142,10 +144,17 @@ def cmd_table(a) -> int:
 def register(sub) -> None:
     b = sub.add_parser("bearing", help="plain journal bearing: coefficients, tables, plots")
     bs = b.add_subparsers(dest="bearing_cmd", required=True)
-    c = bs.add_parser("coefficients", help="load, Sommerfeld number, attitude, K and C at one point")
-    c.add_argument("--L", type=float, required=True, help="land length [m]")
-    c.add_argument("--D", type=float, required=True, help="bore diameter [m]")
-    c.add_argument("--c", type=float, required=True, help="radial clearance [m]")
+    c = bs.add_parser("coefficients", help="load, Sommerfeld number, attitude, K and C at one point",
+                      description="Load, Sommerfeld number, attitude angle, stiffness K and damping C of "
+                                  "the plain journal bearing at one operating point. Lengths (--L, --D, "
+                                  "--c) are in metres, or take a unit: m, cm, mm, um (µm), e.g. "
+                                  "--L 48.2mm --D 89mm --c 0.1mm.")
+    c.add_argument("--L", type=length, required=True, metavar="LENGTH",
+                   help="land length [m; or with a unit: 48.2mm]")
+    c.add_argument("--D", type=length, required=True, metavar="LENGTH",
+                   help="bore diameter [m; or with a unit: 89mm]")
+    c.add_argument("--c", type=length, required=True, metavar="LENGTH",
+                   help="radial clearance [m; or with a unit: 0.1mm, 100um]")
     c.add_argument("--mu", type=float, required=True, help="dynamic viscosity [Pa.s]")
     c.add_argument("--rpm", type=float, required=True, help="journal speed [rev/min]")
     g = c.add_mutually_exclusive_group(required=True)

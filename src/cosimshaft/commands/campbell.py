@@ -16,7 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
-from cosimshaft.commands import error
+from cosimshaft.commands import error, plain_help
 
 N_SWEEP = 50
 
@@ -24,7 +24,7 @@ N_SWEEP = 50
 def register(subparsers) -> None:
     p = subparsers.add_parser(
         "campbell", help="natural frequencies, resonance table, API 618 check and Campbell diagram",
-        description=__doc__.split("\n\n", 1)[1])
+        description=plain_help(__doc__.split("\n\n", 1)[1]))
     p.add_argument("scenario", nargs="?", help="scenario .toml/.ssp or embedded name (default: default)")
     p.add_argument("--frequencies", help="check these frequencies instead: f1:label,f2:label,… (Hz)")
     p.add_argument("--rpm", type=float, default=None,

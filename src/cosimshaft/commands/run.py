@@ -17,7 +17,9 @@ def register(subparsers) -> None:
     r.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
     r.add_argument("--monolithic", action="store_true",
                    help="integrate the system as one ODE (reference; no FMUs needed)")
-    r.set_defaults(fn=cmd_run)
+    from cosimshaft.commands import add_analysis_start, checked_analysis_start
+    add_analysis_start(r)
+    r.set_defaults(fn=checked_analysis_start(cmd_run, "run"))
 
 
 def results_folder(path: str) -> Path:
@@ -42,7 +44,8 @@ def results_folder(path: str) -> Path:
 
 
 def cmd_run(a) -> int:
-    from cosimshaft.analysis.plots import run_plots
+    from cosimshaft.analysis.run_report import write_run_report
+    from cosimshaft.commands.report import write_scenario
     from cosimshaft.analysis.summary import has_train, human, run_facts, summarize, warning_lines
     from cosimshaft.cosim.master import Master, MasterError
     from cosimshaft.cosim.scenarios import load_system
@@ -69,10 +72,11 @@ def cmd_run(a) -> int:
             print(line)
         print(f"results in {out}/: results.csv, summary.json")
         return 0
-    summary = summarize(result, system.name)
+    summary = summarize(result, system.name, analysis_start=getattr(a, "analysis_start", None), system=system)
     (out / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
-    if not a.no_plots:
-        run_plots(result, summary, out)
+    write_scenario(system, out)          # what ran: `cosimshaft report DIR` rebuilds the report from it
+    report = None if a.no_plots else write_run_report(result, summary, system, out)
     print(human(summary))
-    print(f"results in {out}/: results.csv, summary.json" + ("" if a.no_plots else ", *.png"))
+    print(f"results in {out}/: results.csv, summary.json, scenario.json"
+          + ("" if report is None else f", *.png; report {report}"))
     return 0

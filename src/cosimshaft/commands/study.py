@@ -1,13 +1,15 @@
 """``cosimshaft study [--out DIR] [--fmus DIR] [--stop-time S] [--cases LIST] [--shaft-model
-lumped|fe]``: run the paper's four cases (ideal, cpc, sbc, mc; embedded scenarios) one after
-the other in this process and write DIR/study/report.md (the paper's figures next to ours),
-study.json (all metrics) and the PNGs, plus each case's results.csv.
+lumped|fe] [--analysis-start S]``: run the paper's four cases (ideal, cpc, sbc, mc; embedded
+scenarios) one after the other in this process and write DIR/study/report.md (the paper's
+figures next to ours), study.json (all metrics) and the PNGs, plus each case's results.csv.
 
 ``--shaft-model fe`` runs every case on the Craig–Bampton-reduced FE crankshaft (torsion
 and the journals' bending; the paper's §4 flexible-body model) instead of the scenarios'
 lumped chain.
 
-A case that fails is reported (report and study.json) and the others still run.
+A case that fails is reported (report and study.json) and the others still run. Each
+case's analysis-window warnings (the window overlaps the start-up, holds too few
+revolutions for ζ with pin clearance) are in study.json and printed, one line each.
 """
 from __future__ import annotations
 
@@ -18,7 +20,7 @@ from dataclasses import dataclass, field
 from functools import partial
 from pathlib import Path
 
-from cosimshaft.commands import error
+from cosimshaft.commands import add_analysis_start, analysis_start_problem, error
 
 CASES = ("ideal", "cpc", "sbc", "mc")
 MIN_REVS = 3          # the steady window needs whole revolutions after the first
@@ -36,6 +38,7 @@ def register(subparsers) -> None:
     p.add_argument("--shaft-model", choices=("scenario", "lumped", "fe"), default="scenario",
                    help="crankshaft model of every case: the scenarios' own (lumped), lumped, or fe "
                         "(reduced FE shaft: torsion and the journals' bending)")
+    add_analysis_start(p)
     p.set_defaults(fn=run)
 
 
@@ -57,7 +60,8 @@ def _summary_of(det) -> dict:
     return {
         "metrics": det["metrics"],
         "reasons": det["reasons"],
-        "f0_hz": sec["f0"], "window_revolutions": sec["n_rev"],
+        "f0_hz": sec["f0"], "window_revolutions": sec["n_rev"], "window": det["window"],
+        "warnings": det["warnings"],
         "closure": {"periodic": cl.periodic, "period_revs": cl.period_revs, "gaps": cl.gaps, "tol": cl.tol},
         "harmonics_T_crank_end": {str(k): v for k, v in det["harmonics_T_crank"].items()},
         "piston": {str(k): v for k, v in det["piston"]["throws"].items()},
@@ -125,12 +129,14 @@ def _plot_case(c: str, det: dict, result, out: Path, errors: dict) -> dict:
     return {k: str(Path(v).relative_to(out)) for k, v in fig.items() if v}
 
 
-def _run_case(c: str, s, fmu_dir: Path, out: Path, no_csv: bool, got: _Outcome) -> None:
+def _run_case(c: str, s, fmu_dir: Path, out: Path, no_csv: bool, got: _Outcome,
+              analysis_start: float | None = None) -> None:
     """Run case ``c`` (system ``s``), analyse and plot it into ``got``, then rewrite
     study.json; a failed run only goes into ``got.errors`` (and is said on the bar)."""
     from tqdm import tqdm
 
     from cosimshaft.analysis import case as case_mod
+    from cosimshaft.analysis.window import WindowError
     from cosimshaft.cosim.master import Master, MasterError
     from cosimshaft.cosim.system import ScenarioError
 
@@ -138,8 +144,8 @@ def _run_case(c: str, s, fmu_dir: Path, out: Path, no_csv: bool, got: _Outcome) 
     try:
         csv = None if no_csv else out / c / "results.csv"
         result = Master(s, s.fmu_dir if getattr(s, "fmu_dir", None) else fmu_dir).run(csv)
-        det = case_mod.case_details(result, s)
-    except (MasterError, ScenarioError, case_mod.CaseError) as exc:
+        det = case_mod.case_details(result, s, analysis_start=analysis_start)
+    except (MasterError, ScenarioError, case_mod.CaseError, WindowError) as exc:
         got.errors[c] = str(exc)
         tqdm.write(f"study: case {c} failed: {exc}")
         return
@@ -182,6 +188,29 @@ def _meta(a, got: _Outcome, total: float) -> dict:
             "wall time": f"{total:.1f} s (" + ", ".join(f"{c} {w:.1f} s" for c, w in got.wall.items()) + ")"}
 
 
+#: files of a case folder the report links when they are there, with their link text: the
+#: study's figures, a run report and the run's figures (``cosimshaft run --out <case
+#: folder>``, ``cosimshaft report``), the record
+CASE_FILES = (("torque.png", "coupling torque"), ("phase.png", "phase trajectory"),
+              ("spectra.png", "spectra"), ("piston.png", "piston errors"), ("orbits.png", "journal orbits"),
+              ("report.html", "run report"), ("torque_time.png", "torque over time"),
+              ("torque_angle.png", "torque over crank angle"), ("torque_spectrum.png", "torque orders"),
+              ("crank_speed.png", "crank speed"), ("journal_orbits.png", "run orbits"), ("rub.png", "rub depth"),
+              ("pin_contact.png", "pin contact"), ("piston_errors.png", "run piston errors"),
+              ("results.csv", "results.csv"))
+
+
+def _case_links(out: Path, cases) -> list[str]:
+    """The report's section "Case folders": per case, links to the files of
+    :data:`CASE_FILES` its folder holds (relative to ``out``)."""
+    L = []
+    for c in cases:
+        links = [f"[{text}]({c}/{name})" for name, text in CASE_FILES if (out / c / name).is_file()]
+        if links:
+            L.append(f"* `{c}`: " + " · ".join(links))
+    return ["", "## Case folders", ""] + L if L else []
+
+
 def run(a) -> int:
     from tqdm import tqdm
 
@@ -205,6 +234,9 @@ def run(a) -> int:
             if problem:
                 return _err(problem)
             s.experiment.stop_time = a.stop_time
+        problem = analysis_start_problem(a, s)
+        if problem:
+            return _err(problem)
         systems[c] = s
     out = Path(a.out) / "study"
     out.mkdir(parents=True, exist_ok=True)
@@ -213,7 +245,7 @@ def run(a) -> int:
     bar = tqdm(cases, desc="study", unit="case")
     for c in bar:
         bar.set_postfix_str(c)
-        _run_case(c, systems[c], fmu_dir, out, a.no_csv, got)
+        _run_case(c, systems[c], fmu_dir, out, a.no_csv, got, getattr(a, "analysis_start", None))
     total = time.perf_counter() - t_all
     study_figs = _study_figures(out, got.metrics, got.details)
     figures = got.figures
@@ -221,10 +253,15 @@ def run(a) -> int:
         figures = {"study": study_figs} | figures
     path, rows, chk = report.write_report(out / "report.md", got.metrics, got.details, figures, got.errors,
                                           _meta(a, got, total), got.reasons)
+    with open(path, "a", encoding="utf-8") as fh:       # links to every case's files
+        fh.write("".join(line + "\n" for line in _case_links(out, cases)))
     _write_json(out, {"cases": got.summaries, "errors": got.errors, "comparison": rows, "checks": chk,
                       "wall_time_s": total, "wall_time_per_case_s": got.wall})
     n_dis = sum(not r["agrees"] for r in rows)
     print(f"study: {len(got.metrics)}/{len(cases)} cases in {total:.1f} s; {len(rows) - n_dis} of {len(rows)} "
           f"paper figures agree within ±{100 * report.TOL:g} %")
+    for c, det in got.details.items():
+        for w in det["warnings"]:
+            print(f"warning: {c}: {w}")
     print(f"report: {path}")
     return 0 if not got.errors else 1

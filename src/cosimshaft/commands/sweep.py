@@ -1,19 +1,23 @@
 """``cosimshaft sweep --cpc 0.07,0.10,0.13 --sbc 0.07,0.10,0.13 [--scenario S] [--ps LIST]
 [--pd LIST] [--rpm LIST] [--set comp.param=v1,v2,...] [--scheduler ADDRESS] [--workers N]
-[--stop-time S] [--fmus DIR] [--out DIR]``: a clearance / operating-point grid run on
-dask.distributed, with a table, a heat map and the ranking by the paper's criteria.
+[--stop-time S] [--analysis-start S] [--fmus DIR] [--out DIR]``: a clearance / operating-point
+grid run on dask.distributed, with a table, a heat map and the ranking by the paper's criteria.
 
 Units: --cpc, --sbc in mm; --ps, --pd in MPa (absolute); --rpm in rpm; --set values in the
 parameter's SI unit. The grid is the Cartesian product of every list given. By default a
 LocalCluster of --workers processes (one thread each) runs it; --scheduler ADDRESS uses an
 existing cluster (its workers must see the FMU folder at the same path); --workers 0 runs
 in this process. Each finished case is written at once to OUT/sweep/cases/<key>.json, so a
-rerun skips the cases already there (--retry-failed reruns the failed ones).
+rerun skips the cases already there (--retry-failed reruns the failed ones; a case analysed
+from another --analysis-start runs again). Each case's analysis-window warnings are
+printed, one line each.
 """
 from __future__ import annotations
 
 import sys
 from pathlib import Path
+
+from cosimshaft.commands import add_analysis_start, analysis_start_problem
 
 
 def register(subparsers) -> None:
@@ -33,6 +37,7 @@ def register(subparsers) -> None:
                    help="LocalCluster worker processes (default: the usable CPUs, at most one per "
                         "case to run; 0: run in this process)")
     p.add_argument("--stop-time", type=float, default=None, help="simulated time per case [s]")
+    add_analysis_start(p)
     p.add_argument("--rank", choices=("rank-sum", "lexicographic"), default="rank-sum",
                    help="how the criteria combine (default rank-sum)")
     p.add_argument("--retry-failed", action="store_true", help="rerun cases recorded as failed")
@@ -64,8 +69,8 @@ def run(a) -> int:
     from cosimshaft.analysis.sweep_ranking import CRITERIA, format_ranking, rank, write_tables
     from cosimshaft.cosim.scenarios import load_system
     from cosimshaft.cosim.sweep_plan import SweepError, plan
-    from cosimshaft.cosim.sweep_run import CaseStore, local_client, run_sweep
-    from cosimshaft.cosim.system import ScenarioError
+    from cosimshaft.cosim.sweep_run import CaseStore, local_client, reusable, run_sweep
+    from cosimshaft.cosim.system import ScenarioError, System
 
     out = Path(a.out) / "sweep"
     try:
@@ -74,12 +79,16 @@ def run(a) -> int:
         cases = plan(system, axes, a.fmus, a.stop_time)
         if a.scheduler is None and a.workers is not None and a.workers < 0:
             raise SweepError(f"--workers {a.workers}: must be >= 0")
+        start = getattr(a, "analysis_start", None)
+        for c in cases if start is not None else ():
+            problem = analysis_start_problem(a, System.from_dict(c.system))
+            if problem:
+                raise SweepError(problem + (f" (case {c.params})" if c.params else ""))
     except ScenarioError as exc:     # SweepError, a bad scenario, FMUs not built
         print(f"cosimshaft sweep: error: {exc}", file=sys.stderr)
         return 2
     store = CaseStore(out / "cases")
-    kept = ("ok",) if a.retry_failed else ("ok", "failed")
-    n_done = sum((store.load(c.key) or {}).get("status") in kept for c in cases)
+    n_done = sum(reusable(store.load(c.key), a.retry_failed, start) for c in cases)
     if a.workers is None:
         a.workers = max(1, min(_usable_cpus(), len(cases) - n_done))
     where = (f"scheduler {a.scheduler}" if a.scheduler else
@@ -102,7 +111,8 @@ def run(a) -> int:
                       "a time (FMUs are not thread-safe): start workers with --nthreads 1", flush=True)
         elif a.workers > 0 and n_done < len(cases):
             client = local_client(a.workers)
-        res = run_sweep(cases, axes, store, a.fmus, client=client, retry_failed=a.retry_failed)
+        res = run_sweep(cases, axes, store, a.fmus, client=client, retry_failed=a.retry_failed,
+                        analysis_start=start)
     except KeyboardInterrupt:
         n = sum(store.load(c.key) is not None for c in cases)   # ok or failed: both are kept
         print(f"sweep interrupted: {n} of {len(cases)} case(s) are in {store.dir}; the same command "
@@ -122,6 +132,9 @@ def run(a) -> int:
           f"({res.wall_time_s:.1f} s)")
     for i in ranking.failed:
         print(f"  failed {res.cases[i].params}: {res.records[i]['error']}")
+    for c, rec in zip(res.cases, res.records):
+        for w in rec.get("warnings") or ():
+            print(f"warning: {c.params}: {w}")
     print()
     print(format_ranking(res, ranking))
     print()

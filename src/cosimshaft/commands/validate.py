@@ -23,7 +23,7 @@ from pathlib import Path
 
 import numpy as np
 
-from cosimshaft.commands import DEFAULT_FMU_DIR, error
+from cosimshaft.commands import DEFAULT_FMU_DIR, error, plain_help
 
 #: the sample record shipped with the package (synthetic: see its header)
 SAMPLE_RECORD = Path(__file__).resolve().parents[1] / "data" / "records" / "synthetic_torque_record.csv"
@@ -35,7 +35,7 @@ OMEGA_SIM = "omegaj_1"      # crankshaft speed at the coupling-side journal [rad
 def register(subparsers) -> None:
     p = subparsers.add_parser(
         "validate", help="compare the simulated motor-end torque with a torque record (CSV)",
-        description=__doc__.split("\n\n", 1)[1])
+        description=plain_help(__doc__.split("\n\n", 1)[1]))
     p.add_argument("--record", help="torque record CSV (default: the shipped synthetic sample)")
     p.add_argument("--scenario", help="scenario .toml/.ssp or embedded name (default: default)")
     p.add_argument("--fmus", default=None, help="folder of built FMUs (default build/fmus)")

@@ -55,7 +55,9 @@ class Execution:
     algorithm : Algorithm
         How the FMUs step (a fresh instance per execution).
     fmu_dir : str or Path, optional
-        Where component ``fmu`` names are looked up.
+        Where component ``fmu`` names are looked up; None: the system's own FMU folder
+        (:attr:`System.fmu_dir`, an SSP archive's), then ``build/fmus`` of the working folder
+        (:func:`~cosimshaft.cosim.fmu_loading.resolve_fmu`).
     progress : bool, optional
         Progress bar of a fixed-grid run: None shows it on a terminal for runs longer
         than a few seconds.
@@ -156,7 +158,7 @@ class Execution:
         """
         missing = []
         for comp in self.system.components.values():
-            path = resolve_fmu(comp.fmu, self.fmu_dir).resolve()
+            path = resolve_fmu(comp.fmu, self.fmu_dir, self.system.fmu_dir).resolve()
             md = extracted(path)[1]
             if not md.coSimulation.canGetAndSetFMUstate:
                 missing.append(comp.name)
@@ -172,7 +174,7 @@ class Execution:
     # ---- set-up -----------------------------------------------------------------------
     def _instantiate(self):
         for comp in self.system.components.values():
-            path = resolve_fmu(comp.fmu, self.fmu_dir).resolve()
+            path = resolve_fmu(comp.fmu, self.fmu_dir, self.system.fmu_dir).resolve()
             inst = load_instance(path, comp.name)
             self.instances[comp.name] = inst
             try:

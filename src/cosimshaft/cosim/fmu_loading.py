@@ -66,16 +66,76 @@ def extracted(path: Path):
 _extracted = extracted
 
 
-def resolve_fmu(ref: str, fmu_dir: Path | None) -> Path:
-    """An FMU path from a model name in ``fmu_dir`` or a path."""
+#: where ``cosimshaft build`` writes the FMUs (relative to the working folder): looked in
+#: when no FMU folder is given (the same folder as ``cosimshaft.commands.DEFAULT_FMU_DIR``)
+DEFAULT_FMU_DIR = Path("build") / "fmus"
+
+
+def fmu_folders(fmu_dir: str | Path | None, system_dir: str | Path | None = None) -> list[Path]:
+    """The folders a model name is looked up in, in order.
+
+    Parameters
+    ----------
+    fmu_dir : str or Path or None
+        The FMU folder given by the caller (``Master(system, fmu_dir)``, ``--fmus``).
+    system_dir : str or Path or None
+        The system's own FMU folder (:attr:`System.fmu_dir`, set for an SSP archive).
+
+    Returns
+    -------
+    list of Path
+        ``[fmu_dir]`` when one is given; else the system's own folder (when it has one)
+        and then :data:`DEFAULT_FMU_DIR`.
+    """
+    if fmu_dir is not None:
+        return [Path(fmu_dir)]
+    return [Path(d) for d in (system_dir,) if d is not None] + [DEFAULT_FMU_DIR]
+
+
+def resolve_fmu(ref: str, fmu_dir: str | Path | None, system_dir: str | Path | None = None) -> Path:
+    """An FMU path from a model name or a path.
+
+    Parameters
+    ----------
+    ref : str
+        A component's ``fmu``: a path to a ``.fmu`` file, or a model name (``"CrankTrain"``)
+        looked up as ``<folder>/<name>.fmu`` in the folders of :func:`fmu_folders`.
+    fmu_dir : str or Path or None
+        The FMU folder given by the caller; None: the system's own, then ``build/fmus``.
+    system_dir : str or Path or None
+        The system's own FMU folder (only used when ``fmu_dir`` is None).
+
+    Returns
+    -------
+    Path
+        The FMU file.
+
+    Raises
+    ------
+    ScenarioError
+        Not found; the message names every folder looked in (absolute) and how to build
+        the FMUs.
+    """
     p = Path(ref)
     if p.suffix == ".fmu" and p.exists():
         return p
-    if fmu_dir is not None:
-        cand = Path(fmu_dir) / (ref if ref.endswith(".fmu") else ref + ".fmu")
+    folders = fmu_folders(fmu_dir, system_dir)
+    for folder in folders:
+        cand = folder / (ref if ref.endswith(".fmu") else ref + ".fmu")
         if cand.exists():
             return cand
-    raise ScenarioError(f"FMU {ref!r} not found (looked in {fmu_dir}); run 'cosimshaft build' first")
+    default = f"{DEFAULT_FMU_DIR} of the working folder ({Path.cwd() / DEFAULT_FMU_DIR})"
+    if fmu_dir is not None:
+        where = f"not found in {Path(fmu_dir).absolute()}"
+    elif system_dir is not None:
+        where = (f"not found: no FMU folder was given, so it was looked for in the system's own FMU "
+                 f"folder {Path(system_dir).absolute()} and in {default}")
+    else:
+        where = (f"not found: no FMU folder was given, so it was looked for in {default}; the system "
+                 "has no FMU folder of its own (a system read from an SSP archive has)")
+    raise ScenarioError(f"FMU {ref!r} {where}. Build the FMUs with 'cosimshaft build' (writes "
+                        f"{DEFAULT_FMU_DIR}; 'make build' in the checkout) or give their folder: "
+                        "Master(system, FMU_DIR), cosimshaft run --fmus FMU_DIR")
 
 
 def _logger_for(inst_log: list):

@@ -261,7 +261,12 @@ def run_ecos_cli(ssp: str | Path, step_size: float, stop_time: float, signals: l
     SIGABRT on a corrupted heap) once the results are on disk; that is reported, not
     treated as a failed run. ``env``: the
     host's environment (default :func:`c_host_python_env`, which the pythonfmu FMUs need;
-    native FMUs run with an empty one)."""
+    native FMUs run with an empty one).
+
+    Where it writes: ecos has no option for its output file and writes ``<stem>.csv``
+    (the SSP's or FMU's stem, e.g. ``rigid.csv``) into its working folder, ``workdir``
+    (default: a new temporary folder, left in place), beside the copy of the ``ecos``
+    executable; ``stats["csv"]`` is that file's path and ``stats["workdir"]`` the folder."""
     import subprocess
     import tempfile
 
@@ -306,5 +311,6 @@ def run_ecos_cli(ssp: str | Path, step_size: float, stop_time: float, signals: l
     if p.returncode != 0 and not crashed_at_exit:
         raise EcosCliError(f"ecos exit code {p.returncode}: {log}")
     r = _result("ecos-cli", signals, rows, times, wall, n_steps)
-    r.stats = {"returncode": p.returncode, "crashed_at_exit": crashed_at_exit, "log": log}
+    r.stats = {"returncode": p.returncode, "crashed_at_exit": crashed_at_exit, "log": log,
+               "csv": str(csv_path), "workdir": str(workdir)}
     return r

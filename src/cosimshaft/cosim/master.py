@@ -72,7 +72,8 @@ class Master(Execution):
     system : System
         What to run (validated here).
     fmu_dir : str or Path, optional
-        Where component ``fmu`` names are looked up.
+        Where component ``fmu`` names are looked up; None: the system's own FMU folder
+        (an SSP archive's), then ``build/fmus`` of the working folder.
     progress : bool, optional
         Progress bar (None: on a terminal, for runs longer than a few seconds).
     init_propagation : bool

@@ -226,8 +226,11 @@ class Result:
     def plot(self, *names: str, ax=None):
         """Plot the named variables against time (matplotlib axes returned).
 
-        Switches matplotlib to the Agg backend (no window), also in a session where
-        pyplot already runs on another one.
+        Draws with pyplot on the current backend, whichever it is (a notebook's inline
+        one, a window's, ``matplotlib.use("svg")``): it never switches the backend. Without
+        a display matplotlib's automatic choice is Agg; ``ax.figure.savefig("x.png")``
+        writes the figure on any backend. ``cosimshaft plot RESULTS.csv VAR…`` draws the
+        same from a results file, in display units.
 
         Parameters
         ----------
@@ -246,8 +249,6 @@ class Result:
         KeyError
             A name was not recorded.
         """
-        import matplotlib
-        matplotlib.use("Agg", force=False)
         import matplotlib.pyplot as plt
 
         if ax is None:

@@ -25,7 +25,7 @@ from .system import System
 
 # ---- one case ------------------------------------------------------------------------------
 def run_case(system_dict: dict, fmu_dir: str | None, key: str, params: dict,
-             metrics: Callable | None = None) -> dict:
+             metrics: Callable | None = None, analysis_start: float | None = None) -> dict:
     """Run one case and return its record; never raises for a failed run (MasterError,
     an FMU error, a blow-up, a metric that cannot be computed): the record then has
     ``status = "failed"`` and the message. Runs on a dask worker or in this process.
@@ -41,24 +41,29 @@ def run_case(system_dict: dict, fmu_dir: str | None, key: str, params: dict,
     params : dict
         The case's axis values, stored in the record.
     metrics : callable, optional
-        ``metrics(result, system) -> dict``; defaults to
-        :func:`cosimshaft.analysis.case.case_metrics`.
+        ``metrics(result, system) -> dict`` (called with ``analysis_start=`` when that is
+        given); defaults to :func:`cosimshaft.analysis.case.case_metrics`, whose window
+        warnings then go into the record.
+    analysis_start : float, optional
+        Start of the analysis window [s] (:func:`~cosimshaft.analysis.case.case_details`);
+        None: the last 10 whole revolutions, never before the run settled.
 
     Returns
     -------
     dict
         ``key``, ``params``, ``status`` ("ok" or "failed"), ``error``, ``metrics``
-        (JSON-safe), ``worker`` (host:pid), ``started``, ``finished``, ``wall_time_s``,
-        ``cpu_s`` and, after a finished run, ``sim_wall_time_s``.
+        (JSON-safe), ``warnings`` (the analysis window's, one string each),
+        ``analysis_start``, ``worker`` (host:pid), ``started``, ``finished``,
+        ``wall_time_s``, ``cpu_s`` and, after a finished run, ``sim_wall_time_s``.
     """
     import socket
 
-    rec = {"key": key, "params": params, "status": "ok", "error": "", "metrics": {},
-           "worker": f"{socket.gethostname()}:{os.getpid()}"}
+    rec = {"key": key, "params": params, "status": "ok", "error": "", "metrics": {}, "warnings": [],
+           "analysis_start": analysis_start, "worker": f"{socket.gethostname()}:{os.getpid()}"}
     with _ONE_CASE_PER_PROCESS:
         rec["started"] = time.time()
         t0, cpu0 = time.perf_counter(), time.process_time()
-        _run_into(rec, system_dict, fmu_dir, metrics)
+        _run_into(rec, system_dict, fmu_dir, metrics, analysis_start)
         rec["wall_time_s"] = time.perf_counter() - t0
         rec["cpu_s"] = time.process_time() - cpu0     # this process's CPU (one case at a time)
         rec["finished"] = time.time()
@@ -70,15 +75,21 @@ def run_case(system_dict: dict, fmu_dir: str | None, key: str, params: dict,
 _ONE_CASE_PER_PROCESS = threading.Lock()
 
 
-def _run_into(rec: dict, system_dict: dict, fmu_dir: str | None, metrics: Callable | None) -> None:
+def _run_into(rec: dict, system_dict: dict, fmu_dir: str | None, metrics: Callable | None,
+              analysis_start: float | None = None) -> None:
     from .master import Master
     try:
-        if metrics is None:
-            from cosimshaft.analysis.case import case_metrics as metrics
         system = System.from_dict(system_dict, source=str(system_dict["scenario"].get("name", "case")))
         result = Master(system, fmu_dir, progress=False).run()
         rec["sim_wall_time_s"] = float(result.wall_time_s)
-        rec["metrics"] = {k: _plain(v) for k, v in metrics(result, system).items()}
+        if metrics is None:
+            from cosimshaft.analysis.case import case_details
+            det = case_details(result, system, analysis_start=analysis_start)
+            got, rec["warnings"] = det["metrics"], [str(w) for w in det["warnings"]]
+        else:
+            got = metrics(result, system) if analysis_start is None else \
+                metrics(result, system, analysis_start=analysis_start)
+        rec["metrics"] = {k: _plain(v) for k, v in got.items()}
     except Exception as exc:   # recorded, not fatal: the sweep goes on
         rec["status"] = "failed"
         rec["error"] = f"{type(exc).__name__}: {' '.join(str(exc).split())}"
@@ -192,11 +203,19 @@ class SweepResult:
         return sum(r["status"] == "failed" for r in self.records)
 
 
-def _pending(cases: list[Case], store: CaseStore, retry_failed: bool) -> tuple[dict, list[Case]]:
+def reusable(rec: dict | None, retry_failed: bool = False, analysis_start: float | None = None) -> bool:
+    """Whether a stored record stands for its case: finished ("ok", or "failed" unless
+    ``retry_failed``) and analysed over the same window (its ``analysis_start``, None in a
+    record written before the option, equals ``analysis_start``)."""
+    return (rec is not None and rec.get("status") in (("ok",) if retry_failed else ("ok", "failed"))
+            and rec.get("analysis_start") == analysis_start)
+
+
+def _pending(cases: list[Case], store: CaseStore, retry_failed: bool,
+             analysis_start: float | None = None) -> tuple[dict, list[Case]]:
     """The stored records by key (None: to run) and the cases to run, each key once."""
     done = {c.key: store.load(c.key) for c in cases}
-    if retry_failed:
-        done = {k: (r if r and r["status"] == "ok" else None) for k, r in done.items()}
+    done = {k: (r if reusable(r, retry_failed, analysis_start) else None) for k, r in done.items()}
     todo, seen = [], set()
     for c in cases:
         if done[c.key] is None and c.key not in seen:
@@ -206,7 +225,7 @@ def _pending(cases: list[Case], store: CaseStore, retry_failed: bool) -> tuple[d
 
 
 def _run_on_client(client, todo: list[Case], fmu: str | None, metrics: Callable | None,
-                   finish: Callable[[dict], None]) -> None:
+                   finish: Callable[[dict], None], analysis_start: float | None = None) -> None:
     """Submit every case to ``client`` and ``finish`` each record as it completes."""
     import uuid
 
@@ -214,14 +233,15 @@ def _run_on_client(client, todo: list[Case], fmu: str | None, metrics: Callable 
     # a fresh task key per submission: the scheduler may still hold an earlier
     # sweep's result under the case key and would hand it back without running
     token = uuid.uuid4().hex[:8]
-    futs = {client.submit(run_case, c.system, fmu, c.key, c.params, metrics,
+    futs = {client.submit(run_case, c.system, fmu, c.key, c.params, metrics, analysis_start,
                           key=f"sweep-case-{c.key}-{token}", pure=False): c for c in todo}
     for fut in as_completed(futs):
         c = futs[fut]
         try:
             rec = fut.result()
         except Exception as exc:   # e.g. the worker process died (KilledWorker)
-            rec = {"key": c.key, "params": c.params, "status": "failed", "metrics": {},
+            rec = {"key": c.key, "params": c.params, "status": "failed", "metrics": {}, "warnings": [],
+                   "analysis_start": analysis_start,
                    "error": f"{type(exc).__name__}: {' '.join(str(exc).split())}"}
         finish(rec)
 
@@ -229,7 +249,7 @@ def _run_on_client(client, todo: list[Case], fmu: str | None, metrics: Callable 
 def run_sweep(cases: list[Case], axes: list[Axis], store: CaseStore, fmu_dir: str | Path | None,
               client=None, progress: bool | None = None, retry_failed: bool = False,
               on_record: Callable[[dict], None] | None = None,
-              metrics: Callable | None = None) -> SweepResult:
+              metrics: Callable | None = None, analysis_start: float | None = None) -> SweepResult:
     """Run the cases not yet in ``store``, writing each record the moment it arrives.
 
     Parameters
@@ -252,6 +272,9 @@ def run_sweep(cases: list[Case], axes: list[Axis], store: CaseStore, fmu_dir: st
         Called with each new record after it is written.
     metrics : callable, optional
         ``metrics(result, system) -> dict`` (see :func:`run_case`).
+    analysis_start : float, optional
+        Start of every case's analysis window [s] (see :func:`run_case`); a stored case
+        analysed from another start (or without one) runs again (:func:`reusable`).
 
     Returns
     -------
@@ -260,7 +283,7 @@ def run_sweep(cases: list[Case], axes: list[Axis], store: CaseStore, fmu_dir: st
     """
     t0 = time.perf_counter()
     fmu = str(Path(fmu_dir).resolve()) if fmu_dir else None
-    done, todo = _pending(cases, store, retry_failed)
+    done, todo = _pending(cases, store, retry_failed, analysis_start)
     reused = len(cases) - len(todo)
     bar = _bar(len(todo), progress)
 
@@ -275,9 +298,9 @@ def run_sweep(cases: list[Case], axes: list[Axis], store: CaseStore, fmu_dir: st
     try:
         if client is None:
             for c in todo:
-                finish(run_case(c.system, fmu, c.key, c.params, metrics))
+                finish(run_case(c.system, fmu, c.key, c.params, metrics, analysis_start))
         else:
-            _run_on_client(client, todo, fmu, metrics, finish)
+            _run_on_client(client, todo, fmu, metrics, finish, analysis_start)
     finally:
         if bar is not None:
             bar.close()

@@ -442,14 +442,17 @@ class System:
     @classmethod
     def from_toml(cls, path: str | Path) -> "System":
         """Read a scenario file (module doc), resolving ``[scenario] extends``: the base
-        scenario (a sibling file's stem or a path) is read and validated first, then its
+        scenario (a sibling file's stem, a path, or the name of an embedded scenario when
+        no sibling file of that name exists) is read and validated first, then its
         experiment keys and component parameters are overridden and its components,
         connections and power bonds extended.
 
         Parameters
         ----------
         path : str or Path
-            The ``.toml`` file (UTF-8).
+            The ``.toml`` file (UTF-8), or the name of an embedded scenario (``"default"``,
+            ``"mc"``, ``"rigid"`` …: ``DATA/<name>.toml``, see :func:`embedded_scenarios`)
+            when no file of that name exists.
 
         Returns
         -------
@@ -464,6 +467,8 @@ class System:
             the message names file, line and key.
         """
         path = Path(path)
+        if not path.is_file() and (embedded := _embedded(str(path))) is not None:
+            path = embedded
         text = _read_scenario_text(path)
         try:
             data = tomllib.loads(text)
@@ -615,11 +620,35 @@ class System:
 _EXTENDING: list[Path] = []
 
 
+def embedded_scenarios() -> list[str]:
+    """The names of the embedded scenarios (``DATA/<name>.toml``), sorted.
+
+    Returns
+    -------
+    list of str
+        ``cpc``, ``default``, ``fe``, ``ideal`` …
+    """
+    return sorted(p.stem for p in DATA.glob("*.toml"))
+
+
+def _embedded(ref: str) -> Path | None:
+    """``DATA/<name>.toml`` when ``ref`` is a bare name (no folder; ``.toml`` optional) of an
+    embedded scenario, else None."""
+    p = Path(ref)
+    if p.parent != Path(".") or p.suffix not in ("", ".toml"):
+        return None
+    cand = DATA / f"{p.stem if p.suffix else p.name}.toml"
+    return cand if cand.is_file() else None
+
+
 def _read_scenario_text(path: Path) -> str:
     try:
         return path.read_bytes().decode("utf-8")
     except OSError as exc:
-        raise ScenarioError(f"{path}: cannot read scenario file: {exc.strerror}") from None
+        hint = ""
+        if isinstance(exc, FileNotFoundError) and Path(path).parent == Path("."):
+            hint = f" (nor an embedded scenario: {', '.join(embedded_scenarios())})"
+        raise ScenarioError(f"{path}: cannot read scenario file: {exc.strerror}{hint}") from None
     except UnicodeDecodeError as exc:
         line = exc.object[:exc.start].count(b"\n") + 1
         raise ScenarioError(f"{path}:{line}: not UTF-8 text (byte 0x{exc.object[exc.start]:02x}); "
@@ -627,17 +656,24 @@ def _read_scenario_text(path: Path) -> str:
 
 
 def _extend(path: Path, data: dict, base_ref: str, loc: "_Locator") -> dict:
-    """Merge a scenario onto the one it ``extends`` (a sibling file's stem or a path):
-    experiment keys and component parameters override, components and connections add."""
+    """Merge a scenario onto the one it ``extends`` (a sibling file's stem, a path relative
+    to the file, or the name of an embedded scenario when no other sibling file has that
+    name): experiment keys and component parameters override, components and connections
+    add."""
     base_path = Path(base_ref)
     if not base_path.suffix:
         base_path = path.parent / f"{base_ref}.toml"
     elif not base_path.is_absolute():
         base_path = path.parent / base_path
+    embedded = _embedded(base_ref)
+    if embedded is not None and embedded.resolve() != path.resolve() and (
+            not base_path.exists() or base_path.resolve() == path.resolve()):
+        base_path = embedded     # an embedded scenario by name (also from a file of that name)
     if base_path.resolve() == path.resolve():
         raise ScenarioError(f"{loc.at('extends', 'scenario')}: extends = {base_ref!r} names this file itself")
     if not base_path.exists():
-        raise ScenarioError(f"{loc.at('extends', 'scenario')}: extends = {base_ref!r}: no file {base_path}")
+        raise ScenarioError(f"{loc.at('extends', 'scenario')}: extends = {base_ref!r}: no file {base_path} "
+                            f"and no embedded scenario of that name (embedded: {', '.join(embedded_scenarios())})")
     System.from_toml(base_path)                      # the base must be valid on its own
     base = tomllib.loads(_read_scenario_text(base_path))
     if "extends" in base.get("scenario", {}):
