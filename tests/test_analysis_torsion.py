@@ -82,3 +82,28 @@ def test_closure_periodic_orbit_vs_incommensurate_quasi_periodic():
     qd = np.cos(th) + 0.3 * math.sqrt(2) * np.cos(math.sqrt(2) * th)
     cq = torsion.closure_test(np.column_stack([q, qd]), spr)
     assert not cq.periodic and min(cq.gaps) > 0.05 and cq.verdict == "quasi-periodic"
+
+
+class _Record:
+    """A Result-like record: time and named columns."""
+
+    def __init__(self, t, **cols):
+        self.time, self._c = t, cols
+
+    def __getitem__(self, name):
+        return self._c[name]
+
+
+def test_start_up_lag_rate_takes_exactly_the_records_second_revolution():
+    # crank at 25 rev/s from θ0 = 0.3 rad; T_motor − T_crank = +1 over the first 60 % of
+    # revolution 2 and −1 after it, ±1 alternating elsewhere: the share is 0.6 there only
+    f0, t = 25.0, np.linspace(0.0, 0.2, 20001)
+    turns = f0 * t
+    frac = turns - np.floor(turns)
+    dT = np.where((turns >= 1) & (turns < 2), np.where(frac < 0.6, 1.0, -1.0), np.where(frac < 0.5, 1.0, -1.0))
+    rec = _Record(t, **{torsion.ANGLE: 0.3 + 2 * np.pi * turns, torsion.T_MOTOR: 3000.0 + dT,
+                        torsion.T_CRANK: np.full_like(t, 3000.0)})
+    assert torsion.start_up_lag_rate(rec) == pytest.approx(0.6, abs=2e-4)
+    assert torsion.start_up_lag_rate(rec, revolution=3) == pytest.approx(0.5, abs=2e-4)
+    with pytest.raises(ValueError, match="only 5.00 revolutions"):
+        torsion.start_up_lag_rate(rec, revolution=6)

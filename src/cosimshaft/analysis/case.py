@@ -15,7 +15,7 @@ from . import journal, metrics, piston, stress, torsion, window
 
 #: keys of :func:`case_metrics`, with units
 METRIC_UNITS = {
-    "peak_T_motor_end": "N·m", "peak_T_crank_end": "N·m", "lag_rate": "-", "zeta": "-",
+    "peak_T_motor_end": "N·m", "peak_T_crank_end": "N·m", "lag_rate": "-", "lag_rate_rev2": "-", "zeta": "-",
     "angular_amplitude": "rad", "max_x_err": "m", "max_v_err": "m/s", "max_a_err": "m/s²",
     "max_rub": "m", "peak_stress": "Pa", "resonance_count": "-",
 }
@@ -113,6 +113,7 @@ def case_details(result, system, n_rev: int = 10, samples_per_rev: int = 256,
         "peak_T_motor_end": float(np.max(np.abs(sec["T_motor"]))),
         "peak_T_crank_end": float(np.max(np.abs(sec["T_crank"]))),
         "lag_rate": float(sec["lag_rate"]),
+        "lag_rate_rev2": _start_up_lag_rate(view, reasons),
         "zeta": float(sec["zeta"]),
         "angular_amplitude": float(sec["angular_amplitude"]),
         "max_x_err": float(pst["max_x_err"]),
@@ -161,6 +162,8 @@ def case_metrics(result, system, n_rev: int = 10, analysis_start: float | None =
         * ``peak_T_motor_end``, ``peak_T_crank_end`` [N·m]: max |T| at the coupling's motor
           and crankshaft ends;
         * ``lag_rate`` [-]: share of the area of T_motor_end − T_crank_end above zero (§3.2.2);
+        * ``lag_rate_rev2`` [-]: the same over the record's second revolution from its start,
+          the paper's "second period" (a start-up figure);
         * ``zeta`` [-]: (ω_max − ω_min)/ω_mean of the crankshaft speed (eq. 13);
         * ``angular_amplitude`` [rad]: half peak-to-peak of the torsional vibration angle of
           throw 1 (crank angle minus its mean-speed rotation);
@@ -186,6 +189,16 @@ def case_metrics(result, system, n_rev: int = 10, analysis_start: float | None =
         ``analysis_start`` leaves no whole revolution of the record.
     """
     return case_details(result, system, n_rev, analysis_start=analysis_start)["metrics"]
+
+
+def _start_up_lag_rate(view, reasons: dict) -> float:
+    """The paper's lag-rate window (revolution 2 from the start), 0 with a reason when the
+    record is shorter."""
+    try:
+        return float(torsion.start_up_lag_rate(view))
+    except ValueError as exc:
+        reasons["lag_rate_rev2"] = str(exc)
+        return 0.0
 
 
 class _Prefixed:

@@ -15,13 +15,14 @@ from pathlib import Path
 
 TOL = 0.15
 #: absolute tolerances (SI) replacing the relative one for these metrics
-TOL_ABS = {"lag_rate": 0.02}
+TOL_ABS = {"lag_rate": 0.02, "lag_rate_rev2": 0.02}
 
 #: display of each metric: label, unit, scale from SI, format
 DISPLAY = {
     "peak_T_motor_end": ("peak torque, motor end", "N·m", 1.0, "{:.0f}"),
     "peak_T_crank_end": ("peak torque, crankshaft end", "N·m", 1.0, "{:.0f}"),
-    "lag_rate": ("lag rate", "%", 100.0, "{:.1f}"),
+    "lag_rate": ("lag rate (steady state)", "%", 100.0, "{:.1f}"),
+    "lag_rate_rev2": ("lag rate over revolution 2 (start-up, the paper's window)", "%", 100.0, "{:.1f}"),
     "zeta": ("non-uniformity ζ", "-", 1.0, "{:.4f}"),
     "angular_amplitude": ("angular displacement amplitude", "deg", 180.0 / math.pi, "{:.3f}"),
     "max_x_err": ("max piston displacement error", "mm", 1e3, "{:.3f}"),
@@ -38,8 +39,10 @@ PAPER = [
      "derived: 3579.03 N·m is +5.88 % over the no-clearance peak"),
     ("peak_T_crank_end", "cpc", 3579.03, "§3.2.2, Fig. 7(a)", "with clearance"),
     ("peak_T_motor_end", "mc", 3674.22, "§5.2, Fig. 20", "simulated max amplitude, motor shaft–coupling section"),
-    ("lag_rate", "ideal", 0.545, "§3.2.2, Fig. 7(c)", ""),
+    ("lag_rate", "ideal", 0.545, "§3.2.2, Fig. 7(c)", "the paper's second period against our steady state"),
     ("lag_rate", "cpc", 0.584, "§3.2.2, Fig. 7(c)", "greater with clearance"),
+    ("lag_rate_rev2", "ideal", 0.545, "§3.2.2, Fig. 7(c)", "the same window: a start-up figure"),
+    ("lag_rate_rev2", "cpc", 0.584, "§3.2.2, Fig. 7(c)", "the same window: a start-up figure"),
     ("zeta", "ideal", 0.0089, "§3.2.3, eq. 13", "ω 154.80–156.19 rad/s"),
     ("zeta", "cpc", 0.0144, "§3.2.3, eq. 13", "ω 154.39–156.63 rad/s"),
     ("angular_amplitude", "ideal", math.radians(0.164), "§3.2.3, Fig. 8(a)", "shaft section, §3 model"),
@@ -132,14 +135,15 @@ def checks(metrics_by_case: dict, details: dict | None = None) -> list[dict]:
     if ch is not None:
         add("pin clearance raises the peak crank-end torque", "§3.2.2; Conclusion 1", "+5.88 %",
             f"{100 * ch:+.2f} %", ch > 0)
-    ch = _change(m, "ideal", "cpc", "lag_rate")
-    if ch is not None:
-        add("pin clearance raises the lag rate", "§3.2.2", "54.5 % → 58.4 %",
-            f"{100 * m['ideal']['lag_rate']:.1f} % → {100 * m['cpc']['lag_rate']:.1f} %",
-            m["cpc"]["lag_rate"] > m["ideal"]["lag_rate"])
-        add("the crank-end torque lags (lag rate above 50 %)", "§3.2.2", "54.5 %, 58.4 %",
-            f"{100 * m['ideal']['lag_rate']:.1f} %, {100 * m['cpc']['lag_rate']:.1f} %",
-            min(m["ideal"]["lag_rate"], m["cpc"]["lag_rate"]) > 0.5 + 1e-3)
+    for key, when in (("lag_rate_rev2", "revolution 2, the paper's window"), ("lag_rate", "steady state")):
+        if _change(m, "ideal", "cpc", key) is None:
+            continue
+        add(f"pin clearance raises the lag rate ({when})", "§3.2.2", "54.5 % → 58.4 %",
+            f"{100 * m['ideal'][key]:.1f} % → {100 * m['cpc'][key]:.1f} %",
+            m["cpc"][key] > m["ideal"][key])
+        add(f"the crank-end torque lags (lag rate above 50 %, {when})", "§3.2.2", "54.5 %, 58.4 %",
+            f"{100 * m['ideal'][key]:.1f} %, {100 * m['cpc'][key]:.1f} %",
+            min(m["ideal"][key], m["cpc"][key]) > 0.5 + 1e-3)
     ch = _change(m, "ideal", "cpc", "angular_amplitude")
     if ch is not None:
         add("pin clearance raises the angular displacement amplitude", "§3.2.3", "+6.10 %",

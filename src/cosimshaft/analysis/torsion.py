@@ -68,6 +68,45 @@ def lag_rate(t: np.ndarray, T_motor: np.ndarray, T_crank: np.ndarray) -> float:
     return positive_area_share(t, np.asarray(T_motor) - np.asarray(T_crank))
 
 
+#: the paper's lag-rate window (§3.2.2, Fig. 7(c)): its "second period", the record's
+#: second revolution from the start — a start-up figure: in steady running only the hubs'
+#: inertia torque lies between the two sections and the share is 50 %
+PAPER_LAG_REVOLUTION = 2
+
+
+def start_up_lag_rate(result, revolution: int = PAPER_LAG_REVOLUTION) -> float:
+    """Lag rate over the record's ``revolution``-th revolution of throw 1's crank angle
+    from its start (the paper's window), the window's ends interpolated.
+
+    Parameters
+    ----------
+    result : Result
+        A run with ``crank.theta_1`` [rad, unwrapped], ``crank.T_motor_end`` and
+        ``crank.T_crank_end`` [N·m].
+    revolution : int
+        1-based revolution counted from the record's first sample.
+
+    Returns
+    -------
+    float
+        The positive-area share [-] of T_motor − T_crank over that revolution.
+
+    Raises
+    ------
+    ValueError
+        The record holds fewer than ``revolution`` revolutions.
+    """
+    t = result.time
+    turns = (result[ANGLE] - result[ANGLE][0]) / (2 * np.pi)
+    if not turns[-1] >= revolution:
+        raise ValueError(f"lag rate over revolution {revolution}: the record holds only "
+                         f"{turns[-1]:.2f} revolutions")
+    t_a, t_b = np.interp([revolution - 1, revolution], turns, t)
+    inside = (t > t_a) & (t < t_b)
+    tw = np.concatenate([[t_a], t[inside], [t_b]])
+    return lag_rate(tw, np.interp(tw, t, result[T_MOTOR]), np.interp(tw, t, result[T_CRANK]))
+
+
 def vibration_angle(t_u: np.ndarray, time: np.ndarray, angle: np.ndarray) -> np.ndarray:
     """Torsional vibration angle [rad] on the uniform window ``t_u`` (whole revolutions,
     as from :func:`metrics.steady_window`): the angle minus its mean-speed rotation, about
