@@ -97,6 +97,14 @@ def section_torques(theta, omega, k_crank, c_crank, phase_deg, cyl_deg):
     return k * (phi[:, :-1] - phi[:, 1:]) + c * (omega[:, :-1] - omega[:, 1:])
 
 
+def big_end_magnitudes(result, n: int, prefix: str = "crank", sel=None):
+    """|F_k| [N] (N, n) of the big-end forces of the estimate: the magnitude of each throw's
+    crosshead-pin force ``F_contact_k`` (the conrod force of an ideal pin; the contact force
+    with clearance; the conrod's own inertia neglected), over ``sel(y)`` (default: all)."""
+    sel = sel or (lambda y: y)
+    return np.abs(np.column_stack([sel(result[f"{prefix}.F_contact_{i}"]) for i in range(1, n + 1)]))
+
+
 def stress_analysis(result, crank_params, mask=None, prefix: str = "crank",
                     geometry: FilletGeometry | None = None, kt_torsion: float = KT_TORSION,
                     kt_bending: float = KT_BENDING) -> dict:
@@ -123,7 +131,7 @@ def stress_analysis(result, crank_params, mask=None, prefix: str = "crank",
     t = sel(result.time)
     th = np.column_stack([sel(result[f"{prefix}.theta_{i}"]) for i in range(1, n + 1)])
     om = np.column_stack([sel(result[f"{prefix}.omegaj_{i}"]) for i in range(1, n + 1)])
-    F = np.abs(np.column_stack([sel(result[f"{prefix}.F_contact_{i}"]) for i in range(1, n + 1)]))
+    F = big_end_magnitudes(result, n, prefix, sel)
     T_in = [sel(result[f"{prefix}.T_crank_end"])]
     if getattr(p, "shaft_model", "lumped") == "lumped":
         Ts = section_torques(th, om, p.k_crank, p.c_crank, p.crank_phase_deg, p.cylinder_angle_deg)
