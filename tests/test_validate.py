@@ -232,3 +232,8 @@ def test_validate_command_on_the_shipped_sample(fmu_dir, tmp_path, capsys):
     for name in ("validation_overlay.png", "validation_spectrum.png"):
         data = (out / name).read_bytes()
         assert data[:8] == b"\x89PNG\r\n\x1a\n" and len(data) > 20_000, name
+    # the simulated run's own report, with what `cosimshaft report` rebuilds it from
+    html = (out / "report.html").read_text()
+    assert "Run report" in html and html.count('src="data:image/png;base64,') >= 4
+    assert {str(out / n) for n in ("report.html", "summary.json", "scenario.json")} <= set(rep["files"])
+    assert main(["report", str(out)]) == 0 and (out / "report.html").read_text() == html

@@ -9,7 +9,9 @@ aligned with ``crank.T_motor_end`` by time or by crank angle and compared over t
 whole revolutions of the run's second half (at most --revolutions). Prints and writes ``validation.json``
 (max-amplitude and mean-speed errors as the paper defines them, RMS error, per-order
 amplitude errors), ``validation_overlay.png``, ``validation_spectrum.png``,
-``validation_aligned.csv`` (the two traces on the common axis) and the run's ``results.csv``. Without --record the shipped *synthetic* sample is used (it is not a
+``validation_aligned.csv`` (the two traces on the common axis), the run's ``results.csv``
+and its ``report.html`` (the figures of ``cosimshaft run``, with the ``summary.json`` and
+``scenario.json`` it is rebuilt from). Without --record the shipped *synthetic* sample is used (it is not a
 measurement: see its header). Record format: README, "Validation against a measured
 torque record".
 """
@@ -176,9 +178,24 @@ def _report(a, path: Path, summary, system, crank: str, replay: str, speed_sourc
     }
 
 
-def _write_outputs(a, out: Path, cmp, rep: dict) -> None:
+def _run_report(result, system, out: Path) -> list[Path]:
+    """The simulated run's ``report.html`` (the figures of ``cosimshaft run``), with the
+    ``summary.json`` and ``scenario.json`` that ``cosimshaft report`` rebuilds it from;
+    none when the run has no ``crank.*`` train to summarise."""
+    from cosimshaft.analysis.run_report import write_run_report
+    from cosimshaft.analysis.summary import has_train, summarize
+    from cosimshaft.commands.report import write_scenario
+
+    if not has_train(result):
+        return []
+    summary = summarize(result, system.name, system=system)
+    (out / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
+    return [out / "summary.json", write_scenario(system, out), write_run_report(result, summary, system, out)]
+
+
+def _write_outputs(a, out: Path, cmp, rep: dict, extra=()) -> None:
     """The two plots, ``validation_aligned.csv`` and ``validation.json`` in ``out``;
-    ``rep`` gets the list of the files (its ``files``) first."""
+    ``rep`` gets the list of the files (its ``files``, ``extra`` included) first."""
     from cosimshaft.analysis import validation as va
 
     label = "synthetic record" if rep["record_synthetic"] else "record"
@@ -190,7 +207,7 @@ def _write_outputs(a, out: Path, cmp, rep: dict) -> None:
     np.savetxt(aligned, np.column_stack([x, cmp.T_sim, cmp.T_meas]), delimiter=",", fmt="%.12g",
                header=f"{axis},T_sim [N.m],T_meas [N.m]", comments="")
     rep["files"] = [str(f) for f in files] + [str(aligned), str(out / "results.csv"),
-                                              str(out / "validation.json")]
+                                              str(out / "validation.json")] + [str(f) for f in extra]
     (out / "validation.json").write_text(json.dumps(rep, indent=2) + "\n")
 
 
@@ -245,7 +262,7 @@ def run(a) -> int:
     except ValueError as exc:
         return _err(f"{exc} (results of the run in {out / 'results.csv'})")
     rep = _report(a, path, summary, system, crank, replay, speed_source, offset0, cmp)
-    _write_outputs(a, out, cmp, rep)
+    _write_outputs(a, out, cmp, rep, extra=_run_report(result, system, out))
     if a.json:
         print(json.dumps(rep, indent=2))
     else:
