@@ -158,3 +158,25 @@ def test_a_missing_results_file_is_refused(tmp_path, capsys):
     assert main(["plot", str(tmp_path / "none.csv"), "a.b"]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "cannot read" in err[0]
+
+
+def test_window_with_the_torques_is_the_run_summarys(tmp_path, capsys, drawn):
+    # a record with both coupling torques: --window is the summary's settled window
+    # (analysis.window): a start-up decaying with τ = 0.4 s settles only after the last 10
+    # revolutions began, so the window is shorter than those
+    from cosimshaft.analysis import window
+    t = np.arange(0, 1.0 + 1e-12, 2e-4)
+    decay = 1 + 0.3 * np.exp(-t / 0.4)
+    cols = {"crank.T_motor_end": ("N.m", decay * (2000 + 1500 * np.sin(6 * OMEGA * t))),
+            "crank.T_crank_end": ("N.m", decay * (2000 + 1400 * np.sin(6 * OMEGA * t + 0.2))),
+            "crank.theta_1": ("rad", OMEGA * t), "crank.omegaj_1": ("rad/s", OMEGA + 2 * np.sin(OMEGA * t))}
+    r = Result("results", list(cols), [u for u, _ in cols.values()], len(t))
+    data = np.column_stack([v for _, v in cols.values()])
+    for k, tk in enumerate(t):
+        r.record(tk, data[k])
+    csv = r.to_csv(tmp_path / "results.csv")
+    assert main(["plot", str(csv), "crank.T_motor_end", "--window"]) == 0
+    w = window.analysis_window(Result.from_csv(csv))
+    assert w.start_s > t[-1] - 10 * 2 * np.pi / OMEGA + 0.01        # not the last 10 revolutions
+    assert drawn[-1]["window"] == (pytest.approx(w.start_s), pytest.approx(w.end_s))
+    assert f"({w.revolutions} revolutions)" in drawn[-1]["title"]

@@ -7,9 +7,10 @@ FMUs in --fmus when they are there: rad/s as rpm, N·m as kN·m, a journal displ
 µm, a piston displacement in mm …), else the usual one of the CSV header's unit (see
 fmubuild/units.py; a length in µm below 1 mm peak, else mm); --si keeps the CSV's units.
 One panel per unit. --vs angle plots against the crank angle of throw 1 (crank.theta_1,
-degrees modulo 360, one trace per revolution). --window marks the analysis window, the
-last 10 whole revolutions (fewer in a short run; analysis.metrics.steady_window on
-crank.omegaj_1): shaded on a time plot, the only samples drawn on an angle plot. Without
+degrees modulo 360, one trace per revolution). --window marks the analysis window the
+run's summary uses (analysis.window: the last 10 whole revolutions, never before the run
+settled; without the coupling torques, the last 10 revolutions of crank.omegaj_1):
+shaded on a time plot, the only samples drawn on an angle plot. Without
 --out the PNG goes beside the CSV as <results stem>_<vars>.png (with _angle / _window
 added for those options); its path is printed.
 """
@@ -44,7 +45,8 @@ def register(subparsers) -> None:
     p.add_argument("--vs", choices=("time", "angle"), default="time",
                    help="x axis: time [s] (default) or the crank angle of throw 1 [deg, modulo 360]")
     p.add_argument("--window", action="store_true",
-                   help="mark the analysis window (last 10 whole revolutions): shaded vs time, alone vs angle")
+                   help="mark the summary's analysis window (the last 10 whole revolutions, never before the "
+                        "run settled): shaded vs time, alone vs angle")
     p.add_argument("--out", help="PNG to write (default: <results stem>_<vars>.png beside the CSV)")
     p.add_argument("--si", action="store_true", help="keep the CSV's SI units (no display units)")
     p.add_argument("--fmus", default=str(DEFAULT_FMU_DIR),
@@ -128,6 +130,20 @@ def unknown_variable_message(missing: list[str], names: list[str], csv: Path) ->
     return "; ".join(parts)
 
 
+def _analysis_window(result, n_rev: int):
+    """(mask, (start, end) [s], revolutions) of the summary's window
+    (:func:`cosimshaft.analysis.window.analysis_window`), or of the last ``n_rev``
+    revolutions of the speed when the coupling torques are not recorded."""
+    from cosimshaft.analysis import metrics, window as aw
+    from cosimshaft.analysis.summary import OMEGA
+    t = result.time
+    if all(f"crank.{n}" in result for n in ("T_motor_end", "T_crank_end")):
+        w = aw.analysis_window(result, "crank", n_rev)
+        return w.mask, (float(w.start_s), float(w.end_s)), int(w.revolutions)
+    _, f0, mask = metrics.steady_window(t, result[OMEGA], n_rev)
+    return mask, (float(t[mask][0]), float(t[-1])), int(round((t[-1] - t[mask][0]) * f0))
+
+
 def default_path(csv: Path, variables: list[str], vs: str, window: bool) -> Path:
     """``<results stem>_<vars>[_angle][_window].png`` beside ``csv`` (a name of at most
     three variables' names; more are counted)."""
@@ -137,7 +153,6 @@ def default_path(csv: Path, variables: list[str], vs: str, window: bool) -> Path
 
 
 def run(a) -> int:
-    from cosimshaft.analysis import metrics
     from cosimshaft.analysis.summary import OMEGA
     from cosimshaft.analysis.variable_plots import plot_variables
     from cosimshaft.cosim.results import Result
@@ -166,9 +181,7 @@ def run(a) -> int:
         om = result[OMEGA]
         if not np.mean(om[t >= t[0] + 0.5 * (t[-1] - t[0])]) > 0:
             return _err(f"--window: {OMEGA} has no positive mean speed over the run's second half")
-        _, f0, mask = metrics.steady_window(t, om, WINDOW_REVOLUTIONS)
-        window = (float(t[mask][0]), float(t[-1]))
-        n_rev = int(round((window[1] - window[0]) * f0))
+        mask, window, n_rev = _analysis_window(result, WINDOW_REVOLUTIONS)
     if a.vs == "angle":
         theta = result[THETA]
         deg = np.degrees(theta) if result.unit(THETA) == "rad" else theta
