@@ -48,11 +48,8 @@ METHODS = ("fd", "short")
 #: coefficients 0.1 % vs 1.4 %, random states median 0.02 % vs 0.4 % for linear)
 INTERP = "bspline"
 EPS_MAX = 0.99          # short method: beyond, the force is held at the edge
-#: a linear film beyond this eccentricity ratio is far outside its linearisation (the
-#: film stiffens without bound as ε → 1; K, C of ε0 do not): warned once, largest ε at the end
-EPS_LINEAR_VALID = 0.9
-WARNINGS = (("linear film driven past eps = 0.9, outside its linearisation about W_static "
-             "(use mode = nonlinear)", "eps"),)
+WARNINGS = ((f"linear film driven past eps = {bs.LINEAR_VALID_EPS:g}, outside its linearisation "
+             "about W_static (use mode = nonlinear)", "eps"),)
 DEFAULTS = dict(L=0.0482, D=0.089, c=0.10e-3, mu=0.018, W_static=1344.0, omega_nominal=155.6)
 
 
@@ -166,7 +163,7 @@ def functions(model: NativeModel, fd: dict) -> tuple[ca.Function, ca.Function]:
     Y_nl = ca.if_else(short, ca.vertcat(F_s, K_s, C_s), ca.vertcat(F_f, K_f2, C_f2), True)
     Y = ca.vertcat(ca.if_else(linear, Y_lin, Y_nl, True), e / c, ca.atan2(U[0], -U[1]), c - e,
                    ca.if_else(e >= c, 1.0, 0.0))
-    status = ca.if_else(ca.logic_and(linear, e / c > EPS_LINEAR_VALID), warning_status(0), 0.0 * t)
+    status = ca.if_else(ca.logic_and(linear, e / c > bs.LINEAR_VALID_EPS), warning_status(0), 0.0 * t)
     output = ca.Function("output", [P, Ss, U, t], [Y, status])
     return init, output
 

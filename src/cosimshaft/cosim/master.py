@@ -76,14 +76,8 @@ class Master(Execution):
         (an SSP archive's), then ``build/fmus`` of the working folder.
     progress : bool, optional
         Progress bar (None: on a terminal, for runs longer than a few seconds).
-    init_propagation : bool
-        Consistent start: FMUs leave initialisation in the connection-graph order, each
-        receiving the outputs of those already initialised.
-    discard_retries : int
-        n > 0: a macro step an FMU discards (fmi2Discard) is rolled back (every FMU to
-        the step start, through FMU state) and redone as 2, 4 … 2^n equal substeps;
-        still discarded after n halvings, the run stops. 0: stop at the first discard
-        (the variable-step algorithm retries by its own step control).
+    init_propagation, discard_retries
+        As for :class:`~cosimshaft.cosim.execution.Execution`.
 
     Attributes
     ----------

@@ -75,6 +75,10 @@ PI = math.pi
 #: eccentricity ratio used for the equilibrium of an unloaded bearing (W = 0), so
 #: that the attitude frame and the coefficients stay defined (force error ~1e-6 W_ref)
 EPS_FLOOR = 1e-6
+#: eccentricity ratio beyond which a film linearised about its static equilibrium is far
+#: outside its validity (the film stiffens without bound as ε → 1, its K, C of ε0 do not);
+#: the OilFilmBearing FMU warns past it in linear mode
+LINEAR_VALID_EPS = 0.9
 #: bisection steps of the equilibrium solve (2^-64 resolution in ε, branch-free so it
 #: code-generates)
 N_BISECT = 64
