@@ -2,8 +2,8 @@
  *
  * CrankTrain_prepare (model data, when initialisation ends): the stepper's parameter
  * vector and the eigenvalue bounds of the substep rule, D = [pv, lambda_torsion,
- * lambda_contacts, lambda_rub, lambda_fe_rigid] [1/s]; lambda_torsion = sqrt of the largest
- * eigenvalue of K v = lambda M v (Cholesky, then cyclic Jacobi on L^-1 K L^-T).
+ * lambda_contacts, lambda_rub] [1/s]; lambda_torsion = sqrt of the largest eigenvalue of
+ * K v = lambda M v (Cholesky, then cyclic Jacobi on L^-1 K L^-T).
  *
  * CrankTrain_step (fmi2DoStep): the substep count of CrankTrain._substeps (h lambda_max <= 1
  * and h <= max_substep, at most CT_MAX_SUBSTEPS), the RK4 substeps of the variant the
@@ -18,10 +18,8 @@
 
 #include "fmu_params.h"
 
-#define FE_LAMBDA_RTOL 0.02   /* fe: film K, C drift that triggers a new lateral-block bound */
-#define FE_LAMBDA_MARGIN 1.05 /* fe: margin on that bound for the drift */
 #define N_ARG 16
-#define NL CT_N_LAT_STATE
+#define NL CT_N_LAT
 #define NT CT_N_TORSION
 
 typedef int (*casadi_fn)(const casadi_real **, casadi_real **, casadi_int *, casadi_real *, int);
@@ -105,9 +103,9 @@ static double largest_eigenvalue(double *M, double *K, int n) {
 
 int CrankTrain_prepare(const double *P, const char *const *strings, const char *resource_dir, double *D,
                        char *err, size_t n_err) {
-    casadi_int na = 1, nr = 7, ni = 1, nw = 1;
+    casadi_int na = 1, nr = 6, ni = 1, nw = 1;
     const casadi_real **arg;
-    casadi_real **res, *w, lam[3], status = 0.0, *M, *K;
+    casadi_real **res, *w, lam[2], status = 0.0, *M, *K;
     casadi_int *iw;
     double top;
     (void)strings; (void)resource_dir;
@@ -124,11 +122,10 @@ int CrankTrain_prepare(const double *P, const char *const *strings, const char *
     M = w + nw;
     K = M + NT * NT;
     arg[0] = P;
-    res[0] = D; res[1] = M; res[2] = K; res[3] = lam; res[4] = lam + 1; res[5] = lam + 2; res[6] = &status;
+    res[0] = D; res[1] = M; res[2] = K; res[3] = lam; res[4] = lam + 1; res[5] = &status;
     CrankTrain_pvec(arg, res, iw, w, 0);
     D[CT_D_LAM + 1] = lam[0];
     D[CT_D_LAM + 2] = lam[1];
-    D[CT_D_LAM + 3] = lam[2];
     /* a violated parameter rule: initialisation reports it (the matrices may be meaningless) */
     top = status == 0.0 ? largest_eigenvalue(M, K, NT) : 0.0;
     free(w); free(iw); free(arg); free(res);
@@ -142,62 +139,35 @@ int CrankTrain_prepare(const double *P, const char *const *strings, const char *
 }
 
 /* ---- the step -------------------------------------------------------------------------- */
-/* Spectral radius of A (n x n, row-major; A and B overwritten) by Gelfand's formula
- * ||A^(2^m)||^(2^-m) (Frobenius norm, normalised at every squaring): an upper bound that
- * converges to it; after 50 squarings within ~1e-14 for this block's eigenvector
- * conditioning. */
-static double spectral_radius(double *A, double *B, int n) {
-    double s = 0.0, log_rho, weight = 1.0;
-    for (int k = 0; k < n * n; ++k) s += A[k] * A[k];
-    s = sqrt(s);
-    if (!(s > 0) || !isfinite(s)) return s;
-    log_rho = log(s);
-    for (int k = 0; k < n * n; ++k) A[k] /= s;
-    for (int j = 0; j < 50; ++j) {
-        double *tmp;
-        weight *= 0.5;
-        for (int r = 0; r < n; ++r)
-            for (int c = 0; c < n; ++c) {
-                double acc = 0.0;
-                for (int k = 0; k < n; ++k) acc += A[r * n + k] * A[k * n + c];
-                B[r * n + c] = acc;
-            }
-        s = 0.0;
-        for (int k = 0; k < n * n; ++k) s += B[k] * B[k];
-        s = sqrt(s);
-        if (!(s > 0)) return 0.0; /* nilpotent */
-        for (int k = 0; k < n * n; ++k) B[k] /= s;
-        log_rho += weight * log(s);
-        tmp = A; A = B; B = tmp;
-    }
-    return exp(log_rho);
-}
-
 typedef struct {
     casadi_int *iw;
     casadi_real *w;  /* the generated functions' work */
-    double *x, *xn, *u, *y, *S0, *S1, *T; /* scratch */
+    double *x, *xn, *u, *y, *S0, *S1, *T; /* scratch (S0, S1, T: NL x NL) */
 } Work;
 
 static casadi_int casadi_w_size(void) {
     casadi_int na = 0, nr = 0, ni = 0, nw = 0;
     grow(ct_rk4_work, &na, &nr, &ni, &nw);
     grow(ctb_rk4_work, &na, &nr, &ni, &nw);
+    grow(ctr_rk4_work, &na, &nr, &ni, &nw);
     grow(ct_out_work, &na, &nr, &ni, &nw);
     grow(ctb_out_work, &na, &nr, &ni, &nw);
-    grow(CrankTrain_lateral_work, &na, &nr, &ni, &nw);
+    grow(ctr_out_work, &na, &nr, &ni, &nw);
+    grow(CrankTrain_body_work, &na, &nr, &ni, &nw);
     return nw;
 }
 
 #define N_SCRATCH (2 * CT_NX + CT_NU + CT_NY + 3 * NL * NL)
 
 int CrankTrain_step_work(casadi_int *sz_arg, casadi_int *sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
-    casadi_int na = 6, nr = 2, ni = 0, nw = 0;
+    casadi_int na = 6, nr = 4, ni = 0, nw = 0;
     grow(ct_rk4_work, &na, &nr, &ni, &nw);
     grow(ctb_rk4_work, &na, &nr, &ni, &nw);
+    grow(ctr_rk4_work, &na, &nr, &ni, &nw);
     grow(ct_out_work, &na, &nr, &ni, &nw);
     grow(ctb_out_work, &na, &nr, &ni, &nw);
-    grow(CrankTrain_lateral_work, &na, &nr, &ni, &nw);
+    grow(ctr_out_work, &na, &nr, &ni, &nw);
+    grow(CrankTrain_body_work, &na, &nr, &ni, &nw);
     if (na > N_ARG || nr > N_ARG) return 1; /* cannot happen for these functions; see call() */
     if (sz_arg) *sz_arg = na;
     if (sz_res) *sz_res = nr;
@@ -215,13 +185,22 @@ static void call(casadi_fn f, const casadi_real *a0, const casadi_real *a1, cons
     f(arg, res, wk->iw, wk->w, 0);
 }
 
-/* |lambda|max of the FE shaft's lateral block on the films of u (rub off and on) */
-static double fe_lateral_lambda(const double *pv, const double *u, Work *wk) {
-    double a, b;
-    call(CrankTrain_lateral, pv, u, 0, 0, wk->S0, wk->S1, wk);
-    a = spectral_radius(wk->S0, wk->T, NL);
-    b = spectral_radius(wk->S1, wk->T, NL);
-    return fmax(a, b);
+/* the largest eigenvalue of the symmetric NL x NL matrix S (overwritten) */
+static double symmetric_top(double *S, Work *wk) {
+    for (int k = 0; k < NL * NL; ++k) wk->T[k] = (k % (NL + 1)) == 0 ? 1.0 : 0.0;
+    return largest_eigenvalue(wk->T, S, NL);
+}
+
+/* The FE body's bound on |lambda| on the films of u (physics.crank_train.body_lambda):
+ * c/2 + sqrt(c^2/4 + k), k = k0 + top(S_K), c = c0 + top(S_C). */
+static double fe_body_lambda(const double *pv, const double *u, Work *wk) {
+    const casadi_real *arg[N_ARG] = {pv, u};
+    double k0, c0, k, c;
+    casadi_real *res[N_ARG] = {wk->S0, wk->S1, &k0, &c0};
+    CrankTrain_body(arg, res, wk->iw, wk->w, 0);
+    k = k0 + symmetric_top(wk->S0, wk);
+    c = c0 + symmetric_top(wk->S1, wk);
+    return 0.5 * c + sqrt(0.25 * c * c + k);
 }
 
 /* the film's lambda over the lumped journals: 2 sqrt(|K|max / m) + 2 |C|max / m */
@@ -246,7 +225,7 @@ static int substep_count(const double *P, const double *D, const double *u, doub
     lam[0] = D[CT_D_LAM]; driver[0] = CT_MSG_TORSION;
     lam[1] = D[CT_D_LAM + 1]; driver[1] = CT_MSG_CONTACTS;
     if (fe) {
-        lam[2] = FE_LAMBDA_MARGIN * fe_lambda; driver[2] = CT_MSG_FE_LATERAL; n_terms = 3;
+        lam[2] = fe_lambda; driver[2] = CT_MSG_FE_LATERAL; n_terms = 3;
     } else if (film) {
         lam[2] = film_lambda(D, u); driver[2] = CT_MSG_FILM;
         lam[3] = D[CT_D_LAM + 2]; driver[3] = CT_MSG_RUB;
@@ -268,47 +247,15 @@ static int substep_count(const double *P, const double *D, const double *u, doub
     return 0;
 }
 
-/* fe with films: the lateral block's bound is redone only when a film K (C) entry moved by
- * more than FE_LAMBDA_RTOL of the largest K (C) since the last one (CrankTrain.substeps) */
-static int fe_film_substeps(const double *P, const double *D, const double *u, double dt, const double *S,
-                            double *S_next, Work *wk, long *n) {
-    const double *key = S + CT_S_KEY;           /* dt, K/C entries, set */
-    double kc[CT_N_KC];
-    int drift = 0, st;
-    for (int j = 0; j < CT_N_JOURNALS; ++j)
-        for (int k = 0; k < 8; ++k) kc[8 * j + k] = u[2 + CT_N_THROWS + CT_N_PORTS * j + 2 + k];
-    if (key[CT_N_KC + 1] != 0.0 && key[0] == dt && memcmp(kc, key + 1, sizeof kc) == 0) {
-        *n = (long)S[CT_S_NSUB];
-        return 0;
-    }
-    for (int half = 0; half < 2 && key[CT_N_KC + 1] != 0.0; ++half) { /* K columns, then C */
-        double change = 0.0, scale = 0.0;
-        for (int j = 0; j < CT_N_JOURNALS; ++j)
-            for (int k = 4 * half; k < 4 * half + 4; ++k) {
-                change = fmax(change, fabs(kc[8 * j + k] - key[1 + 8 * j + k]));
-                scale = fmax(scale, fabs(key[1 + 8 * j + k]));
-            }
-        if (change > FE_LAMBDA_RTOL * scale) drift = 1;
-    }
-    if (key[CT_N_KC + 1] != 0.0 && key[0] == dt && !drift) {
-        *n = (long)S[CT_S_NSUB];
-        return 0;
-    }
-    st = substep_count(P, D, u, dt, 1, 1, fe_lateral_lambda(D, u, wk), n);
-    if (st) return st;
-    S_next[CT_S_KEY] = dt;
-    memcpy(S_next + CT_S_KEY + 1, kc, sizeof kc);
-    S_next[CT_S_KEY + 1 + CT_N_KC] = 1.0;
-    return 0;
-}
-
 int CrankTrain_step(const casadi_real **arg, casadi_real **res, casadi_int *iw, casadi_real *w, int mem) {
     const double *P = arg[0], *S = arg[1], *U = arg[2], dt = *arg[4], *D = arg[5], *pv = D;
     double *S_next = res[0], *status = res[1];
     int fe = P[P_shaft_model] == CT_FE, film = P[P_journal_support] == CT_FILM, st;
     long n = 0;
     Work wk;
-    casadi_fn rk4 = pv[CT_P_LATERAL] != 0.0 ? ctb_rk4 : ct_rk4, out = pv[CT_P_LATERAL] != 0.0 ? ctb_out : ct_out;
+    int variant = (int)pv[CT_P_LATERAL];  /* 0 lumped, 1 the FE body on films, 2 on rigid journals */
+    casadi_fn rk4 = variant == 1 ? ctb_rk4 : variant == 2 ? ctr_rk4 : ct_rk4;
+    casadi_fn out = variant == 1 ? ctb_out : variant == 2 ? ctr_out : ct_out;
     (void)mem;
     wk.iw = iw;
     wk.w = w;
@@ -321,8 +268,9 @@ int CrankTrain_step(const casadi_real **arg, casadi_real **res, casadi_int *iw, 
     wk.T = wk.S1 + NL * NL;
     *status = 0.0;
     memcpy(S_next, S, sizeof(double) * CT_N_STATE);
-    /* u: the inputs, the journals' states at the step's start (the film's reference), the
-     * pistons' positions there (the gas-force slope's) */
+    /* u: the inputs, the journals' states at the step's start (the film's reference; fe: in
+     * the body's frame, with the frame's angle and speed), the pistons' positions there (the
+     * gas-force slope's) */
     memcpy(wk.u, U, sizeof(double) * CT_N_FILM_U);
     for (int j = 0; j < CT_N_JOURNALS; ++j) {
         double *ref = wk.u + CT_N_FILM_U + 4 * j;
@@ -331,10 +279,11 @@ int CrankTrain_step(const casadi_real **arg, casadi_real **res, casadi_int *iw, 
         ref[2] = S[CT_JB + 2 * CT_N_JOURNALS + 2 * j];
         ref[3] = S[CT_JB + 2 * CT_N_JOURNALS + 2 * j + 1];
     }
-    memcpy(wk.u + CT_N_FILM_U + 4 * CT_N_JOURNALS, U + CT_N_FILM_U, sizeof(double) * CT_N_THROWS);
+    wk.u[CT_U_FRAME] = S[CT_X_FRAME];
+    wk.u[CT_U_FRAME + 1] = S[CT_X_FRAME_SPEED];
+    memcpy(wk.u + CT_U_SLOPE, U + CT_N_FILM_U, sizeof(double) * CT_N_THROWS);
     memcpy(wk.u + CT_U_XREF, S + CT_S_XREF, sizeof(double) * CT_N_THROWS);
-    if (fe && film) st = fe_film_substeps(P, D, wk.u, dt, S, S_next, &wk, &n);
-    else st = substep_count(P, D, wk.u, dt, fe, film, D[CT_D_LAM + 3], &n);
+    st = substep_count(P, D, wk.u, dt, fe, film, fe ? fe_body_lambda(pv, wk.u, &wk) : 0.0, &n);
     if (st) { *status = st; return 0; }
     memcpy(wk.x, S, sizeof(double) * CT_NX);
     wk.x[CT_IDX_TAU] = 0.0;

@@ -1,11 +1,12 @@
 """CrankTrain FMU definition: ports, parameters and the CasADi functions over the generic
 FMI 2.0 wrapper (native C, no Python at run time).
 
-Physics: cosimshaft.physics.crank_train — the RK4 substep and the outputs of its two
-stepper variants (``ct_*`` lumped journals, ``ctb_*`` the FE shaft's lateral block),
-generated from the same CasADi expressions the numpy :class:`CrankTrain` evaluates, and
-its parameter rules, initial state, pin-contact eigenvalue estimate, parameter vector,
-torsional chain and FE lateral state matrices (ops-generic, here with ``ct.CASADI_OPS``).
+Physics: cosimshaft.physics.crank_train — the RK4 substep and the outputs of its three
+stepper variants (``ct_*`` the lumped chain and journals, ``ctb_*`` the spinning FE body on
+its films, ``ctr_*`` on rigid journals), generated from the same CasADi expressions the
+numpy :class:`CrankTrain` evaluates, and its parameter rules, initial state, pin-contact
+eigenvalue estimate, parameter vector, torsional chain and the FE body's substep bound
+(ops-generic, here with ``ct.CASADI_OPS``).
 This module declares the variables, maps the FMU parameters onto the physics functions'
 arguments and holds the C glue. The step itself is ``crank_stepper.c`` (the model's own
 C): the substep count from h·λ_max and ``max_substep`` (as :meth:`CrankTrain._substeps`,
@@ -15,7 +16,7 @@ stepper's parameter vector (:func:`param_vector` of the FMU parameters) and the 
 chain's top frequency (a Jacobi eigen-solve of :func:`torsion_matrices`).
 
 State S: [x (NX), u of the last step (NU), piston positions at x (4), substeps of the last
-step, the FE film key (dt, 32 K/C entries, set)]. The outputs are those of the state and
+step]. The outputs are those of the state and
 the inputs of the last step (no direct feedthrough, as the co-simulation expects).
 """
 from __future__ import annotations
@@ -116,16 +117,14 @@ OUT_META = {
 INPUT_NAMES = [n for n in ct.u_index() if "_ref_" not in n]
 OUTPUTS = ct.OUTPUT_NAMES[:-2]          # energy and max_pen_ratio stay internal
 N_TORSION = 1 + ct.N_SHAFT + ct.N_MODES   # DOFs of torsion_matrices (lumped: modes inert)
-N_LAT_STATE = 2 * ct.N_BEND               # the FE lateral block's state matrix
 # state layout
 S_X, S_U = 0, ct.NX
 S_XREF = S_U + ct.NU
 S_NSUB = S_XREF + ct.N_THROWS
-S_KEY = S_NSUB + 1                         # dt, 32 K/C entries, set
-N_STATE = S_KEY + 2 + len(ct._FILM_KC)
-# model data D: the stepper's parameter vector, then λ of torsion, contacts, rub, fe rigid
+N_STATE = S_NSUB + 1
+# model data D: the stepper's parameter vector, then λ of torsion, contacts, rub
 D_LAM = ct.NP
-DATA_SIZE = ct.NP + 4
+DATA_SIZE = ct.NP + 3
 
 
 def _upper(name: str, unit: str | None) -> float | None:
@@ -144,11 +143,12 @@ def variables() -> list[Variable]:
                       "Main journals: film (lateral DOFs on the bearing inputs) | rigid (held centred)",
                       choices=ct.JOURNAL_SUPPORTS))
     v.append(Variable("shaft_model", P, d.shaft_model,
-                      "Crankshaft hub -> throws: lumped (J_throw, k_crank_input, k_crank, c_crank chain) | fe "
-                      f"(Craig-Bampton-reduced FE crankshaft of the default geometry: torsion with {ct.N_MODES} "
-                      f"fixed-interface modes, and the journals' lateral motion on the shaft's bending with "
-                      f"{ct.N_BMODES} modes, the 5th FE journal on bearing 4's film; damping beta*K with beta = "
-                      "c/k of the lumped sections; J_throw, k_crank_input, k_crank, m_journal unused)",
+                      "Crankshaft hub -> throws: lumped (J_throw, k_crank_input, k_crank, c_crank chain, journals "
+                      "of m_journal) | fe (the FE crankshaft of the default geometry as one Craig-Bampton body "
+                      "spinning with the crank angle: journal and pin centres plus "
+                      f"{ct.N_BODY_MODES} fixed-interface modes, the joints at the deformed pins, the films at the "
+                      "journals, the 5th FE journal on bearing 4's film; damping beta*K with beta = c/k of the "
+                      "lumped sections; J_throw, k_crank_input, k_crank, m_journal unused)",
                       choices=ct.SHAFT_MODELS))
     v += [Variable(f"contact_model_{i + 1}", P, d.contact_model[i],
                    f"Pin contact law of throw {i + 1}: {' | '.join(pc.MODELS)} (Lankarani-Nikravesh, improved "
@@ -220,11 +220,12 @@ def torsion_matrices(p, pv) -> tuple[ca.MX, ca.MX]:
     return ct.torsional_chain_matrices(p, shaft, ct.N_MODES, ops=ct.CASADI_OPS)
 
 
-def lateral_state_matrices(pv, u) -> list[ca.MX]:
-    """:func:`cosimshaft.physics.crank_train.lateral_state_matrices` (N_LAT_STATE²) of
-    β, K_rub, C_rub in pv, on the films of u."""
-    q = ct._unpack(pv)
-    return ct.lateral_state_matrices(q["bend_beta"][0], q["K_rub"], q["C_rub"], u, ops=ct.CASADI_OPS)
+def body_bound_terms(pv, u) -> list[ca.MX]:
+    """:func:`cosimshaft.physics.crank_train.body_bound_terms` (S_K, S_C as N_LAT² matrices,
+    k0, c0) of the parameter vector pv on the films of u."""
+    S_K, S_C, k0, c0 = ct.body_bound_terms(ct._unpack(pv), u, ops=ct.CASADI_OPS)
+    n = ct.N_LAT
+    return [ca.reshape(ca.vertcat(*S_K), n, n), ca.reshape(ca.vertcat(*S_C), n, n), k0, c0]
 
 
 # ---- model functions ------------------------------------------------------------------------
@@ -236,9 +237,10 @@ def _stepper_inputs(U, x):
 
 
 def _outputs(x, u, pv, fe):
-    _, g_l, _ = ct.functions(False)
-    _, g_b, _ = ct.functions(True)
-    return ca.if_else(fe, g_b(x, u, pv), g_l(x, u, pv), True)
+    """The outputs of the variant pv selects (fe: on films or rigid journals)."""
+    g = [ct.functions(v)[1](x, u, pv) for v in (0, 1, 2)]
+    variant = pv[ct.P_LATERAL]
+    return ca.if_else(fe, ca.if_else(variant == 1.0, g[1], g[2], True), g[0], True)
 
 
 def make_model() -> NativeModel:
@@ -260,7 +262,7 @@ def make_model() -> NativeModel:
     # init: x0, the inputs at the start with their references, the pistons' positions
     Ks = ca.reshape(pv[ct.param_index("shaft_K"):ct.param_index("shaft_K") + ct.N_SHAFT ** 2],
                     ct.N_SHAFT, ct.N_SHAFT).T[1:, 1:]
-    x0 = ct.initial_state(p, Ks, ops=ct.CASADI_OPS)
+    x0 = ct.initial_state(p, Ks, ops=ct.CASADI_OPS, fe_on=ca.if_else(fe, 1.0, 0.0))
     u0 = _stepper_inputs(U, x0)
     xref = _outputs(x0, u0, pv, fe)[ct._OUT_X.tolist()]
     u0[ct._U_XREF:] = xref
@@ -283,7 +285,7 @@ STEP_MESSAGES = (
       for cause in ("the torsional chain (its stiffest section among k_motor_shaft, k_coupling, "
                     "k_crank_input, k_crank_i)",
                     "the pin contacts (clearance_i, E_pin, E_bush, restitution_i, C_max)",
-                    "the FE shaft's lateral block (bending, film inputs K, C, K_rub, C_rub)",
+                    "the FE body (shaft, film inputs K, C, K_rub, C_rub)",
                     "the film inputs K, C (the bearing's coefficients over m_journal)",
                     "the rub contact (K_rub, C_rub)")),
     "the crank-train state became non-finite in an RK4 substep: the step is too large for the contact "
@@ -297,12 +299,14 @@ def _c_defines(names, n_rules) -> dict[str, int]:
             "CT_N_INPUTS": len(INPUT_NAMES), "CT_N_FILM_U": 2 + ct.N_THROWS + len(ct.BEARING_PORTS) * ct.N_JOURNALS,
             "CT_N_PORTS": len(ct.BEARING_PORTS), "CT_N_JOURNALS": ct.N_JOURNALS, "CT_N_THROWS": ct.N_THROWS,
             "CT_JB": ct.idx_journal(0)[0], "CT_IDX_TAU": ct.IDX_TAU, "CT_U_XREF": ct._U_XREF,
+            "CT_U_SLOPE": ct._U_SLOPE, "CT_U_FRAME": ct._U_FRAME, "CT_X_FRAME": ct.idx_angle(1),
+            "CT_X_FRAME_SPEED": ct.idx_speed(1), "CT_N_LAT": ct.N_LAT,
             "CT_OUT_X": int(ct._OUT_X[0]), "CT_P_LATERAL": ct.P_LATERAL,
             "CT_P_M_JOURNAL": ct.param_index("m_journal"), "CT_P_K_RUB": ct.param_index("K_rub"),
             "CT_P_C_RUB": ct.param_index("C_rub"),
-            "CT_N_TORSION": N_TORSION, "CT_N_LAT_STATE": N_LAT_STATE, "CT_MAX_SUBSTEPS": MAX_SUBSTEPS,
-            "CT_S_U": S_U, "CT_S_XREF": S_XREF, "CT_S_NSUB": S_NSUB, "CT_S_KEY": S_KEY, "CT_N_STATE": N_STATE,
-            "CT_N_KC": len(ct._FILM_KC), "CT_D_LAM": D_LAM,
+            "CT_N_TORSION": N_TORSION, "CT_MAX_SUBSTEPS": MAX_SUBSTEPS,
+            "CT_S_U": S_U, "CT_S_XREF": S_XREF, "CT_S_NSUB": S_NSUB, "CT_N_STATE": N_STATE,
+            "CT_D_LAM": D_LAM,
             "CT_FE": ct.SHAFT_MODELS.index("fe"), "CT_FILM": ct.JOURNAL_SUPPORTS.index("film"),
             "CT_MSG_ACCURACY": n_rules + 1, "CT_MSG_TORSION": n_rules + 2, "CT_MSG_CONTACTS": n_rules + 3,
             "CT_MSG_FE_LATERAL": n_rules + 4, "CT_MSG_FILM": n_rules + 5, "CT_MSG_RUB": n_rules + 6,
@@ -311,10 +315,8 @@ def _c_defines(names, n_rules) -> dict[str, int]:
 
 
 def _extra_functions(names):
-    """The generated functions crank_stepper.c calls: the RK4 substep and outputs of both
-    variants, the preparation of D, the FE lateral block's state matrices."""
-    _, g_l, rk4_l = ct.functions(False)
-    _, g_b, rk4_b = ct.functions(True)
+    """The generated functions crank_stepper.c calls: the RK4 substep and outputs of the
+    three variants, the preparation of D, the FE body's substep bound."""
     P = ca.MX.sym("P", len(names))
     p = params(P, names)
     fe = _fe(p)
@@ -322,15 +324,14 @@ def _extra_functions(names):
     M, K = torsion_matrices(p, pv)
     codes = p.contact_code
     lam_contact = ct.contact_lambda(p, codes, pv[ct.param_index("E_eff")], ops=ct.CASADI_OPS)
-    q = ct._unpack(pv)
     lam_rub = ct.rub_lambda(p.m_journal, p.K_rub, p.C_rub, ops=ct.CASADI_OPS)
-    lam_fe_rigid = ct.rigid_bending_lambda(q["bend_w2"], q["bend_cm"], ops=ct.CASADI_OPS)
     rules = ct.parameter_rules(p, fe, ops=ct.CASADI_OPS)
     prepare = ca.Function("CrankTrain_pvec", [P], [pv, ca.densify(M), ca.densify(K), lam_contact, lam_rub,
-                                                   lam_fe_rigid, first_violated(rules)])
+                                                   first_violated(rules)])
     pvs, us = ca.MX.sym("pv", ct.NP), ca.MX.sym("u", ct.NU)
-    lateral = ca.Function("CrankTrain_lateral", [pvs, us], [ca.densify(s) for s in lateral_state_matrices(pvs, us)])
-    return [rk4_l, g_l, rk4_b, g_b, prepare, lateral]
+    body = ca.Function("CrankTrain_body", [pvs, us], [ca.densify(s) for s in body_bound_terms(pvs, us)])
+    steppers = [fn for v in (0, 1, 2) for fn in (ct.functions(v)[2], ct.functions(v)[1])]
+    return [*steppers, prepare, body]
 
 
 def build_fmu(out_dir: Path) -> Path:

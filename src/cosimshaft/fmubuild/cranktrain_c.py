@@ -16,7 +16,7 @@ from pathlib import Path
 import numpy as np
 
 from ..physics import crank_train as ct
-from ..physics import crankshaft_fe, pin_contact, slider_crank
+from ..physics import craig_bampton, crankshaft_fe, pin_contact, slider_crank, spinning_body
 from ..cbuild.cache import compile_cached
 from ..cbuild.compiler import compile_shared
 from .native import C_DIR, casadi_c
@@ -46,7 +46,7 @@ def source_hash() -> str:
     """Hash of everything the generated code depends on (rebuild when it changes):
     known without generating it, which takes seconds."""
     h = hashlib.sha256()
-    for mod in (ct, pin_contact, slider_crank, crankshaft_fe):    # fe: the journal radius
+    for mod in (ct, pin_contact, slider_crank, crankshaft_fe, spinning_body, craig_bampton):   # fe: the body
         for path in _module_files(mod):
             h.update(path.read_bytes())
     h.update(DRIVER.read_bytes())
@@ -58,9 +58,8 @@ def generate(out_dir: Path) -> list[Path]:
     """Write ct_gen.c/.h, ct_dims.h and ct_driver.c into out_dir; returns the C files
     to compile (ct_gen.c, ct_driver.c)."""
     out_dir = Path(out_dir)
-    _, g, rk4 = ct.functions(False)
-    _, gb, rk4b = ct.functions(True)
-    gen_c, _ = casadi_c("ct_gen.c", (rk4, g, rk4b, gb), out_dir, casadi_int="long long int")
+    funcs = [fn for v in (0, 1, 2) for fn in (ct.functions(v)[2], ct.functions(v)[1])]   # rk4, outputs
+    gen_c, _ = casadi_c("ct_gen.c", funcs, out_dir, casadi_int="long long int")
     (out_dir / "ct_dims.h").write_text(dims_header())
     driver = out_dir / "ct_driver.c"
     shutil.copyfile(DRIVER, driver)

@@ -167,9 +167,14 @@ def inertia_terms(body: SpinningBody, omega, q, qd, ops=None):
     spin–elastic coupling) on z = (θ, q), moved to the right-hand side:
     (on θ, on q). ``ops`` None: numpy; ``casadi``: q, qd CasADi vectors."""
     acq = body.a + _mv(body.Mc, q, ops)                     # a + M_c q
-    Gqd = _mv(body.G, qd, ops)
-    GTqd = _mv(body.G.T, qd, ops)
     dot = (lambda x, y: float(np.dot(x, y))) if ops is None else ops.dot
+    return inertia_forces(omega, qd, acq, _mv(body.G, qd, ops), _mv(body.G.T, qd, ops), dot)
+
+
+def inertia_forces(omega, qd, acq, Gqd, GTqd, dot):
+    """:func:`inertia_terms` from the products a + M_c q, G q̇, Gᵀq̇ (vectors of numbers or
+    CasADi symbols; ``dot`` their scalar product): on θ −2θ̇(a + M_c q)ᵀq̇ − q̇ᵀGq̇, on q
+    −θ̇(G − Gᵀ)q̇ + θ̇²(a + M_c q)."""
     on_theta = -2 * omega * dot(acq, qd) - dot(qd, Gqd)
     on_q = -omega * (Gqd - GTqd) + omega ** 2 * acq
     return on_theta, on_q

@@ -69,6 +69,7 @@ _I_THETA = [ct.OUTPUT_NAMES.index(f"theta_{i + 1}") for i in range(N_CYL)]
 _I_X = [ct.OUTPUT_NAMES.index(f"x_{i + 1}") for i in range(N_CYL)]
 _I_TME = ct.OUTPUT_NAMES.index("T_motor_end")
 _I_PENMAX = ct.OUTPUT_NAMES.index("max_pen_ratio")
+_OUT = list(ct.OUTPUT_NAMES)
 
 
 class MonolithicModel:
@@ -172,6 +173,7 @@ class MonolithicModel:
             u += [Fb[j][k] for k in range(len(ct.BEARING_PORTS))] if Fb else [0.0] * len(ct.BEARING_PORTS)
         for j in range(ct.N_JOURNALS):
             u += [xc[k] for k in ct.idx_journal(j)]
+        u += [xc[ct.idx_angle(1)], xc[ct.idx_speed(1)]]      # the frame's (fe: the body's state is in it)
         u += [0.0] * (2 * ct.N_THROWS)        # gas-force slopes: the force is exact here
         return ca.vertcat(*u)
 
@@ -183,13 +185,13 @@ class MonolithicModel:
             return table_sx(th, self.table, self.A_he, self.A_ce)
         return indicator_sx(th, xp, G)
 
-    def _films(self, xc, Bp):
-        """The bearing FMU's outputs per journal at the journal's current state."""
+    def _films(self, y0, Bp):
+        """The bearing FMU's outputs per journal at the journal's current state (the crank
+        train's outputs: centre and velocity in the bearing frame, spin)."""
         bout = bearing_model().output if self.B else None
         Yb = []
         for j in range(len(self.B)):
-            ix, iy, ivx, ivy = ct.idx_journal(j)
-            Ub = ca.vertcat(xc[ix], xc[iy], xc[ivx], xc[ivy], xc[ct.idx_speed(2 + j)])
+            Ub = ca.vertcat(*[y0[_OUT.index(f"{q}_{j + 1}")] for q in ("xj", "yj", "vxj", "vyj", "omegaj")])
             Yb.append(bout(Bp[j][:self.n_bp], Bp[j][self.n_bp:], Ub, 0.0)[0])
         return Yb
 
@@ -201,7 +203,7 @@ class MonolithicModel:
         # 1) kinematic outputs (no dependence on the gas or film inputs)
         y0 = g(xc, self._crank_inputs(xc, ms, tau, [0.0] * N_CYL, None), Pct)
         F_gas, p_he, p_ce, slope = self._gas(y0, G)
-        Yb = self._films(xc, Bp)
+        Yb = self._films(y0, Bp)
         U = self._crank_inputs(xc, ms, tau, F_gas, Yb)
         # the motor-end torque depends on the states and the motor inputs only: from y0
         dm, ym = motor_sx(ms, y0[_I_TME], M)

@@ -1,7 +1,8 @@
-/* n RK4 substeps of the crank train in one call; outputs at the end. Two generated
-   variants: ct_* (lumped journals) and ctb_* (journals' lateral block, FE shaft), chosen
-   by p[P_LATERAL] (1: the FE shaft's 5th journal exists). Compiled with the CasADi code
-   ct_gen.c/.h and the header ct_dims.h by cosimshaft.fmubuild.cranktrain_c. */
+/* n RK4 substeps of the crank train in one call; outputs at the end. Three generated
+   variants: ct_* (lumped chain and journals), ctb_* (the spinning FE body on its films)
+   and ctr_* (the FE body on rigid journals), chosen by p[P_LATERAL] (0, 1, 2). Compiled
+   with the CasADi code ct_gen.c/.h and the header ct_dims.h by
+   cosimshaft.fmubuild.cranktrain_c. */
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
@@ -13,19 +14,28 @@
 static casadi_int *iw_s = 0, *iw_o = 0;
 static casadi_real *w_s = 0, *w_o = 0;
 
+typedef int (*casadi_fn)(const casadi_real**, casadi_real**, casadi_int*, casadi_real*, int);
+typedef int (*casadi_work_fn)(casadi_int*, casadi_int*, casadi_int*, casadi_int*);
+
+static void grow(casadi_work_fn f, casadi_int *ni, casadi_int *nw) {
+    casadi_int na, nr, i = 0, w = 0;
+    f(&na, &nr, &i, &w);
+    if (i > *ni) *ni = i;
+    if (w > *nw) *nw = w;
+}
+
 static int ensure_work(void) {
     if (w_s) return 0;
-    casadi_int na, nr, ni, nw, ni2, nw2;
-    ct_rk4_work(&na, &nr, &ni, &nw);
-    ctb_rk4_work(&na, &nr, &ni2, &nw2);
-    if (ni2 > ni) ni = ni2;
-    if (nw2 > nw) nw = nw2;
+    casadi_int ni = 0, nw = 0;
+    grow(ct_rk4_work, &ni, &nw);
+    grow(ctb_rk4_work, &ni, &nw);
+    grow(ctr_rk4_work, &ni, &nw);
     iw_s = (casadi_int*)calloc(ni + 1, sizeof(casadi_int));
     w_s = (casadi_real*)calloc(nw + 1, sizeof(casadi_real));
-    ct_out_work(&na, &nr, &ni, &nw);
-    ctb_out_work(&na, &nr, &ni2, &nw2);
-    if (ni2 > ni) ni = ni2;
-    if (nw2 > nw) nw = nw2;
+    ni = nw = 0;
+    grow(ct_out_work, &ni, &nw);
+    grow(ctb_out_work, &ni, &nw);
+    grow(ctr_out_work, &ni, &nw);
     iw_o = (casadi_int*)calloc(ni + 1, sizeof(casadi_int));
     w_o = (casadi_real*)calloc(nw + 1, sizeof(casadi_real));
     return (w_s && w_o && iw_s && iw_o) ? 0 : -1;
@@ -38,8 +48,7 @@ EXPORT int ct_step(double *x, const double *u, const double *p, double h, int n)
     const casadi_real *arg[4];
     casadi_real *res[1];
     if (ensure_work()) return -1;
-    int (*rk4)(const casadi_real**, casadi_real**, casadi_int*, casadi_real*, int) =
-        p[P_LATERAL] != 0.0 ? ctb_rk4 : ct_rk4;
+    casadi_fn rk4 = p[P_LATERAL] == 1.0 ? ctb_rk4 : p[P_LATERAL] == 2.0 ? ctr_rk4 : ct_rk4;
     for (int k = 0; k < n; ++k) {
         arg[0] = x; arg[1] = u; arg[2] = p; arg[3] = &h;
         res[0] = xn;
@@ -55,7 +64,7 @@ EXPORT int ct_outputs(const double *x, const double *u, const double *p, double 
     const casadi_real *arg[3] = {x, u, p};
     casadi_real *res[1] = {y};
     if (ensure_work()) return -1;
-    if (p[P_LATERAL] != 0.0) ctb_out(arg, res, iw_o, w_o, 0);
-    else ct_out(arg, res, iw_o, w_o, 0);
+    casadi_fn out = p[P_LATERAL] == 1.0 ? ctb_out : p[P_LATERAL] == 2.0 ? ctr_out : ct_out;
+    out(arg, res, iw_o, w_o, 0);
     return 0;
 }

@@ -101,17 +101,17 @@ torsional matrices; param_vector), :mod:`.model` (the CasADi equations), :mod:`.
 from __future__ import annotations
 
 # ruff: noqa: F401 -- this module's purpose is the re-export
-from .layout import (_BM, _CB, _FILM, _FILM_KC, _J5, _JB, _MB, _OUT_X, _PARRAYS, _PSCALARS, _REF_U, _REF_X,
-                     _U_SLOPE, _U_XREF, BEARING_PORTS, IDX_TAU, JOURNAL_OUTPUTS, N_BEND, N_BMODES, N_CHAIN,
-                     N_FE_JOURNALS, N_JOURNALS, N_LAT, N_MODES, N_SHAFT, N_THROWS, NP, NU, NX, OUTPUT_NAMES,
-                     P_LATERAL, THROW_OUTPUTS, _unpack, idx_angle, idx_bmode, idx_clear, idx_journal,
-                     idx_mode, idx_speed, param_index, u_index)
+from .layout import (_BX, _CB, _FILM, _FILM_KC, _J5, _JB, _MB, _OUT_X, _PARRAYS, _PSCALARS, _REF_U, _REF_X,
+                     _U_FRAME, _U_SLOPE, _U_XREF, BEARING_PORTS, IDX_TAU, JOURNAL_OUTPUTS, N_BODY_EXTRA,
+                     N_BODY_MODES, N_CHAIN, N_FE_JOURNALS, N_JOURNALS, N_LAT, N_MODES, N_SHAFT, N_THROWS, NP, NU,
+                     NX, OUTPUT_NAMES, P_LATERAL, THROW_OUTPUTS, _unpack, idx_angle, idx_body, idx_clear,
+                     idx_journal, idx_mode, idx_speed, param_index, u_index)
 from .params import (JOURNAL_SUPPORTS, MATH_OPS, SHAFT_MODELS, CrankTrainParams, _four, fe_shaft_geometry,
                      parameter_rules)
-from .matrices import (_FE, CASADI_OPS, NUMPY_OPS, _ldl, bending_block, bending_matrices, fe_lateral, fe_shaft,
-                       lateral_state_matrices, param_entries, param_vector, shaft_block, shaft_matrices,
-                       torsional_chain_matrices, torsional_matrices)
-from .model import JOURNAL_RADIUS, _journal_forces, _journal_outputs, _ldl_solve, _model, _rot
-from .stepper import (_CACHE, _IMPACT, FE_LAMBDA_MARGIN, FE_LAMBDA_RTOL, MAX_SUBSTEPS, CrankTrain, SubstepLimit,
-                      contact_lambda, functions, impact_function, impact_speed, initial_state,
-                      rigid_bending_lambda, rk4_impact_step, rub_lambda, uses_lateral_block)
+from .matrices import (_FE, CASADI_OPS, NUMPY_OPS, body_bound_terms, body_lambda, body_unit_twist, fe_body,
+                       fe_shaft, param_entries, param_vector, shaft_block, shaft_matrices, torsional_chain_matrices,
+                       torsional_matrices)
+from .model import JOURNAL_RADIUS, _film_and_rub, _journal_forces, _journal_outputs, _ldl_solve, _model, _rot
+from .model_body import body_equations, coordinate_slots
+from .stepper import (_CACHE, _IMPACT, MAX_SUBSTEPS, CrankTrain, SubstepLimit, contact_lambda, functions,
+                      impact_function, impact_speed, initial_state, rk4_impact_step, rub_lambda, uses_lateral_block)

@@ -12,15 +12,17 @@ BEARING_PORTS = ("Fx", "Fy", "Kxx", "Kxy", "Kyx", "Kyy", "Cxx", "Cxy", "Cyx", "C
 N_MODES = 6               # fixed-interface modes of the reduced shaft (states; inert when lumped)
 N_SHAFT = 1 + N_THROWS    # physical DOFs of the shaft block: hub_c, throws
 N_FE_JOURNALS = 5         # main journals of the FE shaft: 1…4 on the bearing ports, 5 on bearing 4's film
-N_LAT = 2 * N_FE_JOURNALS  # lateral (x, y) DOFs of the bending block
-N_BMODES = 4              # bending fixed-interface modes of the reduced shaft (states; inert when lumped)
-N_BEND = N_LAT + N_BMODES
+N_LAT = 2 * N_FE_JOURNALS  # the FE body's journal coordinates (x, y per journal, body frame)
+N_BODY_MODES = 12         # fixed-interface modes of the spinning FE body
+N_BODY_EXTRA = 2 * N_THROWS + N_BODY_MODES   # its pin coordinates and modes (states beyond the journals')
 
 # ---- input vector u ------------------------------------------------------------------------
-NU = 2 + N_THROWS + len(BEARING_PORTS) * N_JOURNALS + 4 * N_JOURNALS + 2 * N_THROWS
+NU = 2 + N_THROWS + len(BEARING_PORTS) * N_JOURNALS + 4 * N_JOURNALS + 2 + 2 * N_THROWS
 # u layout: φ_m, ω_m, F_gas (4), bearing ports (4 × 10), journal reference states (4 × 4),
-# gas-force slopes dF/dx (4), piston reference positions x_k (4, the gas FMU's x input)
-_U_SLOPE = 2 + N_THROWS + len(BEARING_PORTS) * N_JOURNALS + 4 * N_JOURNALS
+# the frame's reference angle and speed (hub_c: the FE body's journal states are in its
+# spinning frame), gas-force slopes dF/dx (4), piston reference positions x_k (4, the gas
+# FMU's x input)
+_U_SLOPE = 2 + N_THROWS + len(BEARING_PORTS) * N_JOURNALS + 4 * N_JOURNALS + 2
 _U_XREF = _U_SLOPE + N_THROWS
 
 
@@ -31,6 +33,7 @@ def u_index():
         names += [f"{p}_{j + 1}" for p in BEARING_PORTS]
     for j in range(N_JOURNALS):
         names += [f"{p}_ref_{j + 1}" for p in ("x", "y", "vx", "vy")]
+    names += ["phi_ref_frame", "omega_ref_frame"]
     names += [f"dFdx_{i + 1}" for i in range(N_THROWS)]
     names += [f"xp_ref_{i + 1}" for i in range(N_THROWS)]
     return names
@@ -45,9 +48,7 @@ _PARRAYS = [("m_rec", 4), ("m_rot", 4), ("crank_phase", 4), ("cyl_angle", 4),
             ("clearance", 4), ("model", 4), ("restitution", 4), ("m_small_end", 4), ("K_ln", 4),
             ("shaft_S", N_SHAFT ** 2), ("shaft_Mbm", N_SHAFT * N_MODES), ("shaft_K", N_SHAFT ** 2),
             ("shaft_C", N_SHAFT ** 2), ("shaft_w2", N_MODES), ("shaft_cm", N_MODES),
-            ("journal_on", N_FE_JOURNALS), ("bend_L", N_LAT ** 2), ("bend_D", N_LAT),
-            ("bend_Mbm", N_LAT * N_BMODES), ("bend_K", N_LAT ** 2), ("bend_beta", 1),
-            ("bend_w2", N_BMODES), ("bend_cm", N_BMODES), ("bend_G", N_BEND * 2 * N_THROWS)]
+            ("body_on", 1), ("body_beta", 1), ("body_flex", N_LAT ** 2), ("body_mu", 3)]
 NP = len(_PSCALARS) + sum(n for _, n in _PARRAYS)
 
 
@@ -63,8 +64,8 @@ def param_index(name: str, k: int = 0) -> int:
     raise KeyError(name)
 
 
-#: the parameter that selects the compiled stepper's variant: journal 5 exists ⇔ fe
-P_LATERAL = param_index("journal_on", N_FE_JOURNALS - 1)
+#: the parameter that selects the compiled stepper's variant: 1 ⇔ fe (the spinning FE body)
+P_LATERAL = param_index("body_on")
 
 
 def _unpack(P):
@@ -92,7 +93,8 @@ def idx_speed(k):
 _JB = 2 * N_CHAIN
 
 
-def idx_journal(j):        # (x, y, vx, vy) of journal j (j = N_JOURNALS: the FE shaft's 5th journal)
+def idx_journal(j):        # (x, y, vx, vy) of journal j (j = N_JOURNALS: the FE shaft's 5th journal;
+    #                        fe: in the body's spinning frame)
     if j == N_JOURNALS:
         return _J5, _J5 + 1, _J5 + 2, _J5 + 3
     return _JB + 2 * j, _JB + 2 * j + 1, _JB + 2 * N_JOURNALS + 2 * j, _JB + 2 * N_JOURNALS + 2 * j + 1
@@ -114,19 +116,20 @@ def idx_mode(m):           # (η, η̇) of fixed-interface mode m of the reduced
 
 
 _J5 = _MB + 2 * N_MODES
-_BM = _J5 + 4
+_BX = _J5 + 4
 
 
-def idx_bmode(m):          # (ζ, ζ̇) of bending fixed-interface mode m of the reduced shaft
-    return _BM + m, _BM + N_BMODES + m
+def idx_body(k):           # (coordinate, rate) k of the FE body beyond its journals: pins, modes
+    return _BX + k, _BX + N_BODY_EXTRA + k
 
 
-IDX_TAU = _BM + 2 * N_BMODES
+IDX_TAU = _BX + 2 * N_BODY_EXTRA
 NX = IDX_TAU + 1
 
 # ---- u ↔ x: the references the stepper stores in u -----------------------------------------
 _REF_U = np.arange(2 + N_THROWS + len(BEARING_PORTS) * N_JOURNALS, _U_SLOPE)
-_REF_X = np.array([i for j in range(N_JOURNALS) for i in idx_journal(j)])
+_REF_X = np.array([i for j in range(N_JOURNALS) for i in idx_journal(j)] + [idx_angle(1), idx_speed(1)])
+_U_FRAME = _U_SLOPE - 2      # u: the frame's reference angle, then speed
 _FILM = slice(2 + N_THROWS, 2 + N_THROWS + len(BEARING_PORTS) * N_JOURNALS)
 # the film's K and C entries of u (the substep count depends on them, not on Fx, Fy)
 _FILM_KC = np.array([2 + N_THROWS + len(BEARING_PORTS) * j + k

@@ -1,12 +1,12 @@
 """The linear blocks of the crank train: the shaft block (hub_c, throws, modes,
-:func:`shaft_block`) and the journals' lateral block (:func:`bending_block`), both from the
-lumped chain or the Craig–Bampton-reduced FE crankshaft; the linear torsional chain
-(:func:`torsional_chain_matrices`); the parameter vector that carries the blocks into the
-stepper (:func:`param_entries`); the FE lateral block's state matrices
-(:func:`lateral_state_matrices`).
+:func:`shaft_block`) of the lumped chain, or of the Craig–Bampton-reduced FE crankshaft's
+torsion (the linear torsional chain of either, :func:`torsional_chain_matrices`); the
+spinning FE body the ``fe`` stepper integrates (:func:`fe_body`) and its substep bound
+(:func:`body_bound_terms`); the parameter vector that carries them into the stepper
+(:func:`param_entries`).
 
 Each formula is written once, ops-generic: ``ops`` is :data:`NUMPY_OPS` (floats and numpy
-arrays; the numpy entry points :func:`shaft_matrices`, :func:`bending_matrices`,
+arrays; the numpy entry points :func:`shaft_matrices`,
 :func:`torsional_matrices`, :func:`param_vector` take a :class:`CrankTrainParams`) or
 :data:`CASADI_OPS` (CasADi MX: the native CrankTrain FMU, its parameters as symbols). The
 shaft-model selector ``fe`` is a bool (only the selected model is formed) or a CasADi
@@ -22,8 +22,8 @@ import numpy as np
 
 from .. import pin_contact as pc
 from .. import slider_crank as sc
-from .layout import (_PARRAYS, _PSCALARS, BEARING_PORTS, N_BEND, N_BMODES, N_FE_JOURNALS, N_JOURNALS, N_LAT,
-                     N_MODES, N_SHAFT, N_THROWS)
+from .layout import (_PARRAYS, _PSCALARS, BEARING_PORTS, N_BODY_MODES, N_FE_JOURNALS, N_JOURNALS, N_LAT, N_MODES,
+                     N_SHAFT, N_THROWS)
 from .params import MATH_OPS, SHAFT_MODELS
 
 if TYPE_CHECKING:
@@ -74,15 +74,6 @@ def fe_shaft():
         from .. import craig_bampton
         _FE["ts"] = craig_bampton.torsional_interface(n_modes=N_MODES)
     return _FE["ts"]
-
-
-def fe_lateral():
-    """(reduced shaft, pin-load matrix G) of the default FE crankshaft's bending
-    (:func:`cosimshaft.physics.craig_bampton.lateral_interface`, N_BMODES modes), built once."""
-    if "lat" not in _FE:
-        from .. import craig_bampton
-        _FE["lat"] = craig_bampton.lateral_interface(n_modes=N_BMODES)
-    return _FE["lat"]
 
 
 def _reduced_block(reduced, nb: int, n_modes: int, what: str = ""):
@@ -170,98 +161,108 @@ def shaft_matrices(p: CrankTrainParams) -> dict:
             "C": mat(b["C"], nb, nb), "w2": np.array(b["w2"], dtype=float), "cm": np.array(b["cm"], dtype=float)}
 
 
-# ---- the journals' lateral block (journals' x, y and bending modes) ------------------------
-def _ldl(A):
-    """Unit lower-triangular L and diagonal D with A = L·diag(D)·Lᵀ (A symmetric positive
-    definite, no pivoting); a diagonal A gives L = I, D = diag(A) exactly."""
-    n = len(A)
-    L, D = np.eye(n), np.zeros(n)
-    for j in range(n):
-        D[j] = A[j, j] - np.dot(L[j, :j] ** 2, D[:j])
-        if not D[j] > 0:
-            raise ValueError("reduced shaft: bending mass matrix is not positive definite")
-        for i in range(j + 1, n):
-            L[i, j] = (A[i, j] - np.dot(L[i, :j] * L[j, :j], D[:j])) / D[j]
-    return L, D
+# ---- the spinning FE body (journals, pins, modes: replaces the lumped journals) ----------
+def fe_body():
+    """The spinning FE body of the default geometry
+    (:func:`cosimshaft.physics.spinning_body.build`, N_BODY_MODES modes), built once."""
+    if "body" not in _FE:
+        from .. import spinning_body
+        _FE["body"] = spinning_body.build(n_modes=N_BODY_MODES)
+    return _FE["body"]
 
 
-def _lumped_G() -> np.ndarray:
-    G = np.zeros((N_BEND, 2 * N_THROWS))
-    G[:2 * N_THROWS, :] = np.eye(2 * N_THROWS)
-    return G.ravel()
+def _body_bound_constants():
+    """The body's constants of the substep bound (:func:`body_bound_terms`), numpy, once:
+    the journals' flexibility F = (A0⁻¹)_JJ (N_LAT², A0 the body's mass over (θ, q) at
+    q = 0, without the hub: the conservative side), μ = (λmax(A0⁻¹K), λmax(A0⁻¹M_c),
+    ρ(A0⁻¹(G − Gᵀ)))."""
+    if "bound" not in _FE:
+        import scipy.linalg as sl
+        body = fe_body()
+        n = body.n
+        A0 = body.mass_matrix(np.zeros(n))
+        pad = lambda X: np.block([[np.zeros((1, 1)), np.zeros((1, n))], [np.zeros((n, 1)), X]])
+        jn = [1 + body.index(f"journal_{j + 1}.{d}") for j in range(N_FE_JOURNALS) for d in ("ux", "uy")]
+        F = np.linalg.inv(A0)[np.ix_(jn, jn)]
+        Li = np.linalg.inv(np.linalg.cholesky(A0))
+        mu = (float(sl.eigh(pad(body.K), A0, eigvals_only=True).max()),
+              float(sl.eigh(pad(body.Mc), A0, eigvals_only=True).max()),
+              float(np.abs(np.linalg.eigvals(Li @ pad(body.G - body.G.T) @ Li.T)).max()))
+        _FE["bound"] = (0.5 * (F + F.T), mu)
+    return _FE["bound"]
 
 
-def _bending_lumped(p) -> dict:
-    # journal j carries m_journal_j; the absent 5th journal: any mass, held
-    nl = N_LAT
-    return {"L": np.eye(nl).ravel(), "D": [m for m in (*p.m_journal, 1.0) for _ in range(2)],
-            "Mbm": [0.0] * (nl * N_BMODES), "K": [0.0] * nl ** 2, "C": [0.0] * nl ** 2, "beta": [0.0],
-            "w2": [0.0] * N_BMODES, "cm": [0.0] * N_BMODES, "G": _lumped_G(), "on": [1.0] * N_JOURNALS + [0.0]}
+def body_unit_twist() -> np.ndarray:
+    """q of the FE body twisted statically by 1 N·m at its frame, reacted equally at the
+    four crank pins (tangential forces), journals held — the pre-twist of T_initial."""
+    if "twist" not in _FE:
+        from .. import spinning_body
+        body = fe_body()
+        loads = {}
+        for pin, (x, y) in body.pin_x0.items():
+            rad = math.hypot(x, y)
+            loads[f"{pin}.ux"], loads[f"{pin}.uy"] = y / (N_THROWS * rad ** 2), -x / (N_THROWS * rad ** 2)
+        held = [c for c in body.coords if c.startswith("journal_")]
+        _FE["twist"] = spinning_body.static_deflection(body, loads, held)
+    return _FE["twist"]
 
 
-def _bending_fe(p, beta) -> dict:
-    lateral, G = fe_lateral()
-    Mbb, Mbm, Kb, w2 = _reduced_block(lateral, N_LAT, N_BMODES, "bending ")
-    L, D = _ldl(Mbb - Mbm @ Mbm.T)
-    K = Kb.ravel()
-    return {"L": L.ravel(), "D": D, "Mbm": Mbm.ravel(), "K": K, "C": [beta * k for k in K], "beta": [beta],
-            "w2": w2, "cm": [beta * w for w in w2], "G": G.ravel(), "on": np.ones(N_FE_JOURNALS)}
+def _body_lumped(p) -> dict:
+    return {"on": [0.0], "beta": [0.0], "flex": [0.0] * N_LAT ** 2, "mu": [0.0] * 3}
 
 
-def bending_block(p, fe, ops=NUMPY_OPS) -> dict:
-    """The journals' lateral block as the stepper takes it, over the lateral DOFs
-    q_b = (x_1, y_1, …, x_5, y_5) of the journals (bearing frame, m) and ζ (N_BMODES), as
-    lists of entries (matrices row-major):
-
-    ``L``, ``D``: LDLᵀ factors of A = M_bb − M_bm·M_mb (N_LAT²); ``Mbm``; ``K``, ``C`` (the
-    shaft's boundary stiffness and damping C = β·K, ``beta``: [β], the stepper forms
-    K·(q + β·q̇)); ``w2``, ``cm`` (modal stiffness, damping);
-    ``G`` (N_BEND × 8): generalised forces of the pin forces (pin_1 x, y, pin_2 x, …);
-    ``on`` (N_FE_JOURNALS): 1 where a journal exists.
-
-    lumped: journal j carries m_journal_j and throw j's force only (G = I on its rows), the
-    5th journal is absent; everything else zero — the stepper's arithmetic then reduces
-    exactly to m·q̈ = R_j + F_film + F_rub − m·g·ŷ. ``p``, ``fe``, ``ops``: as
-    :func:`shaft_block`."""
-    return _select(fe, lambda: _bending_fe(p, _fe_damping_ratio(p)), lambda: _bending_lumped(p), ops)
+def _body_fe(p, beta, film, ops) -> dict:
+    # "on": the stepper's variant, 1 on the films, 2 on rigid journals (:func:`~.stepper.variant`)
+    F, mu = _body_bound_constants()
+    return {"on": [ops.if_else(film, 1.0, 2.0)], "beta": [beta], "flex": F.ravel(), "mu": list(mu)}
 
 
-def bending_matrices(p: CrankTrainParams) -> dict:
-    """:func:`bending_block` of the parameters as numpy arrays (``beta`` a float)."""
-    b, nl = bending_block(p, _fe_selected(p)), N_LAT
-    mat = NUMPY_OPS.matrix
-    return {"L": mat(b["L"], nl, nl), "D": np.array(b["D"], dtype=float), "Mbm": mat(b["Mbm"], nl, N_BMODES),
-            "K": mat(b["K"], nl, nl), "C": mat(b["C"], nl, nl), "beta": b["beta"][0],
-            "w2": np.array(b["w2"], dtype=float), "cm": np.array(b["cm"], dtype=float),
-            "G": mat(b["G"], N_BEND, 2 * N_THROWS), "on": np.array(b["on"], dtype=float)}
+def _spectral_norm2(a, b, c, d, ops):
+    """Largest singular value of the 2 × 2 matrix [[a, b], [c, d]]."""
+    s = a * a + b * b + c * c + d * d
+    det = a * d - b * c
+    return ops.sqrt(0.5 * (s + ops.sqrt(ops.fmax(s * s - 4 * det * det, 0.0))))
 
 
-def lateral_state_matrices(beta, K_rub, C_rub, u, ops=NUMPY_OPS) -> list:
-    """The FE shaft's lateral block (journals + bending modes, shaft damping β·K) as
-    first-order state matrices (2·N_BEND)² on the films of u (journal 5 on bearing 4's
-    K, C): without and with the rub contact (K_rub, C_rub) engaged on every journal. Their
-    spectral radius bounds the RK4 substep (:meth:`CrankTrain._fe_bending_lambda`)."""
-    lateral, _ = fe_lateral()
-    _, _, Kb, w2 = _reduced_block(lateral, N_LAT, N_BMODES, "bending ")
-    nb, nl, nbend = len(BEARING_PORTS), N_LAT, N_BEND
-    Minv = ops.const(np.linalg.inv(lateral.M))
-    K, C = ops.zeros(nbend, nbend), ops.zeros(nbend, nbend)
-    K[:nl, :nl] = ops.const(Kb)
-    C[:nl, :nl] = beta * ops.const(Kb)
-    K[nl:, nl:] = ops.const(np.diag(w2))
-    C[nl:, nl:] = ops.diag(beta * ops.const(w2))
+def body_bound_terms(par: dict, u, ops=NUMPY_OPS):
+    """The FE body's substep bound from the films of u: (S_K, S_C, k0, c0), lists of
+    N_LAT² entries (row-major) and scalars, with
+
+    |λ| ≤ c/2 + √(c²/4 + k),  k = k0 + λmax(S_K),  c = c0 + λmax(S_C)
+
+    for every eigenvalue λ of the body on its films and the rub contact (rub engaged on
+    every journal): from the Rayleigh quotients of λ²A + λC + K, A ≥ A0, with
+    |xᴴK_j x| ≤ ‖K_j‖·|x_j|² per journal and the journals' part bounded jointly through
+    their flexibility F (x_Jᴴ F⁻¹ x_J ≤ xᴴA0x): S_K = D^½ F D^½, D the journals'
+    ‖K_j‖ + K_rub; k0 = μ_K + ω²μ_c (spin softening), c0 = β·μ_K + |ω|·μ_G (shaft
+    damping, Coriolis). ω: the frame's reference speed in u. Measured on the default
+    body with random films: 1.2–2.1 × the exact spectral radius. ``par``: the parameter
+    vector by name (:func:`~.layout._unpack`)."""
+    from .layout import _U_FRAME
+    nb = len(BEARING_PORTS)
+    dk, dc = [], []
+    on = par["film"]                  # rigid journals: held, neither films nor rub act
     for j in range(N_FE_JOURNALS):
         b0 = 2 + N_THROWS + nb * min(j, N_JOURNALS - 1)
-        s = slice(2 * j, 2 * j + 2)
-        K[s, s] = K[s, s] + ops.matrix(u[b0 + 2:b0 + 6], 2, 2)
-        C[s, s] = C[s, s] + ops.matrix(u[b0 + 6:b0 + 10], 2, 2)
-    out = []
-    for k_add, c_add in ((0.0, 0.0), (K_rub, C_rub)):
-        Kr = K + ops.diag([k_add] * nl + [0.0] * (nbend - nl))
-        Cr = C + ops.diag([c_add] * nl + [0.0] * (nbend - nl))
-        out.append(ops.block([[ops.zeros(nbend, nbend), ops.eye(nbend)],
-                              [-ops.mtimes(Minv, Kr), -ops.mtimes(Minv, Cr)]]))
-    return out
+        k = on * (_spectral_norm2(*[u[b0 + 2 + m] for m in range(4)], ops) + par["K_rub"])
+        c = on * (_spectral_norm2(*[u[b0 + 6 + m] for m in range(4)], ops) + par["C_rub"])
+        dk += [ops.sqrt(k)] * 2
+        dc += [ops.sqrt(c)] * 2
+    F = par["body_flex"]
+    n = N_LAT
+    S_K = [dk[i] * F[i * n + m] * dk[m] for i in range(n) for m in range(n)]
+    S_C = [dc[i] * F[i * n + m] * dc[m] for i in range(n) for m in range(n)]
+    mu = par["body_mu"]
+    omega = ops.fabs(u[_U_FRAME + 1])
+    return S_K, S_C, mu[0] + omega ** 2 * mu[1], par["body_beta"][0] * mu[0] + omega * mu[2]
+
+
+def body_lambda(par: dict, u) -> float:
+    """The bound of :func:`body_bound_terms` evaluated (numpy) [1/s]."""
+    S_K, S_C, k0, c0 = body_bound_terms(par, u)
+    k = k0 + float(np.linalg.eigvalsh(np.reshape(S_K, (N_LAT, N_LAT))).max())
+    c = c0 + float(np.linalg.eigvalsh(np.reshape(S_C, (N_LAT, N_LAT))).max())
+    return 0.5 * c + math.sqrt(0.25 * c * c + k)
 
 
 # ---- the linear torsional chain --------------------------------------------------------------
@@ -318,21 +319,20 @@ def torsional_matrices(p: CrankTrainParams, motor_inertia: float | None = None):
 
 
 # ---- the parameter vector the generated code takes at run time ------------------------------
-def _named(shaft: dict, bend: dict) -> dict:
+def _named(shaft: dict, body: dict) -> dict:
     """The blocks' entries under their parameter-vector names."""
     out = {f"shaft_{k}": shaft[k] for k in ("S", "Mbm", "K", "C", "w2", "cm")}
-    out.update({f"bend_{k}": bend[k] for k in ("L", "D", "Mbm", "K", "beta", "w2", "cm", "G")})
-    out["journal_on"] = bend["on"]
+    out.update({f"body_{k}": body[k] for k in ("on", "beta", "flex", "mu")})
     return out
 
 
-def _blocks(p, fe, ops) -> dict:
-    """:func:`shaft_block` and :func:`bending_block` (the FE ones of one β) by their
+def _blocks(p, fe, film, ops) -> dict:
+    """:func:`shaft_block` and the FE body's entries (the FE ones of one β) by their
     parameter-vector names."""
     def fe_part():
         beta = _fe_damping_ratio(p)
-        return _named(_shaft_fe(p, beta), _bending_fe(p, beta))
-    return _select(fe, fe_part, lambda: _named(_shaft_lumped(p), _bending_lumped(p)), ops)
+        return _named(_shaft_fe(p, beta), _body_fe(p, beta, film, ops))
+    return _select(fe, fe_part, lambda: _named(_shaft_lumped(p), _body_lumped(p)), ops)
 
 
 def param_entries(p, fe, film, codes, ops=NUMPY_OPS) -> list:
@@ -354,7 +354,7 @@ def param_entries(p, fe, film, codes, ops=NUMPY_OPS) -> list:
         # ideal joints (clearance 0): 0, the stiffness of any clearance unused
         "K_ln": [ops.if_else(c > 0, pc.ln_stiffness(p.R_pin, ops.if_else(c > 0, c, 1.0), E_eff, ops), 0.0)
                  for c in p.clearance]}
-    arr.update(_blocks(p, fe, ops))
+    arr.update(_blocks(p, fe, film, ops))
     out = [scal[n] for n in _PSCALARS]
     for name, n in _PARRAYS:
         assert len(arr[name]) == n, name

@@ -9,8 +9,8 @@ outputs and the pin contacts' impact terms (:func:`_model`), built from
 * :func:`_shaft_block`: the shaft block's accelerations;
 * :func:`_throw_reactions`, :func:`_throw_outputs`: the joint's accelerations, the
   big-end force on the crank pin and the throw's outputs;
-* :func:`_lumped_journals` or the lateral block (:func:`_lateral_loads`,
-  :func:`_lateral_solve`): the journals, loaded through :func:`_journal_forces`.
+* :func:`_lumped_journals`: the journals, loaded through :func:`_journal_forces`;
+* the fe variant, the spinning FE body: :mod:`.model_body`.
 
 The expressions are built in a fixed order from the same operations: the generated C
 (:mod:`cosimshaft.fmubuild.cranktrain_c`) depends on it.
@@ -24,9 +24,8 @@ import casadi as ca
 from .. import crankshaft_fe
 from .. import pin_contact as pc
 from .. import slider_crank as sc
-from .layout import (_U_SLOPE, _U_XREF, BEARING_PORTS, IDX_TAU, JOURNAL_OUTPUTS, N_BMODES, N_CHAIN,
-                     N_FE_JOURNALS, N_JOURNALS, N_LAT, N_MODES, N_SHAFT, N_THROWS, NP, NU, NX,
-                     THROW_OUTPUTS, _unpack, idx_angle, idx_bmode, idx_clear, idx_journal, idx_mode,
+from .layout import (_U_SLOPE, _U_XREF, BEARING_PORTS, IDX_TAU, JOURNAL_OUTPUTS, N_CHAIN, N_JOURNALS, N_MODES, N_SHAFT,
+                     N_THROWS, NP, NU, NX, THROW_OUTPUTS, _unpack, idx_angle, idx_clear, idx_journal, idx_mode,
                      idx_speed)
 
 #: m, radius of the main journals at the bearings (the rub's slip speed ω·R): D/2 of the
@@ -79,6 +78,13 @@ def _gas_forces(X, U, par, phi):
     return F_gas
 
 
+def _drive_torques(par, phi_m, om_m, phi, om):
+    """Torques of the motor shaft (rotor → hub_m) and the coupling (hub_m → hub_c)."""
+    T_me = par["k_motor_shaft"] * (phi_m - phi[0]) + par["c_motor_shaft"] * (om_m - om[0])
+    T_cp = par["k_coupling"] * (phi[0] - phi[1]) + par["c_coupling"] * (om[0] - om[1])
+    return T_me, T_cp
+
+
 def _torsional_chain(X, U, par):
     """Angles, speeds, gas forces, the section torques T_me (motor shaft), T_cp (coupling),
     the shaft block's matrices (S, Mbm), elastic + damping torques T_sh, modal forces f_m
@@ -89,8 +95,7 @@ def _torsional_chain(X, U, par):
     phi_m = U[0] + U[1] * tau                    # motor angle extrapolated within the step
     om_m = U[1]
     F_gas = _gas_forces(X, U, par, phi)
-    T_me = par["k_motor_shaft"] * (phi_m - phi[0]) + par["c_motor_shaft"] * (om_m - om[0])
-    T_cp = par["k_coupling"] * (phi[0] - phi[1]) + par["c_coupling"] * (om[0] - om[1])
+    T_me, T_cp = _drive_torques(par, phi_m, om_m, phi, om)
     # shaft block hub_c → throws: angles relative to hub_c (a rigid rotation is free)
     ns = N_SHAFT
     S_, Mbm = _matrix(par, "shaft_S", ns), _matrix(par, "shaft_Mbm", N_MODES)
@@ -138,19 +143,19 @@ def _shaft_block(par, chain, thr, M_rub, dX):
 
 
 # ---- one throw's joint ----------------------------------------------------------------------
-def _pin_contact(par, i, B, dB, Cp, qds, c, v_imp):
-    """Pin (crosshead, at Cp) ↔ bushing (conrod small end, at B) contact of throw i on the
-    local coordinates' velocities qds: (F_pin, F_bush, friction moment on the conrod,
-    normal force, friction force, penetration, its rate)."""
+def _pin_contact(par, i, B, dB, Cp, psi_d, s_d, c, v_imp):
+    """Pin (crosshead, at Cp) ↔ bushing (conrod small end, at B) contact of throw i, the
+    conrod turning with psi_d and the crosshead sliding with s_d: (F_pin, F_bush, friction
+    moment on the conrod, normal force, friction force, penetration, its rate)."""
     e = Cp - B
     dist = ca.sqrt(ca.dot(e, e) + 1e-24)
     n = e / dist
     t = ca.vertcat(-n[1], n[0])
     pen = dist - c
-    dC = ca.vertcat(qds[2], 0.0)
+    dC = ca.vertcat(s_d, 0.0)
     hdot = ca.dot(dC - dB, n)
     R_b = par["R_pin"] + c
-    v_t = ca.dot(dC - dB, t) - qds[1] * R_b
+    v_t = ca.dot(dC - dB, t) - psi_d * R_b
     FN = pc.normal_force(par["model"][i], pen, hdot, v_imp, K_ln=par["K_ln"][i],
                          restitution=par["restitution"][i], clearance=c, E_eff=par["E_eff"],
                          length=par["L_pin"], C_max=par["C_max"], h_max=par["h_max"], ops=ca)
@@ -162,24 +167,32 @@ def _pin_contact(par, i, B, dB, Cp, qds, c, v_imp):
     return F_pin, F_bush, M_bush, FN, Ff, pen, hdot
 
 
-def _clearance_lagrange(par, i, qs, qds, qdds, c, masses, v_imp, Q_abs, F_gas_i, dlt):
-    """Lagrange's equations of throw i's clearance joint on the local symbols qs = (θ, ψ, s)
-    and their rates (CasADi differentiates w.r.t. pure symbols only): mass matrix Mq, the
-    rest rq, big-end reaction R_cl (in qdds), contact terms and the joint's kinetic energy.
-    ``masses``: (m_rot, m_se, m_xh) at the pin, small end and crosshead."""
+def _clearance_lagrange(par, i, qs, qds, qdds, c, masses, v_imp, Q_head, F_gas_i, dlt, k=1):
+    """Lagrange's equations of throw i's clearance joint on the local symbols qs (CasADi
+    differentiates w.r.t. pure symbols only) and their rates: the crank pin's k coordinates
+    (k = 1: the crank angle θ, the pin at r·(cos θ, sin θ); k = 2: the pin's position in
+    the cylinder frame), the conrod angle ψ and the crosshead position s. Returns the mass
+    matrix Mq, the rest rq, the big-end reaction R_cl (in qdds), contact terms and the
+    joint's kinetic energy. ``masses``: (m_rot, m_se, m_xh) at the pin, small end and
+    crosshead; ``Q_head``: the generalised forces on the pin's coordinates (k)."""
     r, l = par["r"], par["l"]
     m_rot, m_se, m_xh = masses
-    ths, psis, ss = qs[0], qs[1], qs[2]
-    Pp = ca.vertcat(r * ca.cos(ths), r * ca.sin(ths))
+    if k == 1:
+        Pp = ca.vertcat(r * ca.cos(qs[0]), r * ca.sin(qs[0]))
+        T_rot = 0.5 * m_rot * r ** 2 * qds[0] ** 2
+    else:
+        Pp = ca.vertcat(qs[0], qs[1])
+        T_rot = 0.5 * m_rot * (qds[0] ** 2 + qds[1] ** 2)
+    psis, ss = qs[k], qs[k + 1]
     B = Pp + l * ca.vertcat(ca.cos(psis), ca.sin(psis))
     Cp = ca.vertcat(ss, 0.0)
     dB = ca.jtimes(B, qs, qds)
     # throw inertia (J_throw or the FE shaft's) sits in the shaft block
-    Tk = 0.5 * m_rot * r ** 2 * qds[0] ** 2 + 0.5 * m_se * ca.dot(dB, dB) + 0.5 * m_xh * qds[2] ** 2
-    F_pin, F_bush, M_bush, FN, Ff, pen, hdot = _pin_contact(par, i, B, dB, Cp, qds, c, v_imp)
+    Tk = T_rot + 0.5 * m_se * ca.dot(dB, dB) + 0.5 * m_xh * qds[k + 1] ** 2
+    F_pin, F_bush, M_bush, FN, Ff, pen, hdot = _pin_contact(par, i, B, dB, Cp, qds[k], qds[k + 1], c, v_imp)
     g_loc = ca.vertcat(-par["g"] * ca.sin(dlt), -par["g"] * ca.cos(dlt))
     Qc = (ca.mtimes(ca.jacobian(B, qs).T, F_bush + m_se * g_loc) + ca.mtimes(ca.jacobian(Cp, qs).T, F_pin)
-          + ca.vertcat(Q_abs, M_bush, F_gas_i))
+          + ca.vertcat(*Q_head, M_bush, F_gas_i))
     Mq = ca.hessian(Tk, qds)[0]
     bq = ca.mtimes(ca.jacobian(ca.gradient(Tk, qds), qs), qds) - ca.gradient(Tk, qs)
     rq = Qc - bq
@@ -198,7 +211,7 @@ def _clearance_joint(X, par, i, th, w, m_rot, m_rec, Q_abs, F_gas_i, dlt):
     m_se = par["m_small_end"][i]
     m_xh = m_rec - m_se
     qs, qds, qdds = ca.SX.sym("q", 3), ca.SX.sym("qd", 3), ca.SX.sym("qdd", 3)
-    local = _clearance_lagrange(par, i, qs, qds, qdds, c, (m_rot, m_se, m_xh), v_imp, Q_abs, F_gas_i, dlt)
+    local = _clearance_lagrange(par, i, qs, qds, qdds, c, (m_rot, m_se, m_xh), v_imp, [Q_abs], F_gas_i, dlt)
     # substituted by the actual coordinates
     actual = ca.vertcat(th, X[ipsi], X[is_], w, X[idpsi], X[ids])
     sub = lambda ex: ca.substitute(ex, ca.vertcat(qs, qds), actual)
@@ -301,45 +314,51 @@ def _throw_outputs(X, par, i, tr, alpha, yy, F_rod, outs, energy):
 
 # ---- the journals ---------------------------------------------------------------------------
 def _journal_forces(X, U, par, om, j, jb):
-    """Film and rub forces on journal j (state X) from bearing jb's ports in U.
+    """Film and rub forces on journal j (state X, bearing frame) from bearing jb's ports in
+    U, about the reference state the stepper stored in U (:func:`_film_and_rub`).
+    Returns (F_film_x, F_film_y, F_rub, delta, M_rub)."""
+    ix, iy, ivx, ivy = idx_journal(j)
+    r0 = 2 + N_THROWS + len(BEARING_PORTS) * N_JOURNALS + 4 * jb
+    ref = [U[r0 + k] for k in range(4)]
+    return _film_and_rub(U, par, jb, (X[ix], X[iy]), (X[ivx], X[ivy]), ref, om[2 + jb])
 
-    Film: F ≈ F_k − K·Δq − C·Δq̇ about the reference state the stepper stored in U
-    (the Jacobian-augmented coupling). Rub: a stiff, damped contact once the
+
+def _film_and_rub(U, par, jb, q, v, ref, spin):
+    """Film and rub forces on a journal at q, moving with v (bearing frame, m, m/s), spinning
+    with ``spin`` [rad/s], from bearing jb's ports in U.
+
+    Film: F ≈ F_k − K·Δq − C·Δq̇ about the reference state ``ref`` = (x, y, vx, vy) the
+    bearing saw (the Jacobian-augmented coupling). Rub: a stiff, damped contact once the
     eccentricity exceeds the bearing clearance, with Coulomb friction (tanh-smoothed)
     against the journal surface's slip. The friction acts at the contact point, R·n from
     the centre: on the centre as a force and on the spin as the moment R·(n × F_t) =
     −μ·F_n·R·tanh(v_slide/v_ref). Returns (F_film_x, F_film_y, F_rub, delta, M_rub)."""
     nb = len(BEARING_PORTS)
-    ix, iy, ivx, ivy = idx_journal(j)
     b0 = 2 + N_THROWS + nb * jb
     Fx, Fy, Kxx, Kxy, Kyx, Kyy, Cxx, Cxy, Cyx, Cyy = [U[b0 + m] for m in range(nb)]
-    r0 = 2 + N_THROWS + nb * N_JOURNALS + 4 * jb
-    dxj, dyj = X[ix] - U[r0], X[iy] - U[r0 + 1]
-    dvx, dvy = X[ivx] - U[r0 + 2], X[ivy] - U[r0 + 3]
+    dxj, dyj = q[0] - ref[0], q[1] - ref[1]
+    dvx, dvy = v[0] - ref[2], v[1] - ref[3]
     Fbx = Fx - Kxx * dxj - Kxy * dyj - Cxx * dvx - Cxy * dvy
     Fby = Fy - Kyx * dxj - Kyy * dyj - Cyx * dvx - Cyy * dvy
-    qj = ca.vertcat(X[ix], X[iy])
-    vj = ca.vertcat(X[ivx], X[ivy])
+    qj = ca.vertcat(q[0], q[1])
+    vj = ca.vertcat(v[0], v[1])
     ecc = ca.sqrt(ca.dot(qj, qj) + 1e-30)
     nj = qj / ecc
     tj = ca.vertcat(-nj[1], nj[0])
     delta = ecc - par["c_bearing"][jb]
     Fn_rub = ca.if_else(delta > 0, ca.fmax(par["K_rub"] * delta + par["C_rub"] * ca.dot(vj, nj), 0.0), 0.0)
     # journal surface slides with ω·R relative to the bush: friction opposes it
-    v_slide = om[2 + jb] * JOURNAL_RADIUS + ca.dot(vj, tj)
+    v_slide = spin * JOURNAL_RADIUS + ca.dot(vj, tj)
     F_t = par["mu_rub"] * Fn_rub * ca.tanh(v_slide / 1e-2)       # friction magnitude, along −t
     F_rub = -Fn_rub * nj - F_t * tj
     M_rub = -F_t * JOURNAL_RADIUS
     return Fbx, Fby, F_rub, delta, M_rub
 
 
-def _journal_loads(X, U, par, om, lateral: bool) -> list:
-    """Film and rub loads of every journal the variant integrates (lumped: 4; lateral
-    block: the FE shaft's 5, the 5th on bearing 4's film): ``(jb, loads)`` per journal,
-    ``jb`` the bearing (and throw) whose film and spin it shares."""
-    n = N_FE_JOURNALS if lateral else N_JOURNALS
-    return [(min(j, N_JOURNALS - 1), _journal_forces(X, U, par, om, j, min(j, N_JOURNALS - 1)))
-            for j in range(n)]
+def _journal_loads(X, U, par, om) -> list:
+    """Film and rub loads of the four lumped journals: ``(jb, loads)`` per journal, ``jb``
+    the bearing (and throw) whose film and spin it shares."""
+    return [(j, _journal_forces(X, U, par, om, j, j)) for j in range(N_JOURNALS)]
 
 
 def _rub_moments(loads) -> list:
@@ -373,77 +392,27 @@ def _lumped_journals(X, par, om, big_end, loads, dX, outs_j):
         _journal_outputs(outs_j, X, om, j, delta, M_rub)
 
 
-def _lateral_loads(X, par, om, F_pin, loads, outs_j):
-    """The lateral block's generalised forces on the journals' DOFs, Q_lat = G·R + F_film +
-    F_rub − K·(q + β·q̇) (before the modes' share), and which journals exist; appends the
-    bearing ports' journal outputs."""
-    nl = N_LAT
-    Kbb, Gb = _matrix(par, "bend_K", nl), _matrix(par, "bend_G", 2 * N_THROWS)
-    q_kd, Q_lat, on = [], [], []
-    for j in range(N_FE_JOURNALS):
-        ix, iy, ivx, ivy = idx_journal(j)
-        q_kd += [X[ix] + par["bend_beta"][0] * X[ivx], X[iy] + par["bend_beta"][0] * X[ivy]]   # q + β·q̇
-    for j in range(N_FE_JOURNALS):
-        Fbx, Fby, F_rub, delta, M_rub = loads[j][1]
-        for xy, (Fb_c, Fr_c) in enumerate(((Fbx, F_rub[0]), (Fby, F_rub[1]))):
-            row = 2 * j + xy
-            R_c = sum(Gb[row][k] * F_pin[k] for k in range(2 * N_THROWS))
-            Q_lat.append(R_c + Fb_c + Fr_c
-                         - sum(Kbb[row][k] * q_kd[k] for k in range(nl)))
-        on.append(par["journal_on"][j])
-        if j < N_JOURNALS:
-            _journal_outputs(outs_j, X, om, j, delta, M_rub)
-    return Q_lat, on
-
-
-def _lateral_solve(X, par, Q_lat, on, F_pin, dX):
-    """Solve the lateral block into dX: A·a = Q_lat − M_bm·f_ζ, q̈_b = a − g·ŷ, ζ̈ = f_ζ −
-    M_mb·a, with A = L·diag(D)·Lᵀ factored at parameter time (two triangular solves)."""
-    nl, nbm = N_LAT, N_BMODES
-    Lb, Mbb_m = _matrix(par, "bend_L", nl), _matrix(par, "bend_Mbm", nbm)
-    Gb = _matrix(par, "bend_G", 2 * N_THROWS)
-    zeta = [X[idx_bmode(m)[0]] for m in range(nbm)]
-    zetad = [X[idx_bmode(m)[1]] for m in range(nbm)]
-    f_z = [-par["bend_w2"][m] * zeta[m] - par["bend_cm"][m] * zetad[m]
-           + sum(Gb[nl + m][k] * F_pin[k] for k in range(2 * N_THROWS)) for m in range(nbm)]
-    Q_lat = [Q_lat[k] - sum(Mbb_m[k][m] * f_z[m] for m in range(nbm)) for k in range(nl)]
-    z = []
-    for i in range(nl):
-        z.append(Q_lat[i] - sum(Lb[i][k] * z[k] for k in range(i)))
-    a_b = [None] * nl
-    for i in reversed(range(nl)):
-        a_b[i] = z[i] / par["bend_D"][i] - sum(Lb[k][i] * a_b[k] for k in range(i + 1, nl))
-    a_act = []                                      # a of the journals as they move (held: g·ŷ)
-    free = par["film"]
-    for j in range(N_FE_JOURNALS):
-        ix, iy, ivx, ivy = idx_journal(j)
-        act = free * on[j]
-        dX[ix], dX[iy] = act * X[ivx], act * X[ivy]
-        dX[ivx] = act * a_b[2 * j]
-        dX[ivy] = act * (a_b[2 * j + 1] - par["g"])
-        a_act += [dX[ivx], dX[ivy] + par["g"]]
-    for m in range(nbm):
-        iz, izd = idx_bmode(m)
-        dX[iz] = zetad[m]
-        dX[izd] = f_z[m] - sum(Mbb_m[k][m] * a_act[k] for k in range(nl))
-
-
-def _lateral_block(X, par, om, big_end, loads, dX, outs_j):
-    """The journals' lateral block (lumped matrices: A = diag(m_journal), G = I, the rest
-    zero ⇒ q̈ = (R_j + F_film + F_rub)/m − g·ŷ, as :func:`_lumped_journals`)."""
-    F_pin = [big_end[i][xy] for i in range(N_THROWS) for xy in range(2)]
-    Q_lat, on = _lateral_loads(X, par, om, F_pin, loads, outs_j)
-    _lateral_solve(X, par, Q_lat, on, F_pin, dX)
-
-
 # ---- the whole model ------------------------------------------------------------------------
 def _model(lateral: bool = False):
     """Symbolic state derivative f(x, u, p), outputs g(x, u, p) and the impact-velocity
-    update h(x, p) (CasADi SX). ``lateral``: the journals' lateral block (any shaft
-    model's matrices; needed for fe); False: the lumped journals alone (journal 5 and ζ
-    inert), the cheaper function the lumped model runs."""
+    update h(x, p) (CasADi SX) of a variant (:func:`.stepper.variant`): 0 (False) the lumped
+    chain and journals; 1 (True) fe, the spinning FE body on its films
+    (:func:`.model_body.body_equations`); 2 fe on rigid journals."""
     X, U, P = ca.SX.sym("x", NX), ca.SX.sym("u", NU), ca.SX.sym("p", NP)
     par = _unpack(P)
+    if lateral:
+        from .model_body import body_equations
+        dX, y, imp_update = body_equations(X, U, par, rigid=lateral == 2)
+    else:
+        dX, y, imp_update = _lumped_equations(X, U, par)
+    dX[IDX_TAU] = ca.SX(1.0)
+    f = ca.Function("ct_rhs", [X, U, P], [ca.vertcat(*dX)], ["x", "u", "p"], ["xdot"])
+    g = ca.Function("ct_out", [X, U, P], [ca.vertcat(*y)], ["x", "u", "p"], ["y"])
+    return f, g, imp_update, (X, U, P)
+
+
+def _lumped_equations(X, U, par):
+    """The lumped chain and journals: (ẋ entries, outputs, impact-velocity entries)."""
     chain = _torsional_chain(X, U, par)
     dX = [ca.SX(0.0)] * NX
     dX[idx_speed(0)] = (chain.T_me - chain.T_cp) / par["J_hub_motor"]
@@ -451,7 +420,7 @@ def _model(lateral: bool = False):
         dX[idx_angle(k)] = chain.om[k]
     # pass 1: each throw's effective inertia and generalised force on its shaft row
     thr = [_throw_joint(X, par, i, chain.phi, chain.om, chain.F_gas[i]) for i in range(N_THROWS)]
-    loads = _journal_loads(X, U, par, chain.om, lateral)      # film and rub: states only
+    loads = _journal_loads(X, U, par, chain.om)      # film and rub: states only
     acc, T_ce = _shaft_block(par, chain, thr, _rub_moments(loads), dX)
     # pass 2: per throw, the joint's accelerations and reactions
     outs = {n: [] for n in THROW_OUTPUTS}
@@ -465,14 +434,11 @@ def _model(lateral: bool = False):
         big_end.append(R_big)
         imp_update.append(_throw_outputs(X, par, i, thr[i], alpha, yy, F_rod, outs, energy))
     outs_j = {n: [] for n in JOURNAL_OUTPUTS}
-    (_lateral_block if lateral else _lumped_journals)(X, par, chain.om, big_end, loads, dX, outs_j)
-    dX[IDX_TAU] = ca.SX(1.0)
-    f = ca.Function("ct_rhs", [X, U, P], [ca.vertcat(*dX)], ["x", "u", "p"], ["xdot"])
+    _lumped_journals(X, par, chain.om, big_end, loads, dX, outs_j)
     y = [chain.T_me, T_ce]
     for nme in THROW_OUTPUTS:
         y += outs[nme]
     for nme in JOURNAL_OUTPUTS:
         y += outs_j[nme]
     y += [energy.T_kin + energy.V_el, energy.max_pen]
-    g = ca.Function("ct_out", [X, U, P], [ca.vertcat(*y)], ["x", "u", "p"], ["y"])
-    return f, g, imp_update, (X, U, P)
+    return dX, y, imp_update

@@ -11,14 +11,13 @@ import numpy as np
 
 from .. import pin_contact as pc
 from .. import slider_crank as sc
-from .layout import (_FILM_KC, _OUT_X, _REF_U, _REF_X, _U_SLOPE, _U_XREF, BEARING_PORTS, IDX_TAU, N_CHAIN,
-                     N_JOURNALS, N_THROWS, NU, NX, OUTPUT_NAMES, idx_angle, idx_clear, idx_speed)
-from .matrices import bending_matrices, lateral_state_matrices, param_vector, shaft_matrices, torsional_matrices
+from .layout import (_FILM_KC, _OUT_X, _REF_U, _REF_X, _U_SLOPE, _U_XREF, BEARING_PORTS, IDX_TAU, N_CHAIN, N_JOURNALS,
+                     N_THROWS, NU, NX, OUTPUT_NAMES, _unpack, idx_angle, idx_clear, idx_speed)
+from .matrices import body_lambda, body_unit_twist, param_vector, shaft_matrices, torsional_matrices
 from .model import _model
+from .model_body import coordinate_slots
 from .params import MATH_OPS, CrankTrainParams
 
-FE_LAMBDA_RTOL = 0.02      # fe: film K, C drift that triggers a new eigen-solve for the substeps
-FE_LAMBDA_MARGIN = 1.05    # fe: margin on the lateral block's |λ|max for that drift
 #: most RK4 substeps of one communication step: beyond it a step is refused with a
 #: SubstepLimit naming what asked for so many (k_coupling = 1e300 asked ~1e146, which
 #: ctypes truncated to 0 and froze the train; max_substep = 1e-12 asked 1e8, a C call
@@ -38,6 +37,7 @@ def impact_function(lateral: bool = False, _built=None):
     """CasADi function (x, ẋ, p) → (pen, ḣ, ḧ) of the four pin contacts: penetration [m]
     (negative: gap), its rate [m/s] from the positions and velocities of x, and the rate's
     derivative along ẋ [m/s²] — what the Lankarani–Nikravesh impact-velocity update needs."""
+    lateral = int(lateral)
     if lateral not in _IMPACT:
         if _built is None:
             functions(lateral)
@@ -106,15 +106,16 @@ def rk4_impact_step(rhs, X, h, impact, P):
     return ca.vertcat(*parts)
 
 
-def functions(lateral: bool = False):
+def functions(lateral: int = 0):
     """(rhs, outputs, rk4_substep) CasADi functions, built once per process and variant
-    (``lateral``: with the journals' lateral block, see :func:`.model._model`); the
-    substep is :func:`rk4_impact_step` of the rhs."""
+    (``lateral``: :func:`variant`; see :func:`.model._model`); the substep is
+    :func:`rk4_impact_step` of the rhs."""
+    lateral = int(lateral)
     if lateral not in _CACHE:
         f, g, imp, (X, U, P) = _model(lateral)
         h = ca.SX.sym("h")
         Xn = rk4_impact_step(lambda x: f(x, U, P), X, h, impact_function(lateral, (imp, X, P)), P)
-        pre = "ctb" if lateral else "ct"
+        pre = ("ct", "ctb", "ctr")[lateral]
         f = ca.Function(f"{pre}_rhs", [X, U, P], [f(X, U, P)], ["x", "u", "p"], ["xdot"])
         g = ca.Function(f"{pre}_out", [X, U, P], [g(X, U, P)], ["x", "u", "p"], ["y"])
         rk4 = ca.Function(f"{pre}_rk4", [X, U, P, h], [Xn], ["x", "u", "p", "h"], ["x_next"])
@@ -122,9 +123,15 @@ def functions(lateral: bool = False):
     return _CACHE[lateral]
 
 
-def uses_lateral_block(p: CrankTrainParams) -> bool:
-    """Which stepper variant p runs: the journals' lateral block for the FE shaft."""
-    return p.shaft_model == "fe"
+def variant(p: CrankTrainParams) -> int:
+    """Which stepper variant p runs: 0 the lumped chain, 1 the spinning FE body on its
+    films, 2 the FE body on rigid journals (the parameter vector's ``body_on``)."""
+    if p.shaft_model != "fe":
+        return 0
+    return 1 if p.journal_support == "film" else 2
+
+
+uses_lateral_block = variant
 
 
 def contact_lambda(p, codes, E_eff, ops=MATH_OPS):
@@ -163,23 +170,17 @@ def rub_lambda(m_journal, K_rub, C_rub, ops=MATH_OPS):
     return lam
 
 
-def rigid_bending_lambda(w2, cm, ops=MATH_OPS):
-    """Fastest mode √ω² + c of the FE shaft's bending modes on rigid journals [1/s]
-    (``w2`` [1/s²], ``cm`` [1/s]: the modal stiffness and damping per unit mass)."""
-    lam = 0.0
-    for w2_m, cm_m in zip(w2, cm):
-        lam = ops.fmax(lam, ops.sqrt(w2_m) + cm_m)
-    return lam
-
-
-def initial_state(p, Ks, ops=MATH_OPS):
+def initial_state(p, Ks, ops=MATH_OPS, fe_on=0.0):
     """Rigid rotation at omega0, sections pre-twisted by T_initial, journals centred,
     clearance joints at the ideal-joint position (pin centred in the bushing).
 
     ``p``: CrankTrainParams' attributes (floats, or CasADi symbols with ``ops = casadi``
     plus ``solve``/``vector``), ``Ks``: the shaft block's stiffness without the hub row
-    and column (4 × 4, :func:`shaft_matrices`)."""
+    and column (4 × 4, :func:`shaft_matrices`); ``fe_on``: 1 for the fe variant (its
+    body pre-twisted statically by T_initial, :func:`~.matrices.body_unit_twist`), else 0."""
     x = [0.0] * NX
+    for (slot, _), q1 in zip(coordinate_slots(), body_unit_twist()):
+        x[slot] = fe_on * p.T_initial * float(q1)
     T = p.T_initial
     ang = -T / p.k_motor_shaft
     x[idx_angle(0)] = ang
@@ -221,24 +222,12 @@ class CrankTrain:
         self.omega_torsion_max = float(np.sqrt(np.max(np.linalg.eigvals(np.linalg.solve(M, K)).real)))
         self.omega_contact_max = self._contact_eigen_estimate()
         self._inv_mj = 1.0 / np.asarray(p.m_journal, dtype=float)
-        if p.shaft_model == "fe":       # the lateral block's matrices for its exact |λ|_max
-            self._bend = bending_matrices(p)
+        self._par = _unpack(self.pvec)
         self._sub_key, self._sub_n = None, 0
         self._lam_rub = float(rub_lambda(p.m_journal, p.K_rub, p.C_rub))
         self.x = self.initial_state()
         self.u = np.zeros(NU)
         self.n_sub = 0
-
-    def _fe_bending_lambda(self, u: np.ndarray | None) -> float:
-        """|λ|_max of the FE shaft's lateral block (journals + bending modes, shaft damping
-        β·K) on the films of u (journal 5 on bearing 4's K, C), computed exactly from the
-        2·N_BEND state matrix, and the same with the rub contact (K_rub, C_rub) engaged on
-        every journal; u None: rigid journals (the modes alone)."""
-        bm = self._bend
-        if u is None:
-            return float(rigid_bending_lambda(bm["w2"], bm["cm"]))
-        states = lateral_state_matrices(float(bm["beta"]), self.p.K_rub, self.p.C_rub, u)
-        return max(float(np.max(np.abs(np.linalg.eigvals(S)))) for S in states)
 
     def _contact_eigen_estimate(self) -> float:
         """:func:`contact_lambda` of the parameters."""
@@ -249,7 +238,7 @@ class CrankTrain:
     def initial_state(self) -> np.ndarray:
         """Rigid rotation at omega0, sections pre-twisted by T_initial, journals centred,
         clearance joints at the ideal-joint position (:func:`initial_state`)."""
-        return initial_state(self.p, shaft_matrices(self.p)["K"][1:, 1:])
+        return initial_state(self.p, shaft_matrices(self.p)["K"][1:, 1:], fe_on=float(self.p.shaft_model == "fe"))
 
     # CasADi functions only when needed: with a compiled library no CasADi object lives
     # in the instance (a host's interpreter shutdown then has nothing of CasADi's to free)
@@ -266,19 +255,8 @@ class CrankTrain:
         return functions(uses_lateral_block(self.p))[2]
 
     def substeps(self, dt: float, u: np.ndarray) -> int:
-        if self.p.shaft_model == "fe" and self.p.journal_support == "film":
-            # the lateral block's exact |λ|max costs an eigen-solve: redo it only when a film
-            # K (C) entry moved by more than FE_LAMBDA_RTOL of the largest K (C) since the last
-            # one (the λ used carries the margin FE_LAMBDA_MARGIN for that drift)
-            kc = u[_FILM_KC].reshape(N_JOURNALS, len(BEARING_PORTS) - 2)
-            last = self._sub_key
-            if last is not None and last[0] == dt and kc.tobytes() == last[2]:
-                return self._sub_n                        # unchanged K, C (linear films)
-            if (last is None or last[0] != dt
-                    or any(np.max(np.abs(kc[:, s] - last[1][:, s])) > FE_LAMBDA_RTOL * np.max(np.abs(last[1][:, s]))
-                           for s in (slice(0, 4), slice(4, 8)))):
-                self._sub_key, self._sub_n = (dt, kc.copy(), kc.tobytes()), self._substeps(dt, u)
-            return self._sub_n
+        if self.p.shaft_model == "fe":       # the body's bound follows the films and the speed
+            return self._substeps(dt, u)
         # the film K, C inputs rarely change (linear mode: never): reuse the last count
         key = (dt, u[_FILM_KC].tobytes()) if self.p.journal_support == "film" else dt
         if key != self._sub_key:
@@ -295,16 +273,15 @@ class CrankTrain:
         clearance). Accuracy: h ≤ max_substep.
 
         FE shaft: the journals are coupled through the shaft, so the film and rub terms are
-        replaced by the exact |λ|_max of the lateral block (:meth:`_fe_bending_lambda`: shaft
-        bending + films, and with the rub engaged) times FE_LAMBDA_MARGIN, recomputed only
-        when a film K or C entry moves by more than FE_LAMBDA_RTOL (:meth:`substeps`).
+        replaced by a bound on the spinning body's |λ| on its films with the rub engaged
+        (:func:`~.matrices.body_lambda`, every step: it costs two 10 × 10 eigenvalues).
+        Rigid journals: the same bound without films counts the journals' own motion too.
         """
         p = self.p
         terms = [(self.omega_torsion_max, self._torsion_driver()),
                  (self.omega_contact_max, "the pin contacts (clearance_i, E_pin, E_bush, restitution_i, C_max)")]
         if p.shaft_model == "fe":
-            terms.append((FE_LAMBDA_MARGIN * self._fe_bending_lambda(u if p.journal_support == "film" else None),
-                          "the FE shaft's lateral block (bending, film inputs K, C, K_rub, C_rub)"))
+            terms.append((body_lambda(self._par, u), "the FE body (shaft, film inputs K, C, K_rub, C_rub)"))
         elif p.journal_support == "film":
             nb = len(BEARING_PORTS)
             b = np.abs(u[2 + N_THROWS:2 + N_THROWS + nb * N_JOURNALS].reshape(N_JOURNALS, nb))
