@@ -145,21 +145,27 @@ def full_train(full, p, k_s):
     for i in range(4):
         for d in ("ux", "uy"):
             M[1 + m.dof(f"pin_{i + 1}", d)] [1 + m.dof(f"pin_{i + 1}", d)] += p.m_rot[i]
-    for dof in jdof:
-        K[1 + dof, 1 + dof] += k_s
+    if k_s is None:                                       # rigid journals: held
+        keep = np.setdiff1d(keep, jdof)
+    else:
+        for dof in jdof:
+            K[1 + dof, 1 + dof] += k_s
     idx = np.r_[0, 1 + keep]
     return M[np.ix_(idx, idx)], K[np.ix_(idx, idx)]
 
 
-@pytest.mark.parametrize("k_s", [1.0e7, 3.0e8])
+@pytest.mark.parametrize("k_s", [1.0e7, 3.0e8, None])
 def test_natural_frequencies_at_rest_match_the_full_fe_train(full, k_s):
-    """The stepper at rest (CasADi Jacobian, films = springs k_s, no damping) against the
-    full FE train on the same springs: the 10 lowest natural frequencies — torsion,
-    bounce and rocking on the springs, bending — within 0.5 %."""
+    """The stepper at rest (CasADi Jacobian, films = springs k_s, no damping; None: the
+    rigid-journal variant) against the full FE train on the same supports: on springs the
+    10 lowest natural frequencies — torsion, bounce and rocking on the springs, bending —
+    within 0.5 %; on rigid journals those below 600 Hz (24× the running speed) within
+    0.5 %, the 10 lowest within 3 % (measured: 0.63 % at 675 Hz, 2.7 % at 1004 Hz with 12
+    fixed-interface modes; 24 would give 0.66 % there)."""
     p = replace(at_rest(), c_crank_input=0.0, c_crank=(0.0,) * 3, c_coupling=0.0, c_motor_shaft=0.0,
-                c_abs=(0.0,) * 4)
+                c_abs=(0.0,) * 4, journal_support="film" if k_s else "rigid")
     model = ct.CrankTrain(p)
-    A, _ = jacobian(model, film_inputs([k_s] * 4))
+    A, _ = jacobian(model, film_inputs([k_s or 0.0] * 4))
     idx = POS + VEL
     others = np.setdiff1d(np.arange(ct.NX), idx)
     assert np.all(A[np.ix_(idx, others)] == 0)             # the body is closed at rest
@@ -167,7 +173,10 @@ def test_natural_frequencies_at_rest_match_the_full_fe_train(full, k_s):
     f_sim = np.sort(np.abs(ev.imag[ev.imag > 1e-6])) / (2 * np.pi)
     M, K = full_train(full, p, k_s)
     f_ref = np.sqrt(sl.eigh(K, M, eigvals_only=True, subset_by_index=[0, 9])) / (2 * np.pi)
-    np.testing.assert_allclose(f_sim[:10], f_ref, rtol=5e-3)
+    low = f_ref < 600.0 if k_s is None else np.ones(10, bool)
+    assert low.sum() >= 5
+    np.testing.assert_allclose(f_sim[:10][low], f_ref[low], rtol=5e-3)
+    np.testing.assert_allclose(f_sim[:10], f_ref, rtol=3e-2)
 
 
 def test_substeps_bound_the_bodys_top_eigenvalue():

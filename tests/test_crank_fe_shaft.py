@@ -1,10 +1,11 @@
-"""The crank train on the Craig–Bampton-reduced FE crankshaft (``shaft_model = "fe"``).
+"""The crank train on the FE crankshaft (``shaft_model = "fe"``; the stepper's own checks
+against the full FE model are in tests/test_crank_fe_body.py).
 
-References: (1) the eigenfrequencies of the reduced shaft's M, K
+References: (1) the eigenfrequencies of the reduced shaft's torsion
 (``craig_bampton.torsional_interface``) assembled here with numpy, independently of the
-crank train, with the hubs, the elastic coupling and the motor shaft; the stepper's
-equations linearised (CasADi Jacobian, m_rec = 0, rigid journals) must carry the same
-modes; (2) conservation of energy of the undamped, unforced train on the FE shaft;
+crank train, with the hubs, the elastic coupling and the motor shaft: the linear
+torsional chain of the fe train (the report's API 618 bands) must carry them;
+(2) conservation of energy of the undamped, unforced train on the spinning FE body;
 (3) the lumped default scenario: the FE shaft changes the shaft's constants, not the
 machine, so the co-simulated coupling torques stay near the lumped ones.
 """
@@ -47,28 +48,6 @@ def assembled_train_hz(p):
     return np.sqrt(sl.eigh(K, M, eigvals_only=True)) / (2 * np.pi)
 
 
-def test_stepper_on_the_fe_shaft_carries_the_reduced_shaft_modes():
-    p = undamped(m_rec=(0.0,) * 4)
-    model = ct.CrankTrain(p)
-    x = ca.SX.sym("x", ct.NX)
-    A = ca.Function("A", [x], [ca.jacobian(model.f(x, np.zeros(ct.NU), model.pvec), x)])(model.x).full()
-    pos = list(range(ct.N_CHAIN)) + [ct.idx_mode(m)[0] for m in range(ct.N_MODES)]
-    vel = [ct.idx_speed(k) for k in range(ct.N_CHAIN)] + [ct.idx_mode(m)[1] for m in range(ct.N_MODES)]
-    idx = pos + vel
-    ev = np.linalg.eigvals(A[np.ix_(idx, idx)])
-    f_sim = np.sort(np.abs(ev.imag))[::2] / (2 * np.pi)
-    f_ref = assembled_train_hz(p)
-    assert len(f_sim) == len(f_ref) == 2 + 4 + ct.N_MODES
-    np.testing.assert_allclose(f_sim, f_ref, rtol=1e-8)
-    # the remaining torsional DOFs (journals rigid, ideal joints) carry no dynamics
-    others = np.setdiff1d(np.arange(ct.NX), idx)
-    assert np.all(A[np.ix_(others, idx)] == 0) and np.all(A[np.ix_(idx, others)][:, :-1] == 0)
-    # and the lumped chain is not what the FE shaft gives (the option is effective)
-    f_lumped = np.sqrt(sl.eigh(*ct.torsional_matrices(replace(p, shaft_model="lumped"))[::-1],
-                               eigvals_only=True)) / (2 * np.pi)
-    assert abs(f_ref[1] / f_lumped[1] - 1) > 0.05
-
-
 def test_torsional_matrices_of_the_fe_train_are_the_assembled_ones():
     p = undamped(m_rec=(0.0,) * 4)
     M, K = ct.torsional_matrices(p)
@@ -79,8 +58,8 @@ def test_torsional_matrices_of_the_fe_train_are_the_assembled_ones():
 @pytest.mark.parametrize("clearance", [0.0, 1e-4])
 def test_undamped_unforced_fe_train_conserves_energy(ct_lib, clearance):
     """As tests/test_crank_clearance.py for the lumped chain: the total energy (with the
-    reduced shaft's ½q̇ᵀMq̇ + ½qᵀKq) drifts < 1e-6 relative over 10 revolutions, started
-    pre-twisted so the shaft's modes swing."""
+    spinning body's kinetic energy ½żᵀA(q)ż and ½qᵀKq) drifts < 1e-6 relative over 10
+    revolutions, started pre-twisted so the shaft's modes swing."""
     p = undamped(k_motor_shaft=1e-9, mu_s=0.0, mu_d=0.0, g=0.0, clearance=(clearance,) * 4,
                  restitution=(1.0,) * 4, T_initial=3000.0, max_substep=1e-5 if clearance else 2.5e-5)
     m = ct.CrankTrain(p, library=ct_lib)
@@ -90,11 +69,12 @@ def test_undamped_unforced_fe_train_conserves_energy(ct_lib, clearance):
         u[0], u[1] = p.omega0 * k * 1e-4, p.omega0
         m.step(1e-4, u)
         E.append(m.outputs()[OUT.index("energy")])
-        eta.append(m.x[ct.idx_mode(0)[0]])
+        eta.append(m.x[ct.idx_body(2 * ct.N_THROWS)[0]])      # the body's first mode
     E = np.array(E)
     assert np.max(np.abs(E - E[0])) / E[0] <= 1e-6
     assert np.ptp(eta) > 0                                   # the modal DOFs take part
-    assert np.ptp(m.x[[ct.idx_speed(k) for k in range(2, 6)]]) > 0.1
+    pins = [ct.idx_body(k)[1] for k in range(2 * ct.N_THROWS)]
+    assert np.ptp(m.x[pins]) > 0.01                          # the pins swing (m/s)
 
 
 @pytest.fixture(scope="module")

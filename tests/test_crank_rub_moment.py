@@ -2,8 +2,10 @@
 
 Reference: Coulomb friction at the contact point R·n from the journal centre, F_t =
 μ·F_n·tanh(v_slide/v_ref) against the slip v_slide = ω·R + v·t; its moment on the spin
-is −F_t·R, and the power it takes out of the torsional chain is M·ω (closed forms,
-evaluated here from the parameters, not from the model).
+is −F_t·R, and the power it takes out of the train is M·ω — plus, where the train's
+energy holds the journal's own motion (the FE body), the force's −F_t·(v·t) (closed
+forms, evaluated here from the parameters and the journal's velocity and spin, not from
+the model's forces).
 """
 from __future__ import annotations
 
@@ -53,9 +55,17 @@ def test_rub_moment_output_and_its_power_on_the_chain(shaft_model, j):
     assert y[ct.OUTPUT_NAMES.index(f"M_rub_{j + 1}")] == pytest.approx(M_ref, rel=1e-12)
     assert y[ct.OUTPUT_NAMES.index(f"M_rub_{(j + 1) % 4 + 1}")] == 0.0   # off the bush: none
 
-    # the chain's energy rate changes by exactly M·ω between μ and μ = 0 at the same state
+    # the energy rate changes by exactly the friction's power between μ and μ = 0 at the
+    # same state: M·ω_j on the spin; on the FE body also the force on the moving centre
+    # (the body frame turns: the journal's velocity in the bearing frame is an output)
+    omega_j = y[ct.OUTPUT_NAMES.index(f"omegaj_{j + 1}")]
+    V = np.array([y[ct.OUTPUT_NAMES.index(f"{q}_{j + 1}")] for q in ("vxj", "vyj")])
+    F_t = p.mu_rub * (p.K_rub * depth + p.C_rub * V[0]) * np.tanh((omega_j * ct.JOURNAL_RADIUS + V[1]) / V_REF)
+    power = -F_t * ct.JOURNAL_RADIUS * omega_j + (-F_t * V[1] if shaft_model == "fe" else 0.0)
     X = ca.SX.sym("x", ct.NX)
     E = g(X, u, P1)[ct.OUTPUT_NAMES.index("energy")]
     grad_E = np.asarray(ca.Function("gE", [X], [ca.gradient(E, X)])(x)).ravel()
     d_power = grad_E @ (np.asarray(f(x, u, P1)).ravel() - np.asarray(f(x, u, P0)).ravel())
-    assert d_power == pytest.approx(M_ref * omega, rel=1e-8)
+    assert d_power == pytest.approx(power, rel=1e-8)
+    if shaft_model == "lumped":
+        assert power == pytest.approx(M_ref * omega, rel=1e-12)

@@ -1,11 +1,11 @@
-"""The crank train's parameter vector, torsional chain and FE lateral state matrices as the
-native CrankTrain FMU evaluates them (its CasADi functions, the FMU parameters as
+"""The crank train's parameter vector, torsional chain and the FE body's substep bound as
+the native CrankTrain FMU evaluates them (its CasADi functions, the FMU parameters as
 symbols) and as numpy does: one ops-generic formula each in
 cosimshaft.physics.crank_train.matrices, so both backends are checked against references
 assembled here independently — the closed forms of the lumped chain (a spring chain's
 stiffness DᵀkD, the pin's Hertz stiffness, x'(θ) of the slider crank written out), the
-Craig–Bampton-reduced FE shaft (M_bb − M_bm·M_mb, a Cholesky-based LDLᵀ) and the numpy
-stepper's own |λ|max of the lateral block (CrankTrain._fe_bending_lambda)."""
+Craig–Bampton-reduced FE shaft's torsion (M_bb − M_bm·M_mb), the FE body's journal
+flexibility (the inverse of its mass matrix) and the bound's terms written out."""
 import math
 from dataclasses import replace
 from pathlib import Path
@@ -17,6 +17,7 @@ from cosimshaft.fmubuild.native import load_definition
 from cosimshaft.physics import craig_bampton as cb
 from cosimshaft.physics import crank_train as ct
 from cosimshaft.physics import pin_contact as pc
+from cosimshaft.physics import spinning_body as sb
 
 DEF = load_definition(Path(__file__).resolve().parents[1] / "fmus" / "crank_train" / "model.py")
 R_FE, PHASES_FE = ct.fe_shaft_geometry()
@@ -37,7 +38,7 @@ def fmu():
     data (parameter vector, torsional M, K, …) and the lateral state matrices."""
     m = DEF.make_model()
     fns = {f.name(): f for f in m.extra_functions}
-    return m.param_names(), fns["CrankTrain_pvec"], fns["CrankTrain_lateral"]
+    return m.param_names(), fns["CrankTrain_pvec"], fns["CrankTrain_body"]
 
 
 def fmu_values(p: ct.CrankTrainParams, names) -> np.ndarray:
@@ -73,8 +74,19 @@ def chain(values):
 @pytest.fixture(scope="module")
 def fe_reference():
     ts = cb.torsional_interface(n_modes=ct.N_MODES)
-    lat, G = cb.lateral_interface(n_modes=ct.N_BMODES)
-    return ts, lat, G
+    return ts, sb.build(n_modes=ct.N_BODY_MODES)
+
+
+def body_constants(body):
+    """The FE body's journal flexibility (A0⁻¹ at the journals, A0 its mass over (θ, q))
+    and (λmax(A0⁻¹K), λmax(A0⁻¹M_c), ρ(A0⁻¹(G − Gᵀ))), by dense eigen-solves."""
+    n = body.n
+    A0 = body.mass_matrix(np.zeros(n))
+    pad = lambda X: np.pad(X, ((1, 0), (1, 0)))
+    jn = [1 + body.coords.index(f"journal_{j + 1}.{d}") for j in range(5) for d in ("ux", "uy")]
+    Ai = np.linalg.inv(A0)
+    top = lambda X: np.abs(np.linalg.eigvals(Ai @ pad(X))).max()
+    return Ai[np.ix_(jn, jn)], [top(body.K), top(body.Mc), top(body.G - body.G.T)]
 
 
 def reference_vector(p, fe_reference) -> dict:
@@ -89,25 +101,19 @@ def reference_vector(p, fe_reference) -> dict:
     ref["K_ln"] = [4 / 3 * E_eff * math.sqrt(p.R_pin * (p.R_pin + c) / c) if c > 0 else 0.0 for c in p.clearance]
     nb, nl = ct.N_SHAFT, ct.N_LAT
     if p.shaft_model == "fe":
-        ts, lat, G = fe_reference
+        ts, body = fe_reference
         beta = (p.c_crank_input + sum(p.c_crank)) / (p.k_crank_input + sum(p.k_crank))
         M, K = ts.M, 0.5 * (ts.K + ts.K.T)
         ref.update(shaft_S=M[:nb, :nb] - M[:nb, nb:] @ M[nb:, :nb], shaft_Mbm=M[:nb, nb:], shaft_K=K[:nb, :nb],
                    shaft_C=beta * K[:nb, :nb], shaft_w2=np.diag(K)[nb:], shaft_cm=beta * np.diag(K)[nb:])
-        M, K = lat.M, 0.5 * (lat.K + lat.K.T)
-        Lc = np.linalg.cholesky(M[:nl, :nl] - M[:nl, nl:] @ M[nl:, :nl])
-        ref.update(journal_on=np.ones(5), bend_L=Lc / np.diag(Lc), bend_D=np.diag(Lc) ** 2, bend_Mbm=M[:nl, nl:],
-                   bend_K=K[:nl, :nl], bend_beta=[beta], bend_w2=np.diag(K)[nl:], bend_cm=beta * np.diag(K)[nl:],
-                   bend_G=G)
+        flex, mu = body_constants(body)
+        ref.update(body_on=[1.0 if p.journal_support == "film" else 2.0], body_beta=[beta], body_flex=flex,
+                   body_mu=mu)
     else:
-        G = np.zeros((ct.N_BEND, 8))
-        G[:8] = np.eye(8)
         ref.update(shaft_S=np.diag([0.0, *p.J_throw]), shaft_Mbm=np.zeros((nb, ct.N_MODES)),
                    shaft_K=chain([p.k_crank_input, *p.k_crank]), shaft_C=chain([p.c_crank_input, *p.c_crank]),
-                   shaft_w2=np.zeros(ct.N_MODES), shaft_cm=np.zeros(ct.N_MODES), journal_on=[1, 1, 1, 1, 0],
-                   bend_L=np.eye(nl), bend_D=np.repeat([*p.m_journal, 1.0], 2), bend_Mbm=np.zeros((nl, ct.N_BMODES)),
-                   bend_K=np.zeros((nl, nl)), bend_beta=[0.0], bend_w2=np.zeros(ct.N_BMODES),
-                   bend_cm=np.zeros(ct.N_BMODES), bend_G=G)
+                   shaft_w2=np.zeros(ct.N_MODES), shaft_cm=np.zeros(ct.N_MODES), body_on=[0.0], body_beta=[0.0],
+                   body_flex=np.zeros((nl, nl)), body_mu=np.zeros(3))
     return {k: np.ravel(np.asarray(v, dtype=float)) for k, v in ref.items()}
 
 
@@ -122,7 +128,8 @@ def test_crank_train_parameter_vector_of_fmu_and_numpy_is_the_assembled_one(fmu,
     for name in [*ct._PSCALARS, *(n for n, _ in ct._PARRAYS)]:
         i = ct.param_index(name)
         n = 1 if name in ct._PSCALARS else dict(ct._PARRAYS)[name]
-        tol = 1e-12 * max(np.abs(ref[name]).max(), 1e-300)
+        # the body's eigenvalue bounds: a dense eigen-solve here, a generalised one there
+        tol = (1e-9 if name == "body_mu" else 1e-12) * max(np.abs(ref[name]).max(), 1e-300)
         np.testing.assert_allclose(got_np[i:i + n], ref[name], rtol=0, atol=tol, err_msg=name)
     # the two backends of the one formula agree to the bit
     assert got_fmu.tobytes() == got_np.tobytes()
@@ -179,20 +186,33 @@ def test_crank_train_two_inertia_chain_closed_form(fmu):
     assert modes[0] == pytest.approx(lo, rel=1e-5) and modes[1] == pytest.approx(hi, rel=1e-5)
 
 
-def test_crank_train_fmu_lateral_state_matrices_carry_the_stepper_bound(fmu):
-    """The FMU's FE lateral state matrices (films of u, with and without the rub) have the
-    spectral radius the numpy stepper computes with its own assembly."""
-    names, prepare, lateral = fmu
+def test_crank_train_fmu_body_bound_is_the_assembled_one(fmu):
+    """The FMU's terms of the FE body's substep bound on the films of u (cross-coupled K, C)
+    against the bound written out here: S_K = D^½·F·D^½ with D the journals' ‖K_j‖₂ +
+    K_rub (journal 5 on bearing 4), k0 = μ_K + ω²μ_c, c0 = β·μ_K + |ω|·μ_G; numpy's backend
+    of the same formula gives the same numbers."""
+    names, prepare, body_fn = fmu
     p = ct.CrankTrainParams(**FE, c_crank=(30.0, 45.0, 30.0))
     pv = np.array(prepare(fmu_values(p, names))[0]).ravel()
     u = np.zeros(ct.NU)
     for j in range(ct.N_JOURNALS):
         b = 6 + 10 * j
         u[b:b + 10] = [-500.0, 1200.0, 2e9 * (1 + j), 1e8, -1e8, 3e9, 2e5, 1e3, -1e3, 3e5 * (1 + j)]
-    S = [np.array(s) for s in lateral(pv, u)]
-    lam = max(float(np.max(np.abs(np.linalg.eigvals(s)))) for s in S)
-    assert lam == pytest.approx(ct.CrankTrain(p)._fe_bending_lambda(u), rel=1e-9)
-    # numpy's backend of the same formula
-    beta = pv[ct.param_index("bend_beta")]
-    for s, sn in zip(S, ct.lateral_state_matrices(beta, p.K_rub, p.C_rub, u)):
-        np.testing.assert_allclose(sn, s, rtol=0, atol=1e-12 * np.abs(s).max())
+    u[ct._U_FRAME + 1] = 150.0
+    S_K, S_C, k0, c0 = (np.array(v) for v in body_fn(pv, u))
+    par = ct._unpack(pv)
+    F = np.reshape(par["body_flex"], (10, 10))
+    mu = par["body_mu"]
+    kj = [np.linalg.norm(np.reshape(u[6 + 10 * min(j, 3) + 2:6 + 10 * min(j, 3) + 6], (2, 2)), 2) + p.K_rub
+          for j in range(5)]
+    cj = [np.linalg.norm(np.reshape(u[6 + 10 * min(j, 3) + 6:6 + 10 * min(j, 3) + 10], (2, 2)), 2) + p.C_rub
+          for j in range(5)]
+    dk, dc = np.sqrt(np.repeat(kj, 2)), np.sqrt(np.repeat(cj, 2))
+    np.testing.assert_allclose(S_K, dk[:, None] * F * dk[None, :], rtol=1e-12)
+    np.testing.assert_allclose(S_C, dc[:, None] * F * dc[None, :], rtol=1e-12)
+    beta = (p.c_crank_input + sum(p.c_crank)) / (p.k_crank_input + sum(p.k_crank))
+    assert k0.item() == pytest.approx(mu[0] + 150.0 ** 2 * mu[1], rel=1e-14)
+    assert c0.item() == pytest.approx(beta * mu[0] + 150.0 * mu[2], rel=1e-14)
+    nK, nC, nk0, nc0 = ct.body_bound_terms(par, u)
+    np.testing.assert_allclose(np.reshape(nK, (10, 10)), S_K, rtol=1e-14)
+    np.testing.assert_allclose(np.reshape(nC, (10, 10)), S_C, rtol=1e-14)
