@@ -17,6 +17,7 @@ import scipy.linalg as sl
 
 from cosimshaft.physics import crank_train as ct
 from cosimshaft.physics import crankshaft_fe as fe
+from cosimshaft.physics import fillet_stress as fs
 
 NB = len(ct.BEARING_PORTS)
 _SLOTS = ct.coordinate_slots()
@@ -199,3 +200,24 @@ def test_substeps_bound_the_bodys_top_eigenvalue():
     n = model.substeps(dt, u)
     assert dt / n * lam_jac <= 1.0
     assert n == int(np.ceil(dt * bound))               # the body decides here
+
+
+def test_fillet_stresses_of_the_pre_twisted_body_are_the_closed_form_torsion():
+    """At rest pre-twisted by T_initial, reacted equally at the four pins: journal j's fillet
+    carries the torque of the throws beyond it, T·(5 − j)/4, so τ = K_t·16·T_j/(πd³)
+    (journal 5, beyond the last throw: 0); the pins' torsion and the bending come from the
+    pins' tangential forces. The lumped shaft has no such outputs (0)."""
+    T = 5000.0
+    p = replace(at_rest(), T_initial=T)
+    model = ct.CrankTrain(p)
+    u = np.zeros(ct.NU)
+    model.set_reference(u)
+    y = dict(zip(ct.OUTPUT_NAMES, model.outputs(u)))
+    d = fe.CrankshaftGeometry.default().journals[0].d
+    for j in range(1, 6):
+        want = fs.KT_TORSION * 16.0 * T * (5 - j) / 4 / (np.pi * d ** 3)
+        assert y[f"tau_jf_{j}"] == pytest.approx(want, rel=1e-6, abs=1e-6 * fs.KT_TORSION * 16 * T / (np.pi * d ** 3))
+    assert all(y[f"sigma_pf_{k}"] > 1e6 for k in range(1, 5))
+    lumped = ct.CrankTrain(replace(p, shaft_model="lumped"))
+    yl = dict(zip(ct.OUTPUT_NAMES, lumped.outputs(u)))
+    assert all(yl[n] == 0.0 for n in yl if n.startswith(("sigma_", "tau_")))

@@ -112,6 +112,14 @@ OUT_META = {
     "omegaj": ("rad/s", "rpm", "Main journal {i} spin speed"),
     "rub": ("m", "um", "Rub depth at main bearing {i}: eccentricity beyond the clearance"),
     "M_rub": ("N.m", None, "Rub friction moment on main journal {i}'s spin (opposes it; 0 off the bush)"),
+    "sigma_jf": ("Pa", "MPa", "Bending stress K_b*32*M/(pi d^3) at main-journal fillet {i} (worse face by the "
+                 "equivalent stress), from the FE body's elastic field; 0 for the lumped shaft"),
+    "tau_jf": ("Pa", "MPa", "Torsional stress K_t*16*T/(pi d^3) at main-journal fillet {i} (that face), from the "
+               "FE body; 0 for the lumped shaft"),
+    "sigma_pf": ("Pa", "MPa", "Bending stress at crank-pin fillet {i} (worse web face), from the FE body; 0 for "
+                 "the lumped shaft"),
+    "tau_pf": ("Pa", "MPa", "Torsional stress at crank-pin fillet {i} (that face), from the FE body; 0 for the "
+               "lumped shaft"),
 }
 #: the FMU inputs: the stepper's u without the references it fills itself
 INPUT_NAMES = [n for n in ct.u_index() if "_ref_" not in n]

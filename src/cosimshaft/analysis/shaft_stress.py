@@ -57,21 +57,12 @@ import numpy as np
 import scipy.linalg as sla
 
 from cosimshaft.physics import crankshaft_fe as fe
+from cosimshaft.physics.fillet_stress import (Section, _element_at, _k_local, crankshaft_sections,  # noqa: F401
+                                             element_end_forces, recovery_matrix)
 from . import stress
 
 #: instants of a window the run-level analysis solves at most
 MAX_INSTANTS = 200
-
-
-@dataclass(frozen=True)
-class Section:
-    """A cut through element ``element`` (index in model.elements) at distance ``s`` [m]
-    from its first node; ``d`` the fillet diameter [m]; ``group`` the fillet it reports to."""
-    name: str
-    element: int
-    s: float
-    d: float
-    group: str
 
 
 @dataclass
@@ -114,43 +105,6 @@ def crankshaft_supports(model, springs: dict | None = None) -> Supports:
         if name.startswith("journal_") and n not in springs:
             held += [model.dof(n, "ux"), model.dof(n, "uy")]
     return Supports(tuple(held), springs)
-
-
-def _element_at(model, point, inside, roles):
-    """(element index, s) of the element of ``roles`` through ``point`` whose midpoint is
-    nearest ``inside``."""
-    best = None
-    p, q = np.asarray(point, float), np.asarray(inside, float)
-    for i, e in enumerate(model.elements):
-        if e.role not in roles:
-            continue
-        a, b = model.x[e.n1], model.x[e.n2]
-        L = np.linalg.norm(b - a)
-        s = float((p - a) @ (b - a) / L)
-        if -1e-9 <= s <= L + 1e-9 and np.linalg.norm(a + (b - a) * s / L - p) < 1e-9:
-            dist = np.linalg.norm(0.5 * (a + b) - q)
-            if best is None or dist < best[0]:
-                best = (dist, i, min(max(s, 0.0), L))
-    if best is None:
-        raise fe.GeometryError(f"no {roles} element through {tuple(p)}")
-    return best[1], best[2]
-
-
-def crankshaft_sections(model, geometry: fe.CrankshaftGeometry | None = None) -> list:
-    """Both faces of every main journal and both web-face ends of every crank pin."""
-    g = geometry or fe.CrankshaftGeometry.default()
-    out = []
-    for j, jr in enumerate(g.journals, 1):
-        c = np.array([0.0, 0.0, jr.z])
-        for side, sg in (("a", -1), ("b", 1)):
-            e, s = _element_at(model, c + (0, 0, sg * 0.5 * jr.length), c, ("axis",))
-            out.append(Section(f"journal_{j}{side}", e, s, jr.d, f"journal_{j}"))
-    for k, t in enumerate(g.throws, 1):
-        c = model.x[model.nodes[f"pin_{k}"]]
-        for side, sg in (("a", -1), ("b", 1)):
-            e, s = _element_at(model, c + (0, 0, sg * 0.5 * t.pin_length), c, ("pin",))
-            out.append(Section(f"pin_{k}{side}", e, s, t.pin_d, f"pin_{k}"))
-    return out
 
 
 class StaticSolver:
@@ -201,37 +155,6 @@ class StaticSolver:
         u = np.zeros(self.model.ndof)
         u[self.free] = y
         return u, self.model.K @ u - f_eff, alpha
-
-
-def _k_local(model, e):
-    """k_e·T_e (local forces from global DOFs), cached on the model."""
-    cache = model.__dict__.setdefault("_k_local_cache", {})
-    key = id(e)
-    if key not in cache:
-        R, L = fe.rotation(model.x[e.n1], model.x[e.n2], e.v_ref)
-        parts, _ = fe.beam_local(L, e.section, model.material)
-        cache[key] = (e, sum(parts.values()) @ fe._T12(R))
-    return cache[key][1]
-
-
-def element_end_forces(model, e, u) -> np.ndarray:
-    """Local 12-vector k_e·u_e: forces and moments on the element at node 1 then node 2."""
-    kT = _k_local(model, e)
-    idx = np.r_[6 * e.n1:6 * e.n1 + 6, 6 * e.n2:6 * e.n2 + 6]
-    return kT @ u[idx]
-
-
-def recovery_matrix(model, sections) -> np.ndarray:
-    """(3·len(sections), ndof): u → (T, M_y, M_z) per section in element axes,
-    T = −m₁ₓ, M = −m₁ + s·e_x × F₁ from the element's end forces k_e·u_e."""
-    Rm = np.zeros((3 * len(sections), model.ndof))
-    for i, sec in enumerate(sections):
-        e = model.elements[sec.element]
-        kT = _k_local(model, e)
-        idx = np.r_[6 * e.n1:6 * e.n1 + 6, 6 * e.n2:6 * e.n2 + 6]
-        rows = np.vstack([-kT[3], -kT[4] - sec.s * kT[2], -kT[5] + sec.s * kT[1]])
-        Rm[3 * i:3 * i + 3, idx] = rows
-    return Rm
 
 
 def section_forces(model, section: Section, u):

@@ -40,8 +40,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-KT_BENDING = 2.6
-KT_TORSION = 1.8
+from cosimshaft.physics.fillet_stress import KT_BENDING, KT_TORSION  # noqa: F401 (the estimate's factors)
 
 
 def shaft_stresses(T, M, d: float, kt_torsion: float = KT_TORSION, kt_bending: float = KT_BENDING):
@@ -105,6 +104,27 @@ def big_end_magnitudes(result, n: int, prefix: str = "crank", sel=None):
     return np.abs(np.column_stack([sel(result[f"{prefix}.F_contact_{i}"]) for i in range(1, n + 1)]))
 
 
+def _body_stresses(result, mask, prefix, out) -> dict:
+    """The peaks of the FE body's own fillet stresses (the crank train's ``sigma_jf_j``,
+    ``tau_jf_j``, ``sigma_pf_k``, ``tau_pf_k`` outputs: recovered from its elastic field with
+    the same K_b, K_t), σ_eq = √(σ² + 3τ²) at each sample."""
+    sel = (lambda y: np.asarray(y)[mask]) if mask is not None else np.asarray
+    t = sel(result.time)
+    out["source"] = "FE body"
+    fillets = [(f"journal_{j}", "jf", j) for j in range(1, 6)] + [(f"pin_{k}", "pf", k) for k in range(1, 5)]
+    for name, kind, i in fillets:
+        if f"{prefix}.sigma_{kind}_{i}" not in result:
+            continue
+        sig, tau = sel(result[f"{prefix}.sigma_{kind}_{i}"]), sel(result[f"{prefix}.tau_{kind}_{i}"])
+        eq = np.sqrt(sig * sig + 3.0 * tau * tau)
+        m = int(np.argmax(eq))
+        out["fillets"][name] = {"peak_eq": float(eq[m]), "peak_tau": float(np.max(np.abs(tau))),
+                                "peak_sigma": float(np.max(np.abs(sig))), "t_peak": float(t[m])}
+        if eq[m] > out["peak_stress"]:
+            out["peak_stress"], out["fillet_of_peak"] = float(eq[m]), name
+    return out
+
+
 def stress_analysis(result, crank_params, mask=None, prefix: str = "crank",
                     geometry: FilletGeometry | None = None, kt_torsion: float = KT_TORSION,
                     kt_bending: float = KT_BENDING) -> dict:
@@ -112,15 +132,20 @@ def stress_analysis(result, crank_params, mask=None, prefix: str = "crank",
 
     ``crank_params``: the run's :class:`cosimshaft.physics.crank_train.CrankTrainParams`.
     Returns ``{"fillets": {name: {"peak_eq", "peak_tau", "peak_sigma", "t_peak"}},
-    "peak_stress", "fillet_of_peak", "reason", "kt_torsion", "kt_bending"}``; names
-    ``journal_j`` and ``pin_k``. Missing outputs → peak_stress 0 with the reason."""
+    "peak_stress", "fillet_of_peak", "reason", "kt_torsion", "kt_bending", "source"}``;
+    names ``journal_j`` and ``pin_k``. Missing outputs → peak_stress 0 with the reason.
+    ``shaft_model = fe`` with the body's fillet outputs recorded: their peaks ("source":
+    "FE body": the shaft's own stresses on its actual supports, the throws' loads shared
+    through it); else the estimate of this module ("source": "estimate")."""
     g = geometry or FilletGeometry.default()
     p = crank_params
     n = len(p.J_throw)
     out = {"fillets": {}, "peak_stress": 0.0, "fillet_of_peak": "", "reason": "",
-           "kt_torsion": kt_torsion, "kt_bending": kt_bending,
+           "kt_torsion": kt_torsion, "kt_bending": kt_bending, "source": "estimate",
            "geometry": {"d_journal": g.d_journal, "d_pin": g.d_pin, "z_journal_fillet": g.z_journal_fillet,
                         "z_pin_fillet": g.z_pin_fillet}}
+    if getattr(p, "shaft_model", "lumped") == "fe" and f"{prefix}.sigma_jf_1" in result:
+        return _body_stresses(result, mask, prefix, out)
     need = ([f"{prefix}.T_crank_end"] + [f"{prefix}.{q}_{i}" for q in ("theta", "omegaj", "F_contact")
                                          for i in range(1, n + 1)])
     missing = [v for v in need if v not in result]

@@ -111,7 +111,8 @@ from .params import (JOURNAL_SUPPORTS, MATH_OPS, SHAFT_MODELS, CrankTrainParams,
 from .matrices import (_FE, CASADI_OPS, NUMPY_OPS, body_bound_terms, body_lambda, body_unit_twist, fe_body,
                        fe_shaft, param_entries, param_vector, shaft_block, shaft_matrices, torsional_chain_matrices,
                        torsional_matrices)
-from .model import JOURNAL_RADIUS, _film_and_rub, _journal_forces, _journal_outputs, _ldl_solve, _model, _rot
+from .model import JOURNAL_RADIUS, _film_and_rub, _journal_forces, _journal_outputs, _ldl_solve, _rot
+from .equations import _model
 from .model_body import body_equations, coordinate_slots
 from .stepper import (_CACHE, _IMPACT, MAX_SUBSTEPS, CrankTrain, SubstepLimit, contact_lambda, functions,
                       impact_function, impact_speed, initial_state, rk4_impact_step, rub_lambda, uses_lateral_block)

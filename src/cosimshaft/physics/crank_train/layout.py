@@ -139,8 +139,11 @@ _FILM_KC = np.array([2 + N_THROWS + len(BEARING_PORTS) * j + k
 THROW_OUTPUTS = ("theta", "x", "v", "a", "x_err", "v_err", "a_err", "F_contact", "pen", "F_friction",
                  "contact")
 JOURNAL_OUTPUTS = ("xj", "yj", "vxj", "vyj", "omegaj", "rub", "M_rub")
+#: fillet stresses of the FE body (worse face of each journal and pin fillet; 0 when lumped)
+FILLET_OUTPUTS = (("sigma_jf", N_FE_JOURNALS), ("tau_jf", N_FE_JOURNALS), ("sigma_pf", N_THROWS), ("tau_pf", N_THROWS))
 OUTPUT_NAMES = (["T_motor_end", "T_crank_end"]
                 + [f"{q}_{i + 1}" for q in THROW_OUTPUTS for i in range(N_THROWS)]
                 + [f"{q}_{j + 1}" for q in JOURNAL_OUTPUTS for j in range(N_JOURNALS)]
+                + [f"{q}_{k + 1}" for q, n in FILLET_OUTPUTS for k in range(n)]
                 + ["energy", "max_pen_ratio"])
 _OUT_X = np.array([OUTPUT_NAMES.index(f"x_{i + 1}") for i in range(N_THROWS)])

@@ -192,6 +192,19 @@ def _body_bound_constants():
     return _FE["bound"]
 
 
+def body_fillet_recovery():
+    """(sections, R): the journal and pin fillet sections of the FE body's crankshaft
+    (:func:`~cosimshaft.physics.fillet_stress.crankshaft_sections`) and the map R
+    (3·sections × body coordinates) from the body's elastic coordinates q to each section's
+    (T, M_y, M_z) [N·m]: the element forces of the displacement field T·q."""
+    if "fillets" not in _FE:
+        from .. import fillet_stress
+        body = fe_body()
+        sections = fillet_stress.crankshaft_sections(body.model)
+        _FE["fillets"] = (sections, fillet_stress.recovery_matrix(body.model, sections) @ body.T)
+    return _FE["fillets"]
+
+
 def body_unit_twist() -> np.ndarray:
     """q of the FE body twisted statically by 1 N·m at its frame, reacted equally at the
     four crank pins (tangential forces), journals held — the pre-twist of T_initial."""

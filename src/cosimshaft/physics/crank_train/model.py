@@ -24,8 +24,8 @@ import casadi as ca
 from .. import crankshaft_fe
 from .. import pin_contact as pc
 from .. import slider_crank as sc
-from .layout import (_U_SLOPE, _U_XREF, BEARING_PORTS, IDX_TAU, JOURNAL_OUTPUTS, N_CHAIN, N_JOURNALS, N_MODES, N_SHAFT,
-                     N_THROWS, NP, NU, NX, THROW_OUTPUTS, _unpack, idx_angle, idx_clear, idx_journal, idx_mode,
+from .layout import (_U_SLOPE, _U_XREF, BEARING_PORTS, FILLET_OUTPUTS, IDX_TAU, JOURNAL_OUTPUTS, N_CHAIN, N_JOURNALS, N_MODES, N_SHAFT,
+                     N_THROWS, NX, THROW_OUTPUTS, idx_angle, idx_clear, idx_journal, idx_mode,
                      idx_speed)
 
 #: m, radius of the main journals at the bearings (the rub's slip speed ω·R): D/2 of the
@@ -392,25 +392,7 @@ def _lumped_journals(X, par, om, big_end, loads, dX, outs_j):
         _journal_outputs(outs_j, X, om, j, delta, M_rub)
 
 
-# ---- the whole model ------------------------------------------------------------------------
-def _model(lateral: bool = False):
-    """Symbolic state derivative f(x, u, p), outputs g(x, u, p) and the impact-velocity
-    update h(x, p) (CasADi SX) of a variant (:func:`.stepper.variant`): 0 (False) the lumped
-    chain and journals; 1 (True) fe, the spinning FE body on its films
-    (:func:`.model_body.body_equations`); 2 fe on rigid journals."""
-    X, U, P = ca.SX.sym("x", NX), ca.SX.sym("u", NU), ca.SX.sym("p", NP)
-    par = _unpack(P)
-    if lateral:
-        from .model_body import body_equations
-        dX, y, imp_update = body_equations(X, U, par, rigid=lateral == 2)
-    else:
-        dX, y, imp_update = _lumped_equations(X, U, par)
-    dX[IDX_TAU] = ca.SX(1.0)
-    f = ca.Function("ct_rhs", [X, U, P], [ca.vertcat(*dX)], ["x", "u", "p"], ["xdot"])
-    g = ca.Function("ct_out", [X, U, P], [ca.vertcat(*y)], ["x", "u", "p"], ["y"])
-    return f, g, imp_update, (X, U, P)
-
-
+# ---- the lumped model --------------------------------------------------------------------------
 def _lumped_equations(X, U, par):
     """The lumped chain and journals: (ẋ entries, outputs, impact-velocity entries)."""
     chain = _torsional_chain(X, U, par)
@@ -440,5 +422,6 @@ def _lumped_equations(X, U, par):
         y += outs[nme]
     for nme in JOURNAL_OUTPUTS:
         y += outs_j[nme]
+    y += [ca.SX(0.0)] * sum(n for _, n in FILLET_OUTPUTS)     # fillet stresses: the FE body's
     y += [energy.T_kin + energy.V_el, energy.max_pen]
     return dX, y, imp_update

@@ -34,10 +34,11 @@ from types import SimpleNamespace
 import casadi as ca
 import numpy as np
 
+from .. import fillet_stress
 from .. import spinning_body as sb
 from .layout import (_U_FRAME, _U_SLOPE, _U_XREF, IDX_TAU, JOURNAL_OUTPUTS, N_FE_JOURNALS, N_JOURNALS, N_THROWS, NX,
                      THROW_OUTPUTS, idx_angle, idx_body, idx_clear, idx_journal, idx_speed)
-from .matrices import fe_body
+from .matrices import body_fillet_recovery, fe_body
 from .model import _clearance_lagrange, _drive_torques, _film_and_rub, _ldl_solve, _rot
 
 _JH = np.array([[0.0, -1.0], [1.0, 0.0]])     # Ĵ: the quarter turn about z
@@ -282,6 +283,31 @@ def _throw_pass2(X, par, i, tw, zdd, th, q, dX, outs, energy):
     return cl.iimp, cl.pen, cl.hdot
 
 
+def _fillet_outputs(q) -> list:
+    """σ_b and τ [Pa] of each journal and pin fillet (FILLET_OUTPUTS order) from the body's
+    elastic field: the section forces R·q (:func:`~.matrices.body_fillet_recovery`), the
+    fillets' factors K_b, K_t; of a fillet's two faces the one of the larger σ_eq."""
+    sections, R = body_fillet_recovery()
+    TM = _mv(R, q)
+    per_face = []
+    for i, sec in enumerate(sections):
+        Mb = ca.sqrt(TM[3 * i + 1] ** 2 + TM[3 * i + 2] ** 2 + 1e-30)
+        tau, sig = fillet_stress.fillet_stresses(TM[3 * i], Mb, sec.d, ops=ca)
+        per_face.append((sec.group, sig, tau))
+    worst = {}
+    for group, sig, tau in per_face:
+        if group in worst:
+            s0, t0 = worst[group]
+            a_wins = s0 ** 2 + 3 * t0 ** 2 >= sig ** 2 + 3 * tau ** 2
+            worst[group] = (ca.if_else(a_wins, s0, sig), ca.if_else(a_wins, t0, tau))
+        else:
+            worst[group] = (sig, tau)
+    journals = [f"journal_{j + 1}" for j in range(N_FE_JOURNALS)]
+    pins = [f"pin_{k + 1}" for k in range(N_THROWS)]
+    return ([worst[g][0] for g in journals] + [worst[g][1] for g in journals]
+            + [worst[g][0] for g in pins] + [worst[g][1] for g in pins])
+
+
 # ---- the whole fe model ------------------------------------------------------------------------
 def body_equations(X, U, par, rigid: bool = False):
     """The fe variant: (ẋ entries, outputs in OUTPUT_NAMES order, impact-velocity entries).
@@ -341,5 +367,6 @@ def body_equations(X, U, par, rigid: bool = False):
         y += outs[nm]
     for nm in JOURNAL_OUTPUTS:
         y += outs_j[nm]
+    y += _fillet_outputs(q)
     y += [energy.T_kin + energy.V_el + energy_body, energy.max_pen]
     return dX, y, imp_update

@@ -14,7 +14,7 @@ from .. import slider_crank as sc
 from .layout import (_FILM_KC, _OUT_X, _REF_U, _REF_X, _U_SLOPE, _U_XREF, BEARING_PORTS, IDX_TAU, N_CHAIN, N_JOURNALS,
                      N_THROWS, NU, NX, OUTPUT_NAMES, _unpack, idx_angle, idx_clear, idx_speed)
 from .matrices import body_lambda, body_unit_twist, param_vector, shaft_matrices, torsional_matrices
-from .model import _model
+from .equations import _model
 from .model_body import coordinate_slots
 from .params import MATH_OPS, CrankTrainParams
 

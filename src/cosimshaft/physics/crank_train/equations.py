@@ -1,0 +1,26 @@
+"""The crank train's CasADi functions of (x, u, p) per stepper variant (:func:`_model`):
+the lumped chain (:mod:`.model`) or the spinning FE body (:mod:`.model_body`)."""
+from __future__ import annotations
+
+import casadi as ca
+
+from .layout import IDX_TAU, NP, NU, NX, _unpack
+from .model import _lumped_equations
+from .model_body import body_equations
+
+
+def _model(lateral: int = 0):
+    """Symbolic state derivative f(x, u, p), outputs g(x, u, p) and the impact-velocity
+    update h(x, p) (CasADi SX) of a variant (:func:`.stepper.variant`): 0 (False) the lumped
+    chain and journals; 1 (True) fe, the spinning FE body on its films
+    (:func:`.model_body.body_equations`); 2 fe on rigid journals."""
+    X, U, P = ca.SX.sym("x", NX), ca.SX.sym("u", NU), ca.SX.sym("p", NP)
+    par = _unpack(P)
+    if lateral:
+        dX, y, imp_update = body_equations(X, U, par, rigid=lateral == 2)
+    else:
+        dX, y, imp_update = _lumped_equations(X, U, par)
+    dX[IDX_TAU] = ca.SX(1.0)
+    f = ca.Function("ct_rhs", [X, U, P], [ca.vertcat(*dX)], ["x", "u", "p"], ["xdot"])
+    g = ca.Function("ct_out", [X, U, P], [ca.vertcat(*y)], ["x", "u", "p"], ["y"])
+    return f, g, imp_update, (X, U, P)
