@@ -183,7 +183,8 @@ def test_natural_frequencies_at_rest_match_the_full_fe_train(full, k_s):
 def test_substeps_bound_the_bodys_top_eigenvalue():
     """The bound that sets the fe substeps is at or above the top |λ| of the stepper's own
     Jacobian on cross-coupled, damped films with the rub off, and within 2.5× of it;
-    h·|λ| ≤ 1."""
+    h·|λ| ≤ FE_H_LAMBDA = 2, inside RK4's stability region (2.78 on the real axis, 2.83 on
+    the imaginary one)."""
     p = replace(at_rest(), K_rub=1e-9, C_rub=0.0)
     model = ct.CrankTrain(p)
     u = film_inputs([2e8, 3e8, 2.5e8, 1.5e8])
@@ -198,8 +199,8 @@ def test_substeps_bound_the_bodys_top_eigenvalue():
     assert lam_jac <= bound <= 2.5 * lam_jac
     dt = 1e-4
     n = model.substeps(dt, u)
-    assert dt / n * lam_jac <= 1.0
-    assert n == int(np.ceil(dt * bound))               # the body decides here
+    assert dt / n * lam_jac <= ct.FE_H_LAMBDA <= 2.0
+    assert n == int(np.ceil(dt * bound / ct.FE_H_LAMBDA))      # the body decides here
 
 
 def test_fillet_stresses_of_the_pre_twisted_body_are_the_closed_form_torsion():
@@ -221,3 +222,41 @@ def test_fillet_stresses_of_the_pre_twisted_body_are_the_closed_form_torsion():
     lumped = ct.CrankTrain(replace(p, shaft_model="lumped"))
     yl = dict(zip(ct.OUTPUT_NAMES, lumped.outputs(u)))
     assert all(yl[n] == 0.0 for n in yl if n.startswith(("sigma_", "tau_")))
+
+
+def test_a_film_force_reaches_the_torsion_through_the_spinning_body():
+    """On the FE body a film force at a journal accelerates the crank angle: the
+    spin–elastic inertia coupling b = s + G·q puts the journal's acceleration into the
+    frame's, ∂θ̈/∂F = (A⁻¹)_θ,j with A the body's mass matrix over (θ, q) plus the hub and
+    the conrods' rotating masses (assembled here from the body and the joints' masses; at
+    rest, journals centred). On the lumped chain the same force reaches no angle."""
+    p = replace(at_rest(), m_rec=(0.0,) * 4)
+    body = ct.fe_body()
+    n = body.n
+    A = body.mass_matrix(np.zeros(n))
+    A[0, 0] += p.J_hub_crank
+    for i in range(4):
+        x0 = body.pin_x0[f"pin_{i + 1}"]
+        idx = [0, 1 + body.index(f"pin_{i + 1}.ux"), 1 + body.index(f"pin_{i + 1}.uy")]
+        E = np.array([[-x0[1], 1.0, 0.0], [x0[0], 0.0, 1.0]])
+        A[np.ix_(idx, idx)] += p.m_rot[i] * E.T @ E
+    Ainv = np.linalg.inv(A)
+    u0 = film_inputs([1e8] * 4)
+    couplings = []
+    for shaft in ("fe", "lumped"):
+        model = ct.CrankTrain(replace(p, shaft_model=shaft))
+        U = ca.SX.sym("u", ct.NU)
+        acc = model.f(model.x, U, model.pvec)[ct.idx_speed(1)]
+        dacc = np.array(ca.Function("d", [U], [ca.jacobian(acc, U)])(u0)).ravel()
+        for j in range(4):
+            b0 = 2 + ct.N_THROWS + NB * j
+            got = dacc[b0:b0 + 2]                          # ∂θ̈_hub_c / ∂(Fx, Fy) of bearing j
+            if shaft == "lumped":
+                assert np.all(got == 0.0)
+                continue
+            want = [Ainv[0, 1 + body.index(f"journal_{j + 1}.{d}")] for d in ("ux", "uy")]
+            if j == 3:                                     # journal 5 takes bearing 4's film too
+                want = [w + Ainv[0, 1 + body.index(f"journal_5.{d}")] for w, d in zip(want, ("ux", "uy"))]
+            np.testing.assert_allclose(got, want, rtol=1e-9)
+            couplings.append(np.abs(got).max())
+    assert max(couplings) > 1e-4          # rad/s² per N: 20 kN of film force ≈ 4 rad/s²

@@ -225,7 +225,7 @@ static int substep_count(const double *P, const double *D, const double *u, doub
     lam[0] = D[CT_D_LAM]; driver[0] = CT_MSG_TORSION;
     lam[1] = D[CT_D_LAM + 1]; driver[1] = CT_MSG_CONTACTS;
     if (fe) {
-        lam[2] = fe_lambda; driver[2] = CT_MSG_FE_LATERAL; n_terms = 3;
+        lam[2] = fe_lambda / CT_FE_H_LAMBDA; driver[2] = CT_MSG_FE_LATERAL; n_terms = 3;
     } else if (film) {
         lam[2] = film_lambda(D, u); driver[2] = CT_MSG_FILM;
         lam[3] = D[CT_D_LAM + 2]; driver[3] = CT_MSG_RUB;

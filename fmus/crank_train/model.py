@@ -308,7 +308,7 @@ def _c_defines(names, n_rules) -> dict[str, int]:
             "CT_N_PORTS": len(ct.BEARING_PORTS), "CT_N_JOURNALS": ct.N_JOURNALS, "CT_N_THROWS": ct.N_THROWS,
             "CT_JB": ct.idx_journal(0)[0], "CT_IDX_TAU": ct.IDX_TAU, "CT_U_XREF": ct._U_XREF,
             "CT_U_SLOPE": ct._U_SLOPE, "CT_U_FRAME": ct._U_FRAME, "CT_X_FRAME": ct.idx_angle(1),
-            "CT_X_FRAME_SPEED": ct.idx_speed(1), "CT_N_LAT": ct.N_LAT,
+            "CT_X_FRAME_SPEED": ct.idx_speed(1), "CT_N_LAT": ct.N_LAT, "CT_FE_H_LAMBDA": ct.FE_H_LAMBDA,
             "CT_OUT_X": int(ct._OUT_X[0]), "CT_P_LATERAL": ct.P_LATERAL,
             "CT_P_M_JOURNAL": ct.param_index("m_journal"), "CT_P_K_RUB": ct.param_index("K_rub"),
             "CT_P_C_RUB": ct.param_index("C_rub"),

@@ -3,9 +3,10 @@ lumped|fe] [--analysis-start S]``: run the paper's four cases (ideal, cpc, sbc, 
 scenarios) one after the other in this process and write DIR/study/report.md (the paper's
 figures next to ours), study.json (all metrics) and the PNGs, plus each case's results.csv.
 
-``--shaft-model fe`` runs every case on the Craig–Bampton-reduced FE crankshaft (torsion
-and the journals' bending; the paper's §4 flexible-body model) instead of the scenarios'
-lumped chain.
+``--shaft-model fe`` runs every case on the FE crankshaft as one Craig–Bampton body
+spinning with the crank angle (torsion and bending coupled, the joints at the deformed
+pins, the films at the journals; the paper's §2.2/§4 flexible-body model) instead of the
+scenarios' lumped chain.
 
 A case that fails is reported (report and study.json) and the others still run. Each
 case's analysis-window warnings (the window overlaps the start-up, holds too few
@@ -37,7 +38,8 @@ def register(subparsers) -> None:
     p.add_argument("--no-csv", action="store_true", help="do not keep each case's results.csv")
     p.add_argument("--shaft-model", choices=("scenario", "lumped", "fe"), default="scenario",
                    help="crankshaft model of every case: the scenarios' own (lumped), lumped, or fe "
-                        "(reduced FE shaft: torsion and the journals' bending)")
+                        "(the FE crankshaft as one reduced body spinning with the crank: torsion, bending, "
+                        "films and pins coupled)")
     add_analysis_start(p)
     p.set_defaults(fn=run)
 
@@ -184,7 +186,7 @@ def _meta(a, got: _Outcome, total: float) -> dict:
     summaries = got.summaries
     return {"simulated per case": f"{next(iter(summaries.values()))['sim_time_s']:.3g} s" if summaries else "—",
             "crankshaft model": {"scenario": "the scenarios' (lumped chain)", "lumped": "lumped chain",
-                                 "fe": "reduced FE shaft (torsion + journals' bending)"}[a.shaft_model],
+                                 "fe": "FE body spinning with the crank (torsion, bending, films and pins coupled)"}[a.shaft_model],
             "wall time": f"{total:.1f} s (" + ", ".join(f"{c} {w:.1f} s" for c, w in got.wall.items()) + ")"}
 
 

@@ -18,12 +18,11 @@ Interface functions (for the CrankTrain FMU owner):
 * :func:`torsional_interface` — the torsional replacement for the lumped chain
   hub_c → throws: DOFs (coupling angle, throw angles 1…4, η…), where the throw angle is
   the pin-centre tangential displacement divided by the crank radius; journals held
-  laterally and journal 1 axially (the chain's assumption), every other DOF condensed.
-* :func:`lateral_interface` — the bending counterpart for the journals' lateral DOFs:
-  DOFs (journal_j.ux, journal_j.uy for every journal, η…) with the coupling angle and
-  journal 1's axial DOF held, the fixed-interface modes chosen among the
-  bending-dominated ones (torsion lives in :func:`torsional_interface`), and the load
-  matrix that carries crank-pin forces onto those coordinates.
+  laterally and journal 1 axially (the chain's assumption), every other DOF condensed
+  (the fe crank train's linear torsional chain: the report's API 618 bands).
+
+The crank train itself integrates the whole shaft as one body spinning with the crank
+angle: :mod:`cosimshaft.physics.spinning_body`, over :func:`craig_bampton`.
 """
 from __future__ import annotations
 
@@ -170,63 +169,6 @@ def torsional_interface(geometry: fe.CrankshaftGeometry | None = None, n_modes: 
     return ReducedShaft(cb.M, cb.K, cb.labels,
                         {nm: model.x[model.nodes[nd]].copy() for nm, nd in
                          zip(names, ["coupling"] + pins)}, model, cb)
-
-
-def lateral_interface(geometry: fe.CrankshaftGeometry | None = None, n_modes: int = 4,
-                      model: fe.FEModel | None = None, max_torsion: float = 0.5):
-    """Bending replacement for lumped journal masses: the crankshaft reduced to the lateral
-    DOFs of its main-journal centres (bearing frame x, y; m) plus ``n_modes``
-    fixed-interface modes.
-
-    Held: ``coupling.rz`` (the torsional chain reacts the throws' torque there) and
-    ``journal_1.uz`` (thrust bearing). Boundary: ``journal_j.ux``, ``journal_j.uy``.
-    Modes: the lowest fixed-interface modes whose torsional strain-energy fraction
-    (:data:`crankshaft_fe.ROLE_CATEGORIES`) is below ``max_torsion`` — the torsional
-    ones duplicate :func:`torsional_interface`. Any subset of fixed-interface modes keeps
-    the reduction statically exact at the boundary: with the journals held, a pin force
-    f gives the boundary reactions −Ψᵀf of the full model.
-
-    Returns (shaft, G): ``shaft`` a :class:`ReducedShaft` (``cb.T`` maps to the full DOFs),
-    ``G`` the generalised forces of unit pin forces, shape (n_reduced, 2·n_pins), columns
-    (pin_1.ux, pin_1.uy, pin_2.ux, …): Q = G·F_pins."""
-    model = model if model is not None else (geometry or fe.CrankshaftGeometry.default()).build()
-    n = model.ndof
-    nodes = interface_nodes(model)
-    journals = [nd for nd in nodes if nd.startswith("journal_")]
-    pins = [nd for nd in nodes if nd.startswith("pin_")]
-    held = [model.dof("coupling", "rz"), model.dof("journal_1", "uz")]
-    keep = np.setdiff1d(np.arange(n), held)
-    pos = {int(k): m for m, k in enumerate(keep)}
-    Mk, Kk = model.M[np.ix_(keep, keep)], model.K[np.ix_(keep, keep)]
-    names = [f"{j}.{d}" for j in journals for d in ("ux", "uy")]
-    b = [pos[model.dof(j, d)] for j in journals for d in ("ux", "uy")]
-    n_int = len(keep) - len(b)
-    n_cand = min(n_int, max(4 * n_modes + 8, n_modes))
-    full = craig_bampton(Mk, Kk, b, n_cand, names)
-    nb = len(b)
-    Tor = model.K_parts["torsion"][np.ix_(keep, keep)]
-    chosen = []
-    for m in range(n_cand):
-        phi = full.T[:, nb + m]
-        if phi @ Tor @ phi < max_torsion * (phi @ Kk @ phi):
-            chosen.append(m)
-        if len(chosen) == n_modes:
-            break
-    if len(chosen) < n_modes:
-        raise ReductionError(f"only {len(chosen)} bending-dominated fixed-interface modes among the "
-                             f"lowest {n_cand}; asked for {n_modes}")
-    cols = list(range(nb)) + [nb + m for m in chosen]
-    T = full.T[:, cols]
-    Mr, Kr = T.T @ Mk @ T, T.T @ Kk @ T
-    cbm = CBModel(0.5 * (Mr + Mr.T), 0.5 * (Kr + Kr.T), T, full.boundary, full.f_fixed_hz[chosen],
-                  names + [f"mode_{m + 1}" for m in range(n_modes)])
-    E = np.zeros((n, len(keep)))
-    E[keep, np.arange(len(keep))] = 1.0
-    cbm.T = E @ T
-    G = np.column_stack([cbm.T[model.dof(p, d)] for p in pins for d in ("ux", "uy")])
-    shaft = ReducedShaft(cbm.M, cbm.K, cbm.labels, {j: model.x[model.nodes[j]].copy() for j in journals},
-                         model, cbm)
-    return shaft, G
 
 
 def equivalent_chain(ts: ReducedShaft):

@@ -281,6 +281,32 @@ def _throw_reactions(X, par, i, tr, alpha, F_gas_i, dX):
     return ca.mtimes(_rot(dlt), R_loc), yy, F_rod
 
 
+def _record_throw(outs, energy, par, i, clear, theta, clearance_joint, ideal_joint, contact):
+    """Append throw i's outputs (THROW_OUTPUTS) to ``outs`` and its joint's energy to
+    ``energy`` (T_kin, V_el, max_pen): the crank angle ``theta``, the clearance joint's
+    piston (x, v, a), the ideal joint's on the same crank or pin motion (x, v, a), and
+    ``contact`` = (normal force, friction force, penetration, the ideal joint's rod force,
+    the clearance joint's and the ideal joint's kinetic energy, the clearance)."""
+    x_cl, v_cl, a_cl = clearance_joint
+    x_id, v_id, a_id = ideal_joint
+    FN, Ff, pen, F_rod, T_clear, T_ideal, c = contact
+    outs["theta"].append(theta)
+    outs["x"].append(ca.if_else(clear, x_cl, x_id))
+    outs["v"].append(ca.if_else(clear, v_cl, v_id))
+    outs["a"].append(ca.if_else(clear, a_cl, a_id))
+    outs["x_err"].append(ca.if_else(clear, x_cl - x_id, 0.0))
+    outs["v_err"].append(ca.if_else(clear, v_cl - v_id, 0.0))
+    outs["a_err"].append(ca.if_else(clear, a_cl - a_id, 0.0))
+    outs["F_contact"].append(ca.if_else(clear, FN, ca.fabs(F_rod)))
+    outs["pen"].append(ca.if_else(clear, ca.fmax(pen, 0.0), 0.0))
+    outs["F_friction"].append(ca.if_else(clear, Ff, 0.0))
+    outs["contact"].append(ca.if_else(clear, ca.if_else(pen > 0, 1.0, 0.0), 1.0))
+    # energy (kinetic + elastic), for the conservation test
+    energy.T_kin += ca.if_else(clear, T_clear, T_ideal)
+    energy.V_el += ca.if_else(clear, ca.if_else(pen > 0, 0.4 * par["K_ln"][i] * ca.fmax(pen, 0) ** 2.5, 0.0), 0.0)
+    energy.max_pen = ca.fmax(energy.max_pen, ca.if_else(clear, ca.fmax(pen, 0.0) / c, 0.0))
+
+
 def _throw_outputs(X, par, i, tr, alpha, yy, F_rod, outs, energy):
     """Append throw i's outputs (THROW_OUTPUTS) to ``outs``; add its joint's energy to
     ``energy`` (T_kin, V_el) and its penetration ratio to ``energy.max_pen``. Returns the
@@ -294,21 +320,8 @@ def _throw_outputs(X, par, i, tr, alpha, yy, F_rod, outs, energy):
     v_id = xp * w
     a_id = _ideal_piston_acc(tr, alpha)
     x_cl = s - (l - r)
-    outs["theta"].append(th)
-    outs["x"].append(ca.if_else(clear, x_cl, x_id))
-    outs["v"].append(ca.if_else(clear, ds, v_id))
-    outs["a"].append(ca.if_else(clear, yy[1], a_id))
-    outs["x_err"].append(ca.if_else(clear, x_cl - x_id, 0.0))
-    outs["v_err"].append(ca.if_else(clear, ds - v_id, 0.0))
-    outs["a_err"].append(ca.if_else(clear, yy[1] - a_id, 0.0))
-    outs["F_contact"].append(ca.if_else(clear, FN, ca.fabs(F_rod)))
-    outs["pen"].append(ca.if_else(clear, ca.fmax(pen, 0.0), 0.0))
-    outs["F_friction"].append(ca.if_else(clear, Ff, 0.0))
-    outs["contact"].append(ca.if_else(clear, ca.if_else(pen > 0, 1.0, 0.0), 1.0))
-    # energy (kinetic + elastic), for the conservation test
-    energy.T_kin += ca.if_else(clear, tr["Tk"], 0.5 * tr["m_id"] * w ** 2)
-    energy.V_el += ca.if_else(clear, ca.if_else(pen > 0, 0.4 * par["K_ln"][i] * ca.fmax(pen, 0) ** 2.5, 0.0), 0.0)
-    energy.max_pen = ca.fmax(energy.max_pen, ca.if_else(clear, ca.fmax(pen, 0.0) / c, 0.0))
+    _record_throw(outs, energy, par, i, clear, th, (x_cl, ds, yy[1]), (x_id, v_id, a_id),
+                  (FN, Ff, pen, F_rod, tr["Tk"], 0.5 * tr["m_id"] * w ** 2, c))
     return tr["iimp"], pen, tr["hdot"]
 
 

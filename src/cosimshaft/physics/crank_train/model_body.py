@@ -39,7 +39,7 @@ from .. import spinning_body as sb
 from .layout import (_U_FRAME, _U_SLOPE, _U_XREF, IDX_TAU, JOURNAL_OUTPUTS, N_FE_JOURNALS, N_JOURNALS, N_THROWS, NX,
                      THROW_OUTPUTS, idx_angle, idx_body, idx_clear, idx_journal, idx_speed)
 from .matrices import body_fillet_recovery, fe_body
-from .model import _clearance_lagrange, _drive_torques, _film_and_rub, _ldl_solve, _rot
+from .model import _clearance_lagrange, _drive_torques, _film_and_rub, _ldl_solve, _record_throw, _rot
 
 _JH = np.array([[0.0, -1.0], [1.0, 0.0]])     # Ĵ: the quarter turn about z
 
@@ -264,22 +264,9 @@ def _throw_pass2(X, par, i, tw, zdd, th, q, dX, outs, energy):
     F_rod = (tw.F_gas - par["m_rec"][i] * a_id) / (ide.root / l)
     t_dir = _JH @ (pin.x0 / np.hypot(*pin.x0))        # the pin's tangential direction (body frame)
     twist = (float(t_dir[0]) * q[k0] + float(t_dir[1]) * q[k1]) / float(np.hypot(*pin.x0))
-    outs["theta"].append(th + par["crank_phase"][i] - par["cyl_angle"][i] + twist)
-    outs["x"].append(ca.if_else(clear, x_cl, x_id))
-    outs["v"].append(ca.if_else(clear, v_cl, v_id))
-    outs["a"].append(ca.if_else(clear, yy[1], a_id))
-    outs["x_err"].append(ca.if_else(clear, x_cl - x_id, 0.0))
-    outs["v_err"].append(ca.if_else(clear, v_cl - v_id, 0.0))
-    outs["a_err"].append(ca.if_else(clear, yy[1] - a_id, 0.0))
-    outs["F_contact"].append(ca.if_else(clear, cl.FN, ca.fabs(F_rod)))
-    outs["pen"].append(ca.if_else(clear, ca.fmax(cl.pen, 0.0), 0.0))
-    outs["F_friction"].append(ca.if_else(clear, cl.Ff, 0.0))
-    outs["contact"].append(ca.if_else(clear, ca.if_else(cl.pen > 0, 1.0, 0.0), 1.0))
     T_ideal = 0.5 * par["m_rot"][i] * ca.dot(pin.Pd, pin.Pd) + 0.5 * par["m_rec"][i] * v_id ** 2
-    energy.T_kin += ca.if_else(clear, cl.Tk, T_ideal)
-    energy.V_el += ca.if_else(clear, ca.if_else(cl.pen > 0, 0.4 * par["K_ln"][i] * ca.fmax(cl.pen, 0) ** 2.5, 0.0),
-                              0.0)
-    energy.max_pen = ca.fmax(energy.max_pen, ca.if_else(clear, ca.fmax(cl.pen, 0.0) / cl.c, 0.0))
+    _record_throw(outs, energy, par, i, clear, th + par["crank_phase"][i] - par["cyl_angle"][i] + twist,
+                  (x_cl, v_cl, yy[1]), (x_id, v_id, a_id), (cl.FN, cl.Ff, cl.pen, F_rod, cl.Tk, T_ideal, cl.c))
     return cl.iimp, cl.pen, cl.hdot
 
 

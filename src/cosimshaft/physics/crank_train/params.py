@@ -48,7 +48,7 @@ class CrankTrainParams:
     T_initial: float = 0.0           # N·m, torque pre-twisting the chain at t = 0
     max_substep: float = 5e-5        # s, accuracy bound on the RK4 substep
     journal_support: str = "film"    # film: journals on the bearing inputs; rigid: held centred
-    shaft_model: str = "lumped"      # lumped: J_throw/k_crank chain; fe: Craig–Bampton-reduced FE shaft
+    shaft_model: str = "lumped"      # lumped: J_throw/k_crank chain; fe: the spinning FE body
     # ---- crosshead-pin clearance joints (paper §2.1) ----
     clearance: tuple = _four(0.0)    # m, radial pin clearance per throw; 0 ⇒ ideal joint
     contact_model: tuple = _four("ln")   # ln | efm | hybrid per throw

@@ -25,6 +25,12 @@ from .params import MATH_OPS, CrankTrainParams
 MAX_SUBSTEPS = 100_000
 
 
+#: fe: h·λ_bound ≤ FE_H_LAMBDA. The body's bound is at or above its exact |λ| (1.2–2.5×);
+#: 2 keeps h·|λ| inside RK4's stability region (≈ 2.8 on the imaginary axis, 2.78 on the
+#: real one, where the films' overdamped modes lie)
+FE_H_LAMBDA = 2
+
+
 class SubstepLimit(ValueError):
     """A communication step would need more than MAX_SUBSTEPS RK4 substeps."""
 
@@ -281,7 +287,7 @@ class CrankTrain:
         terms = [(self.omega_torsion_max, self._torsion_driver()),
                  (self.omega_contact_max, "the pin contacts (clearance_i, E_pin, E_bush, restitution_i, C_max)")]
         if p.shaft_model == "fe":
-            terms.append((body_lambda(self._par, u), "the FE body (shaft, film inputs K, C, K_rub, C_rub)"))
+            terms.append((body_lambda(self._par, u) / FE_H_LAMBDA, "the FE body (shaft, film inputs K, C, K_rub, C_rub)"))
         elif p.journal_support == "film":
             nb = len(BEARING_PORTS)
             b = np.abs(u[2 + N_THROWS:2 + N_THROWS + nb * N_JOURNALS].reshape(N_JOURNALS, nb))
