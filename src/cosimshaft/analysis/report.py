@@ -271,9 +271,11 @@ def _notes_lines(metrics_by_case: dict) -> list[str]:
         "is the change of their angular momentum — zero in a steady periodic state. A lag rate "
         "above 50 % needs a mean torque lost between the sections (or a run not yet steady); our "
         "coupling has no such loss, so it gives 50 %.",
-        "* **Stress**: a section-force estimate at the fillets (torque through the section, bending "
-        "of each throw simply supported at its bearing centres, stated stress-concentration factors "
-        "K_b, K_t; `cosimshaft.analysis.stress`), not the paper's 3-D FE stress field.",
+        "* **Stress**: lumped shaft: a section-force estimate at the fillets (torque through the "
+        "section, bending of each throw simply supported at its bearing centres, stated "
+        "stress-concentration factors K_b, K_t; `cosimshaft.analysis.stress`); FE shaft (`--shaft-model "
+        "fe`): the fillet stresses of the spinning FE body itself, recovered from its elastic field on "
+        "its films with the same K_b, K_t. Neither is the paper's 3-D FE stress field.",
         "* **Resonance points**: torsional Campbell crossings within ±10 % of 1486 rpm of the "
         "linearised train of `cosimshaft.physics.modal` for the case (`cosimshaft campbell`).",
         "* **Piston errors**: max over the four throws of |motion − ideal joint| in the steady window.",

@@ -302,8 +302,10 @@ def record_rows(result, w: dict, crank, view, steady: tuple) -> list[tuple]:
     if crank is not None:
         st = stress.stress_analysis(result, crank, mask, PREFIX)
         if st["fillets"]:
-            rows.append((f"peak equivalent stress estimate ({st['fillet_of_peak']} fillet; section forces × "
-                         f"K_b {st['kt_bending']:g}, K_t {st['kt_torsion']:g})",
+            how = ("the FE body's elastic field" if st.get("source") == "FE body" else "section forces")
+            rows.append((f"peak equivalent stress{' estimate' if st.get('source') != 'FE body' else ''} "
+                         f"({st['fillet_of_peak']} fillet; {how} × K_b {st['kt_bending']:g}, "
+                         f"K_t {st['kt_torsion']:g})",
                          f"{st['peak_stress'] / 1e6:.1f}", "MPa", *steady))
     return rows
 

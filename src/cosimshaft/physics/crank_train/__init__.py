@@ -25,10 +25,11 @@ the hub_c → crankshaft section the *crank-end torque* ``T_crank_end``.
   Σc_crank)/(k_crank_input + Σk_crank). J_throw, k_crank_input, k_crank and m_journal are
   not used. Its own variants on films (``ctb``) and on rigid journals (``ctr``).
 
-The lumped model (the rest of this section): the throws' slider-crank or clearance terms add to the throw rows (their effective
-inertia and generalised force, the clearance joint's conrod and crosshead DOFs
-eliminated per throw); the block is solved by eliminating η (mass-normalised modes:
-η̈ = −ω_m² η − c_m η̇ − M_mb q̈_b) and an LDLᵀ solve of the 5 × 5 rest.
+The lumped model (the rest of this section): the throws' slider-crank or clearance terms
+add to the throw rows (their effective inertia and generalised force, the clearance
+joint's conrod and crosshead DOFs eliminated per throw); the block is solved by
+eliminating η (mass-normalised modes: η̈ = −ω_m² η − c_m η̇ − M_mb q̈_b) and an LDLᵀ solve
+of the 5 × 5 rest.
 
 Throw k, crank angle relative to its cylinder θ = φ_k + γ_k − δ_k (γ crank phase, δ
 cylinder axis angle in the bearing frame), cylinder frame: axis toward the head end.

@@ -24,9 +24,9 @@ import casadi as ca
 from .. import crankshaft_fe
 from .. import pin_contact as pc
 from .. import slider_crank as sc
-from .layout import (_U_SLOPE, _U_XREF, BEARING_PORTS, FILLET_OUTPUTS, IDX_TAU, JOURNAL_OUTPUTS, N_CHAIN, N_JOURNALS, N_MODES, N_SHAFT,
-                     N_THROWS, NX, THROW_OUTPUTS, idx_angle, idx_clear, idx_journal, idx_mode,
-                     idx_speed)
+from .layout import (_U_SLOPE, _U_XREF, BEARING_PORTS, FILLET_OUTPUTS, IDX_TAU, JOURNAL_OUTPUTS, N_CHAIN,
+                     N_JOURNALS, N_MODES, N_SHAFT, N_THROWS, NX, THROW_OUTPUTS, idx_angle, idx_clear, idx_journal,
+                     idx_mode, idx_speed)
 
 #: m, radius of the main journals at the bearings (the rub's slip speed ω·R): D/2 of the
 #: default crankshaft's main journals, D = 89 mm (paper Table 2, the main bearings' D;

@@ -287,7 +287,8 @@ class CrankTrain:
         terms = [(self.omega_torsion_max, self._torsion_driver()),
                  (self.omega_contact_max, "the pin contacts (clearance_i, E_pin, E_bush, restitution_i, C_max)")]
         if p.shaft_model == "fe":
-            terms.append((body_lambda(self._par, u) / FE_H_LAMBDA, "the FE body (shaft, film inputs K, C, K_rub, C_rub)"))
+            terms.append((body_lambda(self._par, u) / FE_H_LAMBDA,
+                          "the FE body (shaft, film inputs K, C, K_rub, C_rub)"))
         elif p.journal_support == "film":
             nb = len(BEARING_PORTS)
             b = np.abs(u[2 + N_THROWS:2 + N_THROWS + nb * N_JOURNALS].reshape(N_JOURNALS, nb))
