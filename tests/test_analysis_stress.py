@@ -76,3 +76,33 @@ def test_stress_analysis_missing_outputs_gives_zero_with_reason():
     t = np.linspace(0, 0.1, 11)
     out = stress.stress_analysis(_record({"crank.T_crank_end": 0 * t}, t), CrankTrainParams())
     assert out["peak_stress"] == 0.0 and "crank.theta_1" in out["reason"]
+
+
+def test_fe_stress_is_the_bodys_own_fillet_outputs():
+    """shaft_model fe with the FE body's fillet outputs recorded: each fillet's peak σ_eq =
+    √(σ² + 3τ²) of its recorded σ and τ over the window (hand-computed), the run's peak the
+    largest of them; without those outputs the estimate (source "estimate")."""
+    t = np.linspace(0.0, 0.1, 11)
+    cols = {"crank.T_crank_end": np.full(11, 2000.0)}
+    for i in range(1, 5):
+        cols[f"crank.theta_{i}"] = 155.0 * t
+        cols[f"crank.omegaj_{i}"] = np.full(11, 155.0)
+        cols[f"crank.F_contact_{i}"] = np.full(11, 1e4)
+    for j in range(1, 6):
+        cols[f"crank.sigma_jf_{j}"] = 1e6 * j * np.sin(10 * t) ** 2
+        cols[f"crank.tau_jf_{j}"] = np.full(11, 2e6)
+    for k in range(1, 5):
+        cols[f"crank.sigma_pf_{k}"] = np.full(11, 3e6 * k)
+        cols[f"crank.tau_pf_{k}"] = -1e6 * t * 10
+    p = CrankTrainParams(shaft_model="fe")
+    mask = t >= 0.05
+    st = stress.stress_analysis(_record(cols, t), p, mask)
+    assert st["source"] == "FE body"
+    s5 = 5e6 * np.sin(10 * t[mask]) ** 2
+    assert st["fillets"]["journal_5"]["peak_eq"] == pytest.approx(np.max(np.sqrt(s5 ** 2 + 3 * 2e6 ** 2)), rel=1e-12)
+    want_pin4 = math.sqrt(12e6 ** 2 + 3 * 1e6 ** 2)         # τ peaks at t = 0.1 s, σ constant
+    assert st["fillets"]["pin_4"]["peak_eq"] == pytest.approx(want_pin4, rel=1e-12)
+    assert st["fillets"]["pin_4"]["peak_tau"] == pytest.approx(1e6, rel=1e-12)
+    assert st["peak_stress"] == pytest.approx(want_pin4, rel=1e-12) and st["fillet_of_peak"] == "pin_4"
+    lumped = stress.stress_analysis(_record(cols, t), CrankTrainParams(), mask)
+    assert lumped["source"] == "estimate" and lumped["peak_stress"] != st["peak_stress"]

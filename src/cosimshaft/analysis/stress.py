@@ -116,13 +116,17 @@ def _body_stresses(result, mask, prefix, out) -> dict:
         if f"{prefix}.sigma_{kind}_{i}" not in result:
             continue
         sig, tau = sel(result[f"{prefix}.sigma_{kind}_{i}"]), sel(result[f"{prefix}.tau_{kind}_{i}"])
-        eq = np.sqrt(sig * sig + 3.0 * tau * tau)
-        m = int(np.argmax(eq))
-        out["fillets"][name] = {"peak_eq": float(eq[m]), "peak_tau": float(np.max(np.abs(tau))),
-                                "peak_sigma": float(np.max(np.abs(sig))), "t_peak": float(t[m])}
-        if eq[m] > out["peak_stress"]:
-            out["peak_stress"], out["fillet_of_peak"] = float(eq[m]), name
+        _record_peak(out, name, t, tau, sig, np.sqrt(sig * sig + 3.0 * tau * tau))
     return out
+
+
+def _record_peak(out, name, t, tau, sig, eq) -> None:
+    """Fillet ``name``'s peaks into ``out["fillets"]``, and the run's peak if it is larger."""
+    i = int(np.argmax(eq))
+    out["fillets"][name] = {"peak_eq": float(eq[i]), "peak_tau": float(np.max(np.abs(tau))),
+                            "peak_sigma": float(np.max(np.abs(sig))), "t_peak": float(t[i])}
+    if eq[i] > out["peak_stress"]:
+        out["peak_stress"], out["fillet_of_peak"] = float(eq[i]), name
 
 
 def stress_analysis(result, crank_params, mask=None, prefix: str = "crank",
@@ -177,9 +181,5 @@ def stress_analysis(result, crank_params, mask=None, prefix: str = "crank",
         series[f"pin_{k}"] = (T_in[k - 1], 0.5 * zp * F[:, k - 1], g.d_pin)
     for name, (T, M, d) in series.items():
         tau, sig, eq = shaft_stresses(T, M, d, kt_torsion, kt_bending)
-        i = int(np.argmax(eq))
-        out["fillets"][name] = {"peak_eq": float(eq[i]), "peak_tau": float(np.max(np.abs(tau))),
-                                "peak_sigma": float(np.max(np.abs(sig))), "t_peak": float(t[i])}
-        if eq[i] > out["peak_stress"]:
-            out["peak_stress"], out["fillet_of_peak"] = float(eq[i]), name
+        _record_peak(out, name, t, tau, sig, eq)
     return out
