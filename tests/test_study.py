@@ -138,11 +138,10 @@ def test_case_metrics_on_a_known_record_with_missing_outputs():
 
 
 def test_study_on_the_fe_shaft_shares_the_throw_loads(tmp_path, fmu_dir):
-    """--shaft-model fe runs the case on the reduced FE shaft: its journals share each
-    throw's load through the shaft's bending, so the journal orbits differ from the
-    lumped case's, where every throw loads one journal (1 s measured: x orbits of journals
-    2 and 4 130/151 µm on fe against 258/260 µm lumped; 0.2 s: journal 2 121 µm against
-    224 µm). The report names the model."""
+    """--shaft-model fe runs the case on the spinning FE body: its journals share each
+    throw's load through the shaft, so the journal orbits differ from the lumped case's,
+    where every throw loads one journal (1 s measured: x orbits of journals 2 and 4 87/106
+    µm on fe against 175 µm lumped). The report names the model."""
     def orbit(model):
         out = tmp_path / model
         rc = main(["study", "--out", str(out), "--fmus", str(fmu_dir), "--stop-time", "0.2", "--no-csv",
@@ -152,6 +151,6 @@ def test_study_on_the_fe_shaft_shares_the_throw_loads(tmp_path, fmu_dir):
         return doc["cases"]["sbc"]["journals"], (out / "study" / "report.md").read_text()
     fe, fe_text = orbit("fe")
     lumped, lumped_text = orbit("lumped")
-    assert "reduced FE shaft" in fe_text and "lumped chain" in lumped_text
+    assert "FE body spinning with the crank" in fe_text and "lumped chain" in lumped_text
     # journal 2 sits between opposed throws: on the FE shaft their loads partly cancel there
     assert fe["2"]["x_range"] < 0.75 * lumped["2"]["x_range"], (fe["2"], lumped["2"])
