@@ -194,13 +194,13 @@ def _throw(X, U, par, body, i, th, om, q, qd, slots_of):
     return SimpleNamespace(pin=pin, ide=ide, cl=cl, clear=clear, M_P=M_P, f_P=f_P, F_gas=F_gas_i)
 
 
-def _add_joint(A, Q, tw, z_of):
+def _add_joint(A, Q, tw):
     """EᵀM_P E into A and Eᵀ(f_P − M_P c) into Q at (θ, pin x, pin y)."""
     E, M_P = tw.pin.E, tw.M_P
     EM = ca.mtimes(E.T, M_P)
     add_A = ca.mtimes(EM, E)
     add_Q = ca.mtimes(E.T, tw.f_P - ca.mtimes(M_P, tw.pin.c))
-    idx = [0, z_of(tw.pin.k[0]), z_of(tw.pin.k[1])]
+    idx = [0, 1 + tw.pin.k[0], 1 + tw.pin.k[1]]
     for a in range(3):
         Q[idx[a]] = Q[idx[a]] + add_Q[a]
         for b in range(3):
@@ -301,59 +301,73 @@ def body_equations(X, U, par, rigid: bool = False):
     ``rigid``: the journals held centred (journal_support = rigid: no films, no rub; their
     coordinates are not integrated)."""
     body = fe_body()
-    n = body.n
     slots = coordinate_slots()
-    slots_of = {c: k for k, c in enumerate(body.coords)}
-    q = [X[s] for s, _ in slots]
-    qd = [X[r] for _, r in slots]
-    th, om = X[idx_angle(1)], X[idx_speed(1)]
-    phi = [X[idx_angle(0)], th]
-    oms = [X[idx_speed(0)], om]
-    phi_m = U[0] + U[1] * X[IDX_TAU]              # motor angle extrapolated within the step
-    T_me, T_cp = _drive_torques(par, phi_m, U[1], phi, oms)
-    A, Q = _body_terms(body, par, th, om, q, qd)
-    energy_body = _body_energy(body, par, th, om, q, qd, A)
-    Q[0] = Q[0] + T_cp
-    throws = [_throw(X, U, par, body, i, th, om, q, qd, slots_of) for i in range(N_THROWS)]
+    st = SimpleNamespace(q=[X[s] for s, _ in slots], qd=[X[r] for _, r in slots],
+                         th=X[idx_angle(1)], om=X[idx_speed(1)], slots=slots,
+                         slots_of={c: k for k, c in enumerate(body.coords)})
+    st.phi_m = U[0] + U[1] * X[IDX_TAU]           # motor angle extrapolated within the step
+    st.T_me, st.T_cp = _drive_torques(par, st.phi_m, U[1], [X[idx_angle(0)], st.th], [X[idx_speed(0)], st.om])
+    A, Q = _body_terms(body, par, st.th, st.om, st.q, st.qd)
+    energy_body = _body_energy(body, par, st.th, st.om, st.q, st.qd, A)
+    throws, journals = _loads(X, U, par, body, st, A, Q, rigid)
+    zdd = _accelerations(body, A, Q, rigid)
+    dX = [ca.SX(0.0)] * NX
+    dX[idx_angle(0)], dX[idx_angle(1)] = X[idx_speed(0)], st.om
+    dX[idx_speed(0)] = (st.T_me - st.T_cp) / par["J_hub_motor"]
+    dX[idx_speed(1)] = zdd[0]
+    for k, (s, r) in enumerate(slots):
+        if not (rigid and body.coords[k].startswith("journal_")):
+            dX[s], dX[r] = st.qd[k], zdd[1 + k]
+    outs = {nm: [] for nm in THROW_OUTPUTS}
+    energy = SimpleNamespace(T_kin=0.5 * par["J_hub_motor"] * X[idx_speed(0)] ** 2, max_pen=ca.SX(0.0),
+                             V_el=0.5 * par["k_motor_shaft"] * (st.phi_m - X[idx_angle(0)]) ** 2
+                             + 0.5 * par["k_coupling"] * (X[idx_angle(0)] - st.th) ** 2)
+    imp_update = [_throw_pass2(X, par, i, tw, zdd, st.th, st.q, dX, outs, energy) for i, tw in enumerate(throws)]
+    y = [st.T_me, st.T_cp - par["J_hub_crank"] * zdd[0]]          # crank-end torque: past the hub
+    for nm in THROW_OUTPUTS:
+        y += outs[nm]
+    y += _journal_output_entries(body, st, journals)
+    y += _fillet_outputs(st.q)
+    y += [energy.T_kin + energy.V_el + energy_body, energy.max_pen]
+    return dX, y, imp_update
+
+
+def _loads(X, U, par, body, st, A, Q, rigid):
+    """Add the coupling torque, the throws' joints and drag, the journals' films and rub to
+    the mass matrix A and the forces Q; returns (throws, journals)."""
+    th, om, q, qd = st.th, st.om, st.q, st.qd
+    Q[0] = Q[0] + st.T_cp
+    throws = [_throw(X, U, par, body, i, th, om, q, qd, st.slots_of) for i in range(N_THROWS)]
     for i, tw in enumerate(throws):
-        _add_joint(A, Q, tw, lambda k: 1 + k)
+        _add_joint(A, Q, tw)
         _add_spin_load(Q, body, f"pin_{i + 1}", -par["c_abs"][i] * _spin(body, f"pin_{i + 1}", om, qd))
-    journals = [] if rigid else [_journal(U, par, body, j, th, om, q, qd, slots_of) for j in range(N_FE_JOURNALS)]
+    journals = [] if rigid else [_journal(U, par, body, j, th, om, q, qd, st.slots_of) for j in range(N_FE_JOURNALS)]
     for j, jr in enumerate(journals):
         Q[0] = Q[0] + jr.moment
         for a in range(2):
             Q[1 + jr.k[a]] = Q[1 + jr.k[a]] + jr.F_body[a]
         _add_spin_load(Q, body, f"journal_{j + 1}", jr.M_rub)
+    return throws, journals
+
+
+def _accelerations(body, A, Q, rigid) -> list:
+    """z̈ = A⁻¹Q by LDLᵀ in :func:`_solve_order` (rigid journals: not solved for, at rest)."""
     order = _solve_order(body, rigid)
-    acc_ordered = _ldl_solve([[A[a][b] for b in order] for a in order], [Q[a] for a in order])
-    zdd = [ca.SX(0.0)] * (n + 1)                  # held journals: at rest
+    acc = _ldl_solve([[A[a][b] for b in order] for a in order], [Q[a] for a in order])
+    zdd = [ca.SX(0.0)] * (body.n + 1)
     for pos, a in enumerate(order):
-        zdd[a] = acc_ordered[pos]
-    dX = [ca.SX(0.0)] * NX
-    dX[idx_angle(0)], dX[idx_angle(1)] = oms[0], om
-    dX[idx_speed(0)] = (T_me - T_cp) / par["J_hub_motor"]
-    dX[idx_speed(1)] = zdd[0]
-    for k, (s, r) in enumerate(slots):
-        if not (rigid and body.coords[k].startswith("journal_")):
-            dX[s], dX[r] = qd[k], zdd[1 + k]
-    outs = {nm: [] for nm in THROW_OUTPUTS}
-    energy = SimpleNamespace(T_kin=0.5 * par["J_hub_motor"] * oms[0] ** 2, max_pen=ca.SX(0.0),
-                             V_el=0.5 * par["k_motor_shaft"] * (phi_m - phi[0]) ** 2
-                             + 0.5 * par["k_coupling"] * (phi[0] - phi[1]) ** 2)
-    imp_update = [_throw_pass2(X, par, i, tw, zdd, th, q, dX, outs, energy) for i, tw in enumerate(throws)]
+        zdd[a] = acc[pos]
+    return zdd
+
+
+def _journal_output_entries(body, st, journals) -> list:
+    """The journal outputs (JOURNAL_OUTPUTS order) of bearing ports 1–4: centre and velocity
+    in the bearing frame, spin, rub depth and friction moment (rigid: centred, no rub)."""
     outs_j = {nm: [] for nm in JOURNAL_OUTPUTS}
     for j in range(N_JOURNALS):
-        spin = _spin(body, f"journal_{j + 1}", om, qd)
+        spin = _spin(body, f"journal_{j + 1}", st.om, st.qd)
         jr = journals[j] if journals else SimpleNamespace(X=[0.0, 0.0], V=[0.0, 0.0], spin=spin, delta=-1.0, M_rub=0.0)
         for name, v in zip(JOURNAL_OUTPUTS, (jr.X[0], jr.X[1], jr.V[0], jr.V[1], jr.spin, ca.fmax(0.0, jr.delta),
                                              jr.M_rub)):
             outs_j[name].append(ca.SX(v) if isinstance(v, float) else v)
-    T_ce = T_cp - par["J_hub_crank"] * zdd[0]
-    y = [T_me, T_ce]
-    for nm in THROW_OUTPUTS:
-        y += outs[nm]
-    for nm in JOURNAL_OUTPUTS:
-        y += outs_j[nm]
-    y += _fillet_outputs(q)
-    y += [energy.T_kin + energy.V_el + energy_body, energy.max_pen]
-    return dX, y, imp_update
+    return [v for nm in JOURNAL_OUTPUTS for v in outs_j[nm]]
