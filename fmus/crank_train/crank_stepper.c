@@ -5,8 +5,9 @@
  * lambda_contacts, lambda_rub] [1/s]; lambda_torsion = sqrt of the largest eigenvalue of
  * K v = lambda M v (Cholesky, then cyclic Jacobi on L^-1 K L^-T).
  *
- * CrankTrain_step (fmi2DoStep): the substep count of CrankTrain._substeps (h lambda_max <= 1
- * and h <= max_substep, at most CT_MAX_SUBSTEPS), the RK4 substeps of the variant the
+ * CrankTrain_step (fmi2DoStep): the substep count of CrankTrain._substeps (h lambda_max <= 1,
+ * the FE body's bound divided by CT_FE_H_LAMBDA, and h <= max_substep, at most
+ * CT_MAX_SUBSTEPS), the RK4 substeps of the variant the
  * parameter vector selects, the blow-up guard. A failed step leaves the state as it was:
  * status -k (fmi2Discard) for a state that became non-finite or a pin beyond
  * blowup_factor times its clearance, +k (fmi2Error) for a step that needs too many

@@ -290,14 +290,9 @@ def equilibrium(W, L, D, c, mu, omega) -> Equilibrium:
 
     Parameters
     ----------
-    W : float
-        Static load [N] (see :func:`eccentricity_from_load` for W ≤ 0).
-    L, D, c : float
-        Bearing length, journal diameter and radial clearance [m].
-    mu : float
-        Dynamic viscosity [Pa·s].
-    omega : float
-        Journal speed [rad/s], > 0.
+    W, L, D, c, mu, omega : float
+        Load [N], bearing length, journal diameter, radial clearance [m], viscosity
+        [Pa·s] and journal speed [rad/s], as in :func:`eccentricity_from_load`.
 
     Returns
     -------
