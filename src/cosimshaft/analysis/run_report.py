@@ -76,7 +76,7 @@ def write_run_report(result, summary: dict, system, out, path=None, with_modes: 
     crank = spec.crank if spec else None
     clear = {j: float(c) for j, c in enumerate(crank.c_bearing, 1)} if crank else {}
     lateral, lat_notes = lateral_plots.lateral_plots(result, clear, w, out, PREFIX)
-    modes = torsional_modes(spec, rpm) if with_modes and spec else \
+    modes = torsional_modes(spec, rpm, modal_case(view)) if with_modes and spec else \
         {"freqs": [], "api618": [], "note": "not computed" + (f" ({crank_note})" if crank_note else "")}
     torsional = plots.run_plots(result, summary, out, modes=modes["freqs"])
     body = [f"<h1>Run report: {_esc(str(summary.get('scenario', data['scenario']['name'])))}</h1>",
@@ -132,11 +132,19 @@ def train_spec(view):
     return spec, rpm, ""
 
 
-def torsional_modes(spec, rpm: float) -> dict:
-    """Torsional natural frequencies of the CrankTrain's linear torsional chain, the one the
-    run integrates (:func:`crank_train.torsional_matrices`: throws at their mean effective
-    inertia, the motor rotor held when its speed is prescribed; the FE shaft's modes with
-    ``shaft_model`` fe), and their API 618 verdicts at ``rpm``.
+def modal_case(view) -> str:
+    """The paper's case of the scenario (:func:`modal.default_case`)."""
+    from cosimshaft.physics import modal
+    return modal.default_case(view)
+
+
+def torsional_modes(spec, rpm: float, case: str = "SBC") -> dict:
+    """Torsional natural frequencies of the model the run integrates, and their API 618
+    verdicts at ``rpm``: for ``shaft_model`` fe the spinning FE body linearised at ``rpm``
+    (:class:`body_modal.BodyTrainBuilder`, case ``case``: its modes labelled torsion or
+    bending-torsion); for the lumped shaft its linear torsional chain
+    (:func:`crank_train.torsional_matrices`: throws at their mean effective inertia). The
+    motor rotor is held when its speed is prescribed.
 
     Parameters
     ----------
@@ -144,6 +152,8 @@ def torsional_modes(spec, rpm: float) -> dict:
         From :func:`train_spec` (``crank``, ``motor_inertia`` [kg·m²] or None).
     rpm : float
         Running speed [rpm] of the verdicts (the motor's ``rpm_set``).
+    case : str
+        CPC, SBC, MC or rigid (:func:`modal_case`); used by the fe body.
 
     Returns
     -------
@@ -151,22 +161,34 @@ def torsional_modes(spec, rpm: float) -> dict:
         ``freqs`` (natural frequencies [Hz] above 0.5 Hz, ascending), ``rpm``, ``source``,
         ``api618`` (:func:`campbell.api618` rows) and ``note`` (why none, or "").
     """
-    from cosimshaft.physics import crank_train as ct
-
     from . import campbell as cp
 
-    out = {"freqs": [], "rpm": rpm, "api618": [], "note": "",
-           "source": f"the CrankTrain's linear torsional chain ({spec.crank.shaft_model} shaft)"}
+    fe = spec.crank.shaft_model == "fe"
+    source = (f"the spinning FE body linearised at {rpm:g} rpm, case {case}" if fe
+              else f"the CrankTrain's linear torsional chain ({spec.crank.shaft_model} shaft)")
+    out = {"freqs": [], "rpm": rpm, "api618": [], "note": "", "source": source}
     try:
-        M, K = ct.torsional_matrices(spec.crank, spec.motor_inertia)
-        w2 = np.linalg.eigvals(np.linalg.solve(M, K)).real
+        f = _body_torsional(spec, rpm, case) if fe else _chain_torsional(spec)
     except Exception as exc:          # a failed eigenproblem must not lose the report
         out["note"] = f"not computed: {type(exc).__name__}: {exc}"
         return out
-    f = np.sort(np.sqrt(np.clip(w2, 0.0, None)) / (2.0 * np.pi))
     out["freqs"] = [float(x) for x in f if x > 0.5]
     out["api618"] = cp.api618([(x, "torsion") for x in out["freqs"]], rpm)
     return out
+
+
+def _chain_torsional(spec) -> np.ndarray:
+    from cosimshaft.physics import crank_train as ct
+    M, K = ct.torsional_matrices(spec.crank, spec.motor_inertia)
+    w2 = np.linalg.eigvals(np.linalg.solve(M, K)).real
+    return np.sort(np.sqrt(np.clip(w2, 0.0, None)) / (2.0 * np.pi))
+
+
+def _body_torsional(spec, rpm, case, n=20) -> np.ndarray:
+    """Torsional frequencies among the body train's n lowest undamped modes [Hz]."""
+    from cosimshaft.physics import body_modal, modal
+    modes = modal.undamped_modes(body_modal.BodyTrainBuilder(spec).train(case, rpm), n)
+    return np.array([m.f_hz for m in modes if m.label in modal.TORSIONAL_LABELS])
 
 
 # ---- HTML pieces ------------------------------------------------------------------------------

@@ -3,9 +3,12 @@
 API 618 verdicts and a Campbell diagram PNG.
 
 With a scenario (TOML/SSP or embedded name; default: the embedded default) the modes come
-from the flexible-crankshaft train of :mod:`cosimshaft.physics.modal` with the scenario's
-crank, bearing and motor parameters; ``--case`` picks CPC/SBC/MC/rigid (default: SBC for
-film journals, rigid for rigid ones). With ``--frequencies f1:label,f2:label,…`` (Hz) the
+from a linear train with the scenario's crank, bearing and motor parameters: ``--model
+body`` the spinning FE body the ``fe`` crank train integrates, linearised at the running
+speed (:mod:`cosimshaft.physics.body_modal`: gyroscopic and centrifugal terms, films in the
+body frame), ``--model train`` the beam FE train of :mod:`cosimshaft.physics.modal`
+(default: body for ``shaft_model = "fe"``, else train); ``--case`` picks CPC/SBC/MC/rigid
+(default: SBC for film journals, rigid for rigid ones). With ``--frequencies f1:label,f2:label,…`` (Hz) the
 given frequencies are checked (e.g. another tool's results, or the paper's Table 4).
 """
 from __future__ import annotations
@@ -33,6 +36,9 @@ def register(subparsers) -> None:
     p.add_argument("--orders", type=int, default=10, help="highest order of running speed (default 10)")
     p.add_argument("--case", choices=("auto", "CPC", "SBC", "MC", "rigid"), default="auto",
                    help="support/pin case of the modal analysis (default auto: from the scenario)")
+    p.add_argument("--model", choices=("auto", "body", "train"), default="auto",
+                   help="linear train: body = the spinning FE body the fe crank train integrates, train = the "
+                        "beam FE train (default auto: body for shaft_model fe, else train)")
     p.add_argument("--modes", type=int, default=10, help="number of modes (default 10)")
     p.add_argument("--prestress", action="store_true", help="add the geometric stiffness of the mean torque")
     p.add_argument("--json", action="store_true", help="print one JSON object instead of the text report")
@@ -45,7 +51,7 @@ _err = partial(error, command="campbell")
 
 def run(a) -> int:
     from cosimshaft.analysis import campbell as cp
-    from cosimshaft.physics import crankshaft_fe as fe, craig_bampton as cbm, modal
+    from cosimshaft.physics import body_modal, crankshaft_fe as fe, craig_bampton as cbm, modal
 
     if a.frequencies is not None and a.scenario is not None:
         return _err("give either a SCENARIO or --frequencies, not both")
@@ -66,7 +72,10 @@ def run(a) -> int:
             rpm = rpm_s if a.rpm is None else a.rpm
             cp._check_args(rpm, a.band, a.orders)
             case = modal.default_case(system) if a.case == "auto" else a.case
-            b = modal.TrainBuilder(spec)
+            b = body_modal.builder_for(spec, a.model)
+            model = "body" if isinstance(b, body_modal.BodyTrainBuilder) else "train"
+            if model == "body" and a.prestress:
+                return _err("--prestress: only with --model train (the body has no geometric stiffness)")
             tr = b.train(case, rpm)
             und = modal.undamped_modes(tr, a.modes)
             dam = modal.damped_modes(tr, a.modes)
@@ -75,9 +84,10 @@ def run(a) -> int:
             rpms = np.linspace(0.25 * rpm, 2.0 * rpm, N_SWEEP)
             F, _ = modal.campbell_sweep(rpms, case, a.modes, builder=b)
             sweep = (rpms, F)
-            extra = {"source": str(system.source or system.name), "case": case, "prestress": a.prestress,
+            extra = {"source": str(system.source or system.name), "case": case, "model": model,
+                     "prestress": a.prestress,
                      "damped_modes": [m.as_dict() for m in dam]}
-            title = f"Campbell diagram, {system.name}, case {case}"
+            title = f"Campbell diagram, {system.name}, case {case}" + (", spinning FE body" if model == "body" else "")
         cp._check_args(rpm, a.band, a.orders)
         rep = cp.report(modes, rpm, a.band, a.orders, extra)
         png = cp.plot_campbell(Path(a.out) / "campbell.png", rpm, a.band, a.orders,
