@@ -51,7 +51,9 @@ _err = partial(error, command="campbell")
 
 def run(a) -> int:
     from cosimshaft.analysis import campbell as cp
-    from cosimshaft.physics import body_modal, crankshaft_fe as fe, craig_bampton as cbm, modal
+    from cosimshaft.physics import body_modal, modal
+    from cosimshaft.physics import craig_bampton as cbm
+    from cosimshaft.physics import crankshaft_fe as fe
 
     if a.frequencies is not None and a.scenario is not None:
         return _err("give either a SCENARIO or --frequencies, not both")

@@ -46,10 +46,9 @@ import math
 import numpy as np
 
 from . import crankshaft_fe as fe
-from . import slider_crank as sc
 from . import spinning_body as sb
 from .crank_train.matrices import _fe_damping_ratio
-from .modal import CASES, ModalError, PinContact, Train, TrainSpec, Bearing
+from .modal import CASES, Bearing, ModalError, PinContact, Train, TrainSpec
 
 #: fixed-interface modes of the modal body: more than the stepper's 12 — the 10th mode on
 #: rigid journals is 2.7 % off with 12, 0.3 % with 36 (tests/test_body_modal)
