@@ -30,16 +30,23 @@ def order_spectrum(time: np.ndarray, y: np.ndarray, f0: float, n_rev: int,
     Returns (orders, amplitudes) with amplitude in the unit of y (peak, not RMS);
     order 0 is the mean. Whole periods in the window make every order fall on a bin.
     """
+    orders, Y = order_phasors(time, y, f0, n_rev, samples_per_rev, t_u)
+    return orders, np.abs(Y)
+
+
+def order_phasors(time, y, f0: float, n_rev: int, samples_per_rev: int = 256, t_u=None):
+    """Complex amplitudes Y_k of y ≈ Σ Re(Y_k e^{i2πk f0 (t − t_u[0])}) over the last
+    ``n_rev`` whole revolutions (the grid ``t_u``, default uniform): (orders, Y), Y_0 the
+    mean. :func:`order_spectrum` is their magnitude."""
     if t_u is None:
         T0 = 1.0 / f0
         t_u = time[-1] - n_rev * T0 + np.arange(n_rev * samples_per_rev) * (T0 / samples_per_rev)
     yu = np.interp(t_u, time, y)
     N = len(yu)
     Y = np.fft.rfft(yu) / N
-    amp = np.abs(Y)
-    amp[1:] *= 2.0
+    Y[1:] *= 2.0
     freqs = np.fft.rfftfreq(N, d=(t_u[1] - t_u[0]))
-    return freqs / f0, amp
+    return freqs / f0, Y
 
 
 def harmonics(time, y, f0, n_rev, max_order=10, samples_per_rev=256, t_u=None) -> dict[int, float]:
