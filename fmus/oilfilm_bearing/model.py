@@ -50,7 +50,7 @@ INTERP = "bspline"
 EPS_MAX = 0.99          # short method: beyond, the force is held at the edge
 WARNINGS = ((f"linear film driven past eps = {bs.LINEAR_VALID_EPS:g}, outside its linearisation "
              "about W_static (use mode = nonlinear)", "eps"),)
-DEFAULTS = dict(L=0.0482, D=0.089, c=0.10e-3, mu=0.018, W_static=1344.0, omega_nominal=155.6)
+DEFAULTS = bs.FILM_DEFAULTS
 
 
 def messages(tables: bt.Tables) -> tuple[str, ...]:

@@ -79,6 +79,9 @@ EPS_FLOOR = 1e-6
 #: outside its validity (the film stiffens without bound as ε → 1, its K, C of ε0 do not);
 #: the OilFilmBearing FMU warns past it in linear mode
 LINEAR_VALID_EPS = 0.9
+#: a bearing's parameters by default (the paper's Table 2; omega_nominal: 1486 rpm) — the
+#: OilFilmBearing FMU's defaults
+FILM_DEFAULTS = dict(L=0.0482, D=0.089, c=0.10e-3, mu=0.018, W_static=1344.0, omega_nominal=155.6)
 #: bisection steps of the equilibrium solve (2^-64 resolution in ε, branch-free so it
 #: code-generates)
 N_BISECT = 64

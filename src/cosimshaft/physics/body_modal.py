@@ -57,11 +57,6 @@ _QUARTER = np.array([[0.0, -1.0], [1.0, 0.0]])
 _N_AVERAGE = 720
 
 
-def _rot(a):
-    c, s = math.cos(a), math.sin(a)
-    return np.array([[c, -s], [s, c]])
-
-
 def reciprocating_mean(r: float, l: float) -> tuple[float, float]:
     """⟨g_b g_bᵀ⟩ of the ideal slider-crank in the pin's radial and tangential axes.
 
@@ -242,17 +237,6 @@ class BodyTrainBuilder:
             f = f - self.spec.crank.c_abs[k] * omega * self.body.row(pn, "rz")
         return f
 
-    def running_load(self, train: Train) -> np.ndarray:
-        """The steady loads of the rigid rotation (unbalance, drag) over ``train.dofs``
-        [N, N·m]: the order-0 load of :func:`periodic_forced_response`."""
-        terms = self._throw_masses(CASES[train.case][1])
-        f = self._running_force(terms, train.rpm * math.pi / 30.0)
-        out = np.zeros(len(train.dofs))
-        for k, c in enumerate(self.body.coords):
-            if c in train.dofs:
-                out[train.dofs.index(c)] = f[k]
-        return out
-
     def _throw_masses(self, contact: bool) -> _Terms:
         """The body's terms with m_rot and the mean reciprocating mass at every pin (the
         tangential part left to the crosshead under pin contact)."""
@@ -419,110 +403,3 @@ def builder_for(spec: TrainSpec, model: str = "auto"):
         raise ModalError(f"model {model!r}: allowed auto, {', '.join(MODELS)}")
     return BodyTrainBuilder(spec) if model == "body" else TrainBuilder(spec)
 
-
-# ---- forced response -------------------------------------------------------------------------
-def forced_response(train: Train, omega: float, load) -> np.ndarray:
-    """Steady-state amplitudes of M z̈ + C ż + K z = Re(F·e^{iωt}).
-
-    Parameters
-    ----------
-    train : modal.Train
-        The linear train (:meth:`BodyTrainBuilder.train`).
-    omega : float
-        Excitation frequency [rad/s].
-    load : array_like, shape (len(train.dofs),)
-        Complex generalised force amplitudes F (N, N·m).
-
-    Returns
-    -------
-    ndarray of complex
-        z amplitudes over ``train.dofs``.
-    """
-    Z = train.K - omega ** 2 * train.M + 1j * omega * train.C
-    return np.linalg.solve(Z, np.asarray(load, complex))
-
-
-def pin_load(builder: BodyTrainBuilder, train: Train, throw: int, F_body) -> np.ndarray:
-    """The generalised force over ``train.dofs`` of a force F_body (body frame, 2 complex
-    amplitudes [N]) on crank pin ``throw`` (0-based) at its undeflected centre x0: F_body
-    on the pin's coordinates and the moment (Ĵx0)·F_body on the frame."""
-    pn = builder.pins[throw]
-    x0 = builder.body.pin_x0[pn]
-    F = np.asarray(F_body, complex)
-    out = np.zeros(len(train.dofs), complex)
-    out[train.dofs.index("frame.rz")] = (_QUARTER @ x0) @ F
-    out[train.dofs.index(f"{pn}.ux")] += F[0]
-    out[train.dofs.index(f"{pn}.uy")] += F[1]
-    return out
-
-
-def crank_end_torque(spec: TrainSpec, train: Train, omega: float, z) -> complex:
-    """The crank-end torque amplitude [N·m] of a response z at ω, as the crank train
-    outputs it: the coupling's torque less the inertia torque of J_hub_crank,
-    (k_c + iωc_c)(z_hub − z_θ) + ω²·J_hub_crank·z_θ."""
-    p = spec.crank
-    hub, th = z[train.dofs.index("hub_motor.rz")], z[train.dofs.index("frame.rz")]
-    return (p.k_coupling + 1j * omega * p.c_coupling) * (hub - th) + omega ** 2 * p.J_hub_crank * th
-
-
-def frame_harmonic(A, j: int) -> np.ndarray:
-    """The order-j Fourier coefficient over θ of R(θ)ᵀ A R(θ) (2×2, complex): ⟨RᵀAR·e^{−ijθ}⟩;
-    nonzero for j = 0 (:func:`frame_average`) and j = ±2 (the anisotropic part)."""
-    th = np.linspace(0.0, 2 * np.pi, 64, endpoint=False)
-    A = np.asarray(A, float)
-    return np.mean([_rot(t).T @ A @ _rot(t) * np.exp(-1j * j * t) for t in th], axis=0)
-
-
-def periodic_forced_response(builder: BodyTrainBuilder, train: Train, loads: dict, theta0: float = 0.0,
-                             n_harmonics: int = 14) -> dict:
-    """Steady periodic response of the train on films whose anisotropy turns at 2Ω in the
-    body frame (Hill's method: harmonics −N…N of the crank frequency, coupled at ±2 by the
-    films' anisotropic K and C; exact for linear films, where the average of :meth:`train`
-    drops them).
-
-    Parameters
-    ----------
-    builder : BodyTrainBuilder
-        The builder of ``train`` (its bearings and film coefficient source).
-    train : modal.Train
-        The linear train at Ω = ``train.rpm``.
-    loads : dict of int to array_like
-        Generalised force amplitudes by order k ≥ 0 (complex, over ``train.dofs``; the
-        real load is Σ Re(F_k e^{ikΩτ}) with F_0 real); order 0 carries the mean load.
-    theta0 : float
-        The frame angle θ at τ = 0 [rad] (the films' anisotropy is fixed in the bearing frame).
-    n_harmonics : int
-        N, the highest harmonic solved for.
-
-    Returns
-    -------
-    dict of int to ndarray
-        z_k (complex amplitudes, the same convention as ``loads``) for k = 0…N.
-    """
-    omega = train.rpm * math.pi / 30.0
-    n, N = len(train.dofs), n_harmonics
-    ks = range(-N, N + 1)
-    Z = np.zeros(((2 * N + 1) * n, (2 * N + 1) * n), complex)
-    F = np.zeros((2 * N + 1) * n, complex)
-    blk = lambda k: slice((k + N) * n, (k + N + 1) * n)
-    for k in ks:
-        Z[blk(k), blk(k)] = train.K - (k * omega) ** 2 * train.M + 1j * k * omega * train.C
-        Fk = np.asarray(loads.get(abs(k), np.zeros(n)), complex)
-        F[blk(k)] = Fk if k == 0 else 0.5 * (Fk if k > 0 else np.conj(Fk))
-    for j, jn in enumerate(builder.journals):
-        if f"{jn}.ux" not in train.dofs:
-            continue
-        jj = [train.dofs.index(f"{jn}.ux"), train.dofs.index(f"{jn}.uy")]
-        b = builder.bearing(j)
-        Kb, Cb = (np.asarray(v, float) for v in builder.spec.coefficients(b.W_static, b.L, b.D, b.c, b.mu, omega))
-        for h in (-2, 2):
-            phase = np.exp(1j * h * theta0)
-            S, D = phase * (frame_harmonic(Kb, h) + omega * frame_harmonic(Cb, h) @ _QUARTER), \
-                phase * frame_harmonic(Cb, h)
-            for k in ks:
-                m = k - h
-                if -N <= m <= N:
-                    r, c = np.arange(n)[jj] + (k + N) * n, np.arange(n)[jj] + (m + N) * n
-                    Z[np.ix_(r, c)] += S + 1j * m * omega * D
-    z = np.linalg.solve(Z, F)
-    return {k: (z[blk(k)] if k == 0 else 2 * z[blk(k)]) for k in range(N + 1)}
