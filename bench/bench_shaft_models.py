@@ -5,12 +5,12 @@ default train with crosshead-pin clearance 0.10 mm at every pin, prescribed rota
 1486 rpm, gas forces 20 kN·sin(ωt + phase), journals on fixed linear films (K, C of the
 default bearing's order: Kxx 2e8, Kxy 5e7, Kyx −3e7, Kyy 3e8 N/m; Cxx 4e5, Cxy = Cyx 1e4,
 Cyy 6e5 N·s/m, no force offset). For each shaft model it prints: substeps per
-communication step (the λh ≤ 1 rule: the spinning FE body's bound on its films — its
+communication step (h·λ ≤ 1, on the FE body h·λ_bound ≤ FE_H_LAMBDA: the spinning FE body's bound on its films — its
 apparent mass at the journals is 9–17 kg against the lumped 40 kg, and its shaft modes
 and damping add), µs per substep and per communication step (``CrankTrain.step``, i.e.
 with the Python side of a step), and the fe / lumped ratios (best of ``--rounds``
-alternating rounds per model). The target (issue: fe ≤ 2× lumped per simulated second)
-is not met: measured 3.3× the substeps and 3.8× the cost per substep, 12× per step.
+alternating rounds per model). Measured: 5.0 against 4.0 substeps (1.25×), 6.7× per
+substep, 8.4× per step; whole runs: bench/bench_shaft_runs.py.
 
 Usage: python bench/bench_shaft_models.py [--steps 2000] [--dt 1e-4] [--rounds 3]
 """

@@ -180,11 +180,23 @@ def test_natural_frequencies_at_rest_match_the_full_fe_train(full, k_s):
     np.testing.assert_allclose(f_sim[:10], f_ref, rtol=3e-2)
 
 
+def _rk4_left_disc_radius() -> float:
+    """The radius of the largest half-disc about 0 in the left half-plane on which RK4's
+    amplification |1 + z + z²/2 + z³/6 + z⁴/24| ≤ 1 (≈ 2.6157)."""
+    r = np.linspace(1e-3, 4.0, 40001)
+    radius = np.inf
+    for a in np.linspace(np.pi / 2, np.pi, 361):
+        z = r * np.exp(1j * a)
+        grow = np.abs(1 + z + z ** 2 / 2 + z ** 3 / 6 + z ** 4 / 24) > 1 + 1e-9
+        radius = min(radius, r[np.argmax(grow)])
+    return float(radius)
+
+
 def test_substeps_bound_the_bodys_top_eigenvalue():
     """The bound that sets the fe substeps is at or above the top |λ| of the stepper's own
     Jacobian on cross-coupled, damped films with the rub off, and within 2.5× of it;
-    h·|λ| ≤ FE_H_LAMBDA = 2, inside RK4's stability region (2.78 on the real axis, 2.83 on
-    the imaginary one)."""
+    h·|λ| ≤ FE_H_LAMBDA, which lies inside the largest left half-disc of RK4's stability
+    region (|R(z)| ≤ 1 with R the RK4 amplification polynomial, searched here)."""
     p = replace(at_rest(), K_rub=1e-9, C_rub=0.0)
     model = ct.CrankTrain(p)
     u = film_inputs([2e8, 3e8, 2.5e8, 1.5e8])
@@ -199,7 +211,7 @@ def test_substeps_bound_the_bodys_top_eigenvalue():
     assert lam_jac <= bound <= 2.5 * lam_jac
     dt = 1e-4
     n = model.substeps(dt, u)
-    assert dt / n * lam_jac <= ct.FE_H_LAMBDA <= 2.0
+    assert dt / n * lam_jac <= ct.FE_H_LAMBDA <= _rk4_left_disc_radius()
     assert n == int(np.ceil(dt * bound / ct.FE_H_LAMBDA))      # the body decides here
 
 

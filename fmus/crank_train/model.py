@@ -302,7 +302,7 @@ STEP_MESSAGES = (
 )
 
 
-def _c_defines(names, n_rules) -> dict[str, int]:
+def _c_defines(names, n_rules) -> dict[str, int | float]:
     return {"CT_NX": ct.NX, "CT_NU": ct.NU, "CT_NP": ct.NP, "CT_NY": len(ct.OUTPUT_NAMES),
             "CT_N_INPUTS": len(INPUT_NAMES), "CT_N_FILM_U": 2 + ct.N_THROWS + len(ct.BEARING_PORTS) * ct.N_JOURNALS,
             "CT_N_PORTS": len(ct.BEARING_PORTS), "CT_N_JOURNALS": ct.N_JOURNALS, "CT_N_THROWS": ct.N_THROWS,

@@ -94,7 +94,7 @@ class NativeModel:
     #: the model's own C (name -> text), compiled with the wrapper; it may include
     #: "fmu_params.h" (P_<name>/S_<name> positions, ``c_defines``, MODEL_N_DATA)
     c_sources: dict[str, str] = field(default_factory=dict)
-    c_defines: dict[str, int] = field(default_factory=dict)
+    c_defines: dict[str, int | float] = field(default_factory=dict)
     #: model data D (see c/fmi2_cs_wrapper.h): its length and the C function that fills it;
     #: the CasADi functions then take D as their last argument
     data_size: int = 0
@@ -248,6 +248,11 @@ def _c_num(x: float | None, default: str) -> str:
     return default if x is None else repr(float(x))
 
 
+
+def _c_literal(v) -> str:
+    """A define's value: an integer as such, any other number as a double literal."""
+    return repr(float(v)) if isinstance(v, float) else str(int(v))
+
 def params_header(m: NativeModel) -> str:
     """Text of ``fmu_params.h``: where each parameter sits in P (``P_<name>``), each String
     among the Strings (``S_<name>``), the model's own constants and its data function;
@@ -256,7 +261,7 @@ def params_header(m: NativeModel) -> str:
              "#ifndef FMU_PARAMS_H", "#define FMU_PARAMS_H", '#include "fmi2_cs_wrapper.h"', ""]
     lines += [f"#define P_{n} {k}" for k, n in enumerate(m.param_names()) if n.isidentifier()]
     lines += [f"#define S_{v.name} {j}" for j, v in enumerate(m.strings()) if v.name.isidentifier()]
-    lines += [f"#define {k} {int(v)}" for k, v in m.c_defines.items()]
+    lines += [f"#define {k} {_c_literal(v)}" for k, v in m.c_defines.items()]
     if m.c_update:
         lines += [f'#include "{m.identifier}_model.h"', f"#define MODEL_UPDATE {m.c_update}",
                   f"int {m.c_update}(const casadi_real **arg, casadi_real **res, casadi_int *iw, casadi_real *w, int mem);",

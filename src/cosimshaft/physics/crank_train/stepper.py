@@ -25,10 +25,13 @@ from .params import MATH_OPS, CrankTrainParams
 MAX_SUBSTEPS = 100_000
 
 
-#: fe: h·λ_bound ≤ FE_H_LAMBDA. The body's bound is at or above its exact |λ| (1.2–2.5×);
-#: 2 keeps h·|λ| inside RK4's stability region (≈ 2.8 on the imaginary axis, 2.78 on the
-#: real one, where the films' overdamped modes lie)
-FE_H_LAMBDA = 2
+#: fe: h·λ_bound ≤ FE_H_LAMBDA. The body's bound is at or above its exact |λ| (1.2–2.5×),
+#: and RK4's stability region holds the left half-disc of radius 2.6157 (2.83 on the
+#: imaginary axis, 2.785 on the real one, 2.70 at 135°): with 2.6 every damped eigenvalue
+#: stays inside even where the bound is exact. Measured on the bench train (ideal pins,
+#: fixed films, 0.3 s): 5 substeps per 1e-4 s against 7 with 2; against a 26-substep
+#: reference the crank-end torque within 1.9e-4 (0.9e-4 with 2) of its largest value.
+FE_H_LAMBDA = 2.6
 
 
 class SubstepLimit(ValueError):
