@@ -14,7 +14,8 @@ linearisation drops: the reciprocating masses' inertia varying over the revoluti
 modulates the torsional modes at 2Ω, 4Ω …) and, on the spinning FE body, the films'
 anisotropy turning in the body frame. What it leaves out: products of the vibration with
 itself (a second-order effect at these amplitudes) and the gas forces' dependence on the
-vibration (their stiffness dF/dx, ≈ 500 N·m/rad against the coupling's 10⁶).
+vibration (their stiffness dF/dx: by estimate κ·p·A/L ≈ 2.6e5 N/m, ≈ 500 N·m/rad at the
+crank radius, against the coupling's 10⁶).
 """
 from __future__ import annotations
 
