@@ -106,3 +106,28 @@ def test_fe_stress_is_the_bodys_own_fillet_outputs():
     assert st["peak_stress"] == pytest.approx(want_pin4, rel=1e-12) and st["fillet_of_peak"] == "pin_4"
     lumped = stress.stress_analysis(_record(cols, t), CrankTrainParams(), mask)
     assert lumped["source"] == "estimate" and lumped["peak_stress"] != st["peak_stress"]
+
+
+def test_fe_fatigue_damage_per_hour_is_miners_sum_of_the_fillets_cycles():
+    """An FE-body fillet cycling fully reversed above the endurance limit: its damage per
+    hour is n/N (n the window's cycles, N the material's cycles at that amplitude) scaled
+    to an hour; fillets below the limit do no damage, and the worst fillet is named."""
+    from cosimshaft.physics import fatigue
+
+    m = fatigue.ShaftSteel()
+    amp = 1.5 * m.S_e
+    n_cyc, span = 20, 0.2
+    t = np.linspace(0.0, span, 4 * n_cyc + 1)               # from peak to peak: n full cycles
+    cols = {}
+    for j in range(1, 6):
+        cols[f"crank.sigma_jf_{j}"] = (amp if j == 3 else 0.5 * m.S_e) * np.cos(2 * np.pi * n_cyc * t / span)
+        cols[f"crank.tau_jf_{j}"] = np.zeros_like(t)
+    for k in range(1, 5):
+        cols[f"crank.sigma_pf_{k}"] = np.zeros_like(t)
+        cols[f"crank.tau_pf_{k}"] = np.zeros_like(t)
+    st = stress.stress_analysis(_record(cols, t), CrankTrainParams(shaft_model="fe"))
+    want = n_cyc / m.cycles_to_failure(amp) * 3600.0 / span
+    assert st["fillets"]["journal_3"]["damage_per_hour"] == pytest.approx(want, rel=1e-9)
+    assert st["fillets"]["journal_1"]["damage_per_hour"] == 0.0
+    assert st["fatigue"]["fillet"] == "journal_3"
+    assert st["fatigue"]["hours_to_initiation"] == pytest.approx(1.0 / want, rel=1e-9)

@@ -329,6 +329,12 @@ def record_rows(result, w: dict, crank, view, steady: tuple) -> list[tuple]:
                          f"({st['fillet_of_peak']} fillet; {how} × K_b {st['kt_bending']:g}, "
                          f"K_t {st['kt_torsion']:g})",
                          f"{st['peak_stress'] / 1e6:.1f}", "MPa", *steady))
+        fat = st.get("fatigue")
+        if fat:
+            life = ("no damage: every cycle below the endurance limit" if fat["damage_per_hour"] == 0
+                    else f"{fat['fillet']} fillet, crack initiation after {fat['hours_to_initiation']:.3g} h")
+            rows.append((f"fatigue damage per hour of this running (Miner, rainflow; S_e "
+                         f"{fat['S_e'] / 1e6:.0f} MPa; {life})", f"{fat['damage_per_hour']:.3g}", "1/h", *steady))
     return rows
 
 
