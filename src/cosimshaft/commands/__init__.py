@@ -17,7 +17,8 @@ from decimal import Decimal
 from pathlib import Path
 
 #: the command modules, in the order of ``cosimshaft --help``
-COMMANDS = ("build", "run", "export_ssp", "bearing", "campbell", "study", "sweep", "validate", "plot", "report")
+COMMANDS = ("build", "run", "export_ssp", "bearing", "campbell", "speed_sweep", "study", "sweep", "validate", "plot",
+            "report")
 
 #: where ``build`` writes the FMUs and the other commands look for them (relative to the
 #: working folder)

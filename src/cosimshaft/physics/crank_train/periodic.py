@@ -13,17 +13,20 @@ with A_j, b_k the Fourier coefficients over one revolution. This keeps what a me
 linearisation drops: the reciprocating masses' inertia varying over the revolution (it
 modulates the torsional modes at 2Ω, 4Ω …) and, on the spinning FE body, the films'
 anisotropy turning in the body frame. What it leaves out: products of the vibration with
-itself (a second-order effect at these amplitudes) and the gas forces' dependence on the
-vibration (their stiffness dF/dx: by estimate κ·p·A/L ≈ 2.6e5 N/m, ≈ 500 N·m/rad at the
-crank radius, against the coupling's 10⁶).
+itself (a second-order effect at these amplitudes). The gas forces' dependence on the
+vibration enters when the caller gives their slope dF/dx (:func:`indicator_gas_force`; a
+recorded gas force carries it already).
 """
 from __future__ import annotations
+
+from dataclasses import replace
 
 import casadi as ca
 import numpy as np
 
-from .layout import IDX_TAU, N_CHAIN, NU, NX, idx_angle, idx_speed
+from .layout import _U_SLOPE, _U_XREF, IDX_TAU, N_CHAIN, NU, NX, idx_angle, idx_speed
 from .params import CrankTrainParams
+from .stepper import initial_state
 
 
 def _angles() -> np.ndarray:
@@ -32,20 +35,61 @@ def _angles() -> np.ndarray:
     return e
 
 
+_LIN: dict = {}
+
+
+def _linearisation(p: CrankTrainParams):
+    """(f, ∂f/∂x) as a CasADi Function of (x, u) with p's parameter vector numeric (so
+    CasADi folds what p switches off), and the rigid rotation's state at p.omega0. The
+    parameter vector does not hold omega0, so one Function serves every speed (built once
+    per parameter vector)."""
+    from .matrices import param_vector, shaft_matrices
+    from .stepper import functions, uses_lateral_block
+
+    pvec = np.asarray(param_vector(p), float).ravel()
+    key = pvec.tobytes()
+    rigid = replace(p, T_initial=0.0)                 # the rigid rotation: no pre-twist
+    x0 = np.asarray(initial_state(rigid, shaft_matrices(p)["K"][1:, 1:], fe_on=float(p.shaft_model == "fe")), float)
+    x0[IDX_TAU] = 0.0
+    if key not in _LIN:
+        f = functions(uses_lateral_block(p))[0]
+        xs, us = ca.SX.sym("x", NX), ca.SX.sym("u", NU)
+        rhs = f(xs, us, pvec)
+        J = ca.jacobian(rhs, xs)
+        full = ca.Function("rhs_jac", [xs, us], [J])
+        # the states that take part, from the Jacobian at a few angles of a rotation
+        u = np.zeros(NU)
+        samples = np.array([np.asarray(full(x0 + th * _angles(), u)) for th in (0.3, 1.9, 4.1)])
+        keep = _dynamic_states(samples)
+        _LIN.clear()                                   # one parameter vector at a time
+        _LIN[key] = (ca.Function("rhs_jac_kept", [xs, us], [rhs[keep], J[keep, keep]]), keep)
+    fA, keep = _LIN[key]
+    return fA, keep, x0
+
+
 def _dynamic_states(A) -> list:
-    """The states whose rate depends on the states kept (pruned until none is left whose
-    row is zero: inert slots, constants, the step time)."""
+    """The states the crank-end torque depends on: pruned until none is left whose row is
+    zero (inert slots, constants, the step time), then only those that reach the drive
+    line's angles and speeds through the Jacobian (the lumped journals, driven by the
+    throws but feeding nothing back, drop out: the subsystem kept is closed, so exactly)."""
     keep = [k for k in range(NX) if k != IDX_TAU]
     while True:
         sub = A[:, keep][:, :, keep]
         alive = [k for n, k in enumerate(keep) if np.any(sub[:, n, :])]
         if alive == keep:
-            return keep
+            break
         keep = alive
+    coupled = np.any(A != 0, axis=0)                  # coupled[i, j]: state j drives state i
+    reach = {idx_angle(0), idx_angle(1), idx_speed(0), idx_speed(1)} & set(keep)
+    while True:
+        more = {j for i in reach for j in keep if coupled[i, j]} - reach
+        if not more:
+            return [k for k in keep if k in reach]
+        reach |= more
 
 
 def periodic_response(p: CrankTrainParams, gas_force, base_u=None, n_harmonics: int = 14,
-                      n_samples: int | None = None, library=None) -> dict:
+                      n_samples: int | None = None) -> dict:
     """The crank train's steady periodic response at p.omega0, linearised along its rigid
     rotation (module doc).
 
@@ -54,16 +98,16 @@ def periodic_response(p: CrankTrainParams, gas_force, base_u=None, n_harmonics: 
     p : CrankTrainParams
         The train; ``omega0`` [rad/s] the running speed; pins must be ideal (clearance 0).
     gas_force : callable
-        ``gas_force(theta) -> sequence`` of the throws' gas forces [N] at crank angle
-        θ [rad] (the co-simulation's ``F_gas_i`` as a function of the frame angle).
+        ``gas_force(theta)``: the throws' gas forces [N] at crank angle θ [rad] (the
+        co-simulation's ``F_gas_i`` as a function of the frame angle), or a triple
+        (F [N], dF/dx [N/m], x_ref [m]) of arrays, whose slope about x_ref enters the
+        linearisation (:func:`indicator_gas_force`).
     base_u : array_like, optional
         The input vector's other entries (films, references); None: zeros.
     n_harmonics : int
         H, the highest harmonic solved for.
     n_samples : int, optional
         Angles per revolution of the Fourier coefficients (default 8H).
-    library : optional
-        Passed to :class:`~.stepper.CrankTrain`.
 
     Returns
     -------
@@ -76,33 +120,29 @@ def periodic_response(p: CrankTrainParams, gas_force, base_u=None, n_harmonics: 
     ValueError
         A pin clearance > 0 (its joint has no linearisation along the rigid rotation).
     """
-    from .stepper import CrankTrain
-
     if any(c > 0 for c in p.clearance):
         raise ValueError("periodic_response: pin clearance > 0 (the clearance joint is not linearised)")
     omega, H = float(p.omega0), int(n_harmonics)
     N = n_samples or 8 * H
-    model = CrankTrain(p, library=library)
-    xs, us = ca.SX.sym("x", NX), ca.SX.sym("u", NU)
-    rhs = model.f(xs, us, model.pvec)
-    fA = ca.Function("fA", [xs, us], [rhs, ca.jacobian(rhs, xs)])
-    x0, e = np.asarray(model.x, float).copy(), _angles()
-    x0[IDX_TAU] = 0.0
-    u = np.zeros(NU) if base_u is None else np.array(base_u, float)
+    fA, keep, x0 = _linearisation(p)
+    e = _angles()
+    u0 = np.zeros(NU) if base_u is None else np.array(base_u, float)
     thetas = 2 * np.pi * np.arange(N) / N
-    A = np.zeros((N, NX, NX))
-    b = np.zeros((N, NX))
-    for n, th in enumerate(thetas):
-        u[0], u[1] = th, omega
-        u[2:2 + len(p.clearance)] = gas_force(th)
-        f, J = fA(x0 + th * e, u)
-        A[n] = np.asarray(J)
-        b[n] = np.asarray(f).ravel() - omega * e
-    keep = _dynamic_states(A)
-    A, b = A[:, keep][:, :, keep], b[:, keep]
+    U = np.tile(u0[:, None], (1, N))
+    U[0], U[1] = thetas, omega
+    n = len(p.clearance)
+    for col, th in enumerate(thetas):
+        g = gas_force(th)
+        if len(g) == 3 and np.ndim(g[0]) == 1:            # (F, dF/dx, x_ref): the gas stiffness too
+            U[2:2 + n, col], U[_U_SLOPE:_U_SLOPE + n, col], U[_U_XREF:_U_XREF + n, col] = g
+        else:
+            U[2:2 + n, col] = g
+    f_all, J_all = fA.map(N)(x0[:, None] + e[:, None] * thetas[None, :], U)   # one call for every angle
+    m = len(keep)
+    A = np.array(J_all.full()).reshape(m, N, m).transpose(1, 0, 2)
+    b = np.array(f_all.full()).T - omega * e[keep]
     Af = np.fft.fft(A, axis=0) / N            # A(θ) = Σ_j Af[j] e^{ijθ}
     bf = np.fft.fft(b, axis=0) / N
-    m = len(keep)
     Z = np.zeros(((2 * H + 1) * m, (2 * H + 1) * m), complex)
     B = np.zeros((2 * H + 1) * m, complex)
     blk = lambda k: slice((k + H) * m, (k + H + 1) * m)
@@ -126,6 +166,9 @@ def crank_end_torque_orders(p: CrankTrainParams, response: dict) -> np.ndarray:
     twist = col(idx_angle(0)) - col(idx_angle(1))
     rate = col(idx_speed(0)) - col(idx_speed(1))
     return p.k_coupling * twist + p.c_coupling * rate - p.J_hub_crank * 1j * k * omega * col(idx_speed(1))
+
+
+_LIN_FILM: dict = {}
 
 
 def linear_film_inputs(bearings, omega: float) -> np.ndarray:
@@ -159,7 +202,9 @@ def linear_film_inputs(bearings, omega: float) -> np.ndarray:
 
     if len(bearings) != N_JOURNALS:
         raise ValueError(f"{len(bearings)} bearings for {N_JOURNALS} bearing ports")
-    eq = bt.casadi_functions(bt.get_tables())["equilibrium"]
+    if "equilibrium" not in _LIN_FILM:                # the tables' interpolants: seconds to build
+        _LIN_FILM["equilibrium"] = bt.casadi_functions(bt.get_tables())["equilibrium"]
+    eq = _LIN_FILM["equilibrium"]
     u = np.zeros(NU)
     nb = len(BEARING_PORTS)
     for j, b in enumerate(bearings):
@@ -172,3 +217,28 @@ def linear_film_inputs(bearings, omega: float) -> np.ndarray:
         u[b0 + 2:b0 + 6], u[b0 + 6:b0 + 10] = K, C
     u[_U_FRAME + 1] = omega
     return u
+
+
+def indicator_gas_force(p: CrankTrainParams, cycle):
+    """The indicator cycle's gas forces along the rigid rotation, θ → (F_gas_i [N],
+    dF_gas_i/dx_i [N/m], x_i [m]) per throw, as the GasForce FMU feeds the crank train
+    (its slope enters the linearisation: the gas stiffness moves the 2× crank-end torque
+    of the default train by 7 %). Each cylinder's own crank angle is
+    θ_i = θ + crank_phase_i − cylinder_angle_i, the ideal slider-crank's piston position
+    x_i = r cos θ_i + √(l² − r² sin² θ_i) − (l − r) (stroke at θ_i = 0).
+
+    Parameters
+    ----------
+    p : CrankTrainParams
+        Crank radius, conrod length, phases.
+    cycle : gas_force.IndicatorCycle
+        One cylinder per throw.
+    """
+    off = np.radians(np.asarray(p.crank_phase_deg, float) - np.asarray(p.cylinder_angle_deg, float))
+
+    def forces(theta):
+        th = theta + off
+        x = p.r * np.cos(th) + np.sqrt(p.l ** 2 - (p.r * np.sin(th)) ** 2) - (p.l - p.r)
+        F, _, _, slope = cycle.force_slope_scalar(list(th), list(x))
+        return np.asarray(F, float), np.asarray(slope, float), x
+    return forces
