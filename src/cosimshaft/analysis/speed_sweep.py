@@ -92,7 +92,8 @@ def _cylinders(system):
 
 
 def _linear_train(system):
-    """(crank parameters with ideal pins, film inputs or None, notes, rated rpm)."""
+    """(crank parameters with ideal pins, film inputs or None, notes, rated rpm, the
+    modal TrainSpec of the scenario)."""
     from cosimshaft.physics import modal
     from cosimshaft.physics.bearing_short import FILM_DEFAULTS
     from cosimshaft.physics.crank_train import periodic
@@ -115,10 +116,10 @@ def _linear_train(system):
             base_u = periodic.linear_film_inputs(bearings, rpm * math.pi / 30.0)
         except ValueError as exc:
             raise SweepError(str(exc)) from None
-    return p, base_u, notes, rpm
+    return p, base_u, notes, rpm, spec
 
 
-def _torsional_modes(p, rpm) -> list:
+def _torsional_modes(p, rpm, spec) -> list:
     """Torsional natural frequencies at the rated speed [Hz]: the lumped chain's, or the
     spinning FE body's (case rigid/SBC from the journals)."""
     from cosimshaft.physics import crank_train as ct
@@ -126,7 +127,7 @@ def _torsional_modes(p, rpm) -> list:
     if p.shaft_model == "fe":
         from cosimshaft.physics import body_modal, modal
         case = "SBC" if p.journal_support == "film" else "rigid"
-        tr = body_modal.BodyTrainBuilder(modal.TrainSpec(crank=p)).train(case, rpm)
+        tr = body_modal.BodyTrainBuilder(replace(spec, crank=p)).train(case, rpm)
         return [m.f_hz for m in modal.undamped_modes(tr, 12) if m.label in modal.TORSIONAL_LABELS]
     M, K = ct.torsional_matrices(p, None)
     w2 = np.linalg.eigvals(np.linalg.solve(M, K)).real
@@ -167,7 +168,7 @@ def speed_sweep(system, rpms, max_order: int = 12, n_harmonics: int = 14, progre
         raise SweepError("speeds must ascend")
     if not 1 <= max_order <= n_harmonics:
         raise SweepError(f"orders {max_order}: between 1 and {n_harmonics}")
-    p, base_u, notes, rated = _linear_train(system)
+    p, base_u, notes, rated, spec = _linear_train(system)
     cycle = periodic.indicator_gas_force(p, _cylinders(system))
     seen: dict = {}
     gas = lambda th: seen[th] if th in seen else seen.setdefault(th, cycle(th))   # noqa: E731 (speed-independent)
@@ -183,7 +184,7 @@ def speed_sweep(system, rpms, max_order: int = 12, n_harmonics: int = 14, progre
         mean.append(float(np.real(T[0])))
         if progress:
             progress(r)
-    return SpeedSweep(rpms, np.array(orders), np.array(total), np.array(mean), rated, _torsional_modes(p, rated), notes)
+    return SpeedSweep(rpms, np.array(orders), np.array(total), np.array(mean), rated, _torsional_modes(p, rated, spec), notes)
 
 
 def plot_sweep(sw: SpeedSweep, path, title: str = "Forced response over the speed range", band: float = 0.10):
