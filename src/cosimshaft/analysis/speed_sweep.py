@@ -107,7 +107,9 @@ def _linear_train(system):
         p = replace(p, clearance=(0.0,) * len(p.clearance))
         notes.append("pin clearance set to 0 (ideal pins: the clearance joint has no linearisation)")
     base_u = None
-    if p.journal_support == "film":
+    # the lumped journals feed nothing back to the torsion (the linearisation drops their
+    # states), so only the FE body needs its films' law
+    if p.journal_support == "film" and p.shaft_model == "fe":
         films = [c.parameters for c in system.components.values() if c.fmu == "OilFilmBearing"]
         if any(str(b.get("mode", "linear")) != "linear" for b in films):
             notes.append("films linearised about W_static (the OilFilmBearing linear mode)")
