@@ -2,9 +2,11 @@
 linearised train, against one simulated second of the same scenario co-simulated, side by
 side in one process (issue target: the 71 speeds in ≤ 5 s).
 
-Measured (this 2-core machine): 4.3–6.0 s for the 71 speeds first in a process, about 3.7 s of it
-the one-time build of the film tables' interpolants (for the films' linear law); a second
-sweep in the same process 1.4 s; the co-simulated second 5.1 s (ratio 1.2 first, 0.28 again).
+Measured (this 2-core machine, two runs): 2.0–2.2 s for the 71 speeds first in a process
+(with building the linearisation), 0.9 s for a second sweep; one co-simulated second
+4.0–5.6 s (ratios 0.39–0.49 first, 0.16–0.22 again). The lumped chain needs no film law;
+on the spinning FE body a speed takes ≈ 0.7 s and its films' law builds the tables'
+interpolants once (≈ 3.7 s).
 
 Usage: python bench/bench_speed_sweep.py [--fmus build/fmus] [--scenario default]
 """
