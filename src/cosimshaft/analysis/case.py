@@ -45,8 +45,8 @@ def resonance_count(system, band: float = 0.10, orders: int = 10, n_modes: int =
     The modal case follows the scenario (:func:`modal.default_case`: rigid/CPC/SBC/MC),
     the running speed is the motor's ``rpm_set``; the first ``n_modes`` undamped modes of
     the linearised train (:func:`body_modal.builder_for`: the spinning FE body for
-    ``shaft_model`` fe, else the beam FE train) are crossed with the order lines 1…``orders``; a torsional
-    crossing within ±``band`` of the running speed is one point (as
+    ``shaft_model`` fe, else the beam FE train) are crossed with the order lines
+    1…``orders``; a torsional crossing within ±``band`` of the running speed is one point (as
     ``cosimshaft campbell``). Returns ``{"count", "case", "rpm", "modes", "crossings"}``."""
     from cosimshaft.physics import body_modal, modal
     from . import campbell as cp

@@ -248,10 +248,10 @@ def _c_num(x: float | None, default: str) -> str:
     return default if x is None else repr(float(x))
 
 
-
 def _c_literal(v) -> str:
     """A define's value: an integer as such, any other number as a double literal."""
     return repr(float(v)) if isinstance(v, float) else str(int(v))
+
 
 def params_header(m: NativeModel) -> str:
     """Text of ``fmu_params.h``: where each parameter sits in P (``P_<name>``), each String
