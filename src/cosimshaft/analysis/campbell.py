@@ -80,6 +80,35 @@ def is_torsional(label: str) -> bool:
     return "torsion" in label.lower()
 
 
+def torsional_frequencies(spec, rpm: float, case: str = "SBC", n: int = 20) -> np.ndarray:
+    """Torsional natural frequencies [Hz] of the model a scenario's crank train integrates,
+    ascending: for ``shaft_model`` fe the spinning FE body linearised at ``rpm``
+    (:class:`body_modal.BodyTrainBuilder`, ``case``; its modes labelled torsion or
+    bending-torsion among the ``n`` lowest), else the lumped linear torsional chain
+    (:func:`crank_train.torsional_matrices`: throws at their mean effective inertia; the
+    motor rotor held when ``spec.motor_inertia`` is None).
+
+    Parameters
+    ----------
+    spec : modal.TrainSpec
+        The scenario's crank parameters, bearings, film coefficients and motor.
+    rpm : float
+        Running speed [rpm] (the body's spin and films).
+    case : str
+        CPC, SBC, MC or rigid (the fe body only).
+    n : int
+        Undamped modes searched (the fe body only).
+    """
+    if spec.crank.shaft_model == "fe":
+        from cosimshaft.physics import body_modal, modal
+        modes = modal.undamped_modes(body_modal.BodyTrainBuilder(spec).train(case, rpm), n)
+        return np.array([m.f_hz for m in modes if m.label in modal.TORSIONAL_LABELS])
+    from cosimshaft.physics import crank_train as ct
+    M, K = ct.torsional_matrices(spec.crank, spec.motor_inertia)
+    w2 = np.linalg.eigvals(np.linalg.solve(M, K)).real
+    return np.sort(np.sqrt(np.clip(w2, 0.0, None)) / (2.0 * np.pi))
+
+
 def _check_args(rpm, band, orders):
     if not (math.isfinite(rpm) and rpm > 0):
         raise CampbellInputError(f"rpm = {rpm!r}: must be > 0")

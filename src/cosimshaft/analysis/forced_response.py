@@ -18,7 +18,7 @@ import numpy as np
 
 from cosimshaft.physics.crank_train import periodic
 
-from .metrics import order_phasors
+from .metrics import integer_order_phasors
 
 N_REV = 10
 GAS_ORDERS = 40
@@ -31,8 +31,7 @@ def _time(result) -> np.ndarray:
 
 def _orders(t, y, f0, max_order) -> np.ndarray:
     """Complex amplitudes of orders 0…max_order over the last N_REV revolutions."""
-    orders, Y = order_phasors(t, y, f0, N_REV)
-    return Y[[int(np.argmin(np.abs(orders - k))) for k in range(max_order + 1)]]
+    return integer_order_phasors(t, y, f0, N_REV, max_order)
 
 
 def rigid_frame_angle(result, crank: str, p, f0: float) -> np.ndarray:

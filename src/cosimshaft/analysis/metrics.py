@@ -49,14 +49,16 @@ def order_phasors(time, y, f0: float, n_rev: int, samples_per_rev: int = 256, t_
     return freqs / f0, Y
 
 
+def integer_order_phasors(time, y, f0, n_rev, max_order=10, samples_per_rev=256, t_u=None) -> np.ndarray:
+    """:func:`order_phasors` at the integer orders 0..max_order (complex, shape (max_order + 1,))."""
+    orders, Y = order_phasors(time, y, f0, n_rev, samples_per_rev, t_u)
+    return Y[[int(np.argmin(np.abs(orders - k))) for k in range(max_order + 1)]]
+
+
 def harmonics(time, y, f0, n_rev, max_order=10, samples_per_rev=256, t_u=None) -> dict[int, float]:
     """Amplitudes of integer orders 1..max_order."""
-    orders, amp = order_spectrum(time, y, f0, n_rev, samples_per_rev, t_u)
-    out = {}
-    for k in range(1, max_order + 1):
-        i = int(np.argmin(np.abs(orders - k)))
-        out[k] = float(amp[i])
-    return out
+    Y = integer_order_phasors(time, y, f0, n_rev, max_order, samples_per_rev, t_u)
+    return {k: float(abs(Y[k])) for k in range(1, max_order + 1)}
 
 
 def nonuniformity(omega: np.ndarray) -> float:

@@ -277,7 +277,9 @@ def _notes_lines(metrics_by_case: dict) -> list[str]:
         "fe`): the fillet stresses of the spinning FE body itself, recovered from its elastic field on "
         "its films with the same K_b, K_t. Neither is the paper's 3-D FE stress field.",
         "* **Resonance points**: torsional Campbell crossings within ±10 % of 1486 rpm of the "
-        "linearised train of `cosimshaft.physics.modal` for the case (`cosimshaft campbell`).",
+        "linearised train of the case (`cosimshaft campbell`): the beam FE train of "
+        "`cosimshaft.physics.modal`, or with `--shaft-model fe` the spinning FE body "
+        "(`cosimshaft.physics.body_modal`).",
         "* **Piston errors**: max over the four throws of |motion − ideal joint| in the steady window.",
         "* **Rub depth**: eccentricity beyond the 0.10 mm radial clearance, max over the journals.",
     ]

@@ -168,27 +168,13 @@ def torsional_modes(spec, rpm: float, case: str = "SBC") -> dict:
               else f"the CrankTrain's linear torsional chain ({spec.crank.shaft_model} shaft)")
     out = {"freqs": [], "rpm": rpm, "api618": [], "note": "", "source": source}
     try:
-        f = _body_torsional(spec, rpm, case) if fe else _chain_torsional(spec)
+        f = cp.torsional_frequencies(spec, rpm, case)
     except Exception as exc:          # a failed eigenproblem must not lose the report
         out["note"] = f"not computed: {type(exc).__name__}: {exc}"
         return out
     out["freqs"] = [float(x) for x in f if x > 0.5]
     out["api618"] = cp.api618([(x, "torsion") for x in out["freqs"]], rpm)
     return out
-
-
-def _chain_torsional(spec) -> np.ndarray:
-    from cosimshaft.physics import crank_train as ct
-    M, K = ct.torsional_matrices(spec.crank, spec.motor_inertia)
-    w2 = np.linalg.eigvals(np.linalg.solve(M, K)).real
-    return np.sort(np.sqrt(np.clip(w2, 0.0, None)) / (2.0 * np.pi))
-
-
-def _body_torsional(spec, rpm, case, n=20) -> np.ndarray:
-    """Torsional frequencies among the body train's n lowest undamped modes [Hz]."""
-    from cosimshaft.physics import body_modal, modal
-    modes = modal.undamped_modes(body_modal.BodyTrainBuilder(spec).train(case, rpm), n)
-    return np.array([m.f_hz for m in modes if m.label in modal.TORSIONAL_LABELS])
 
 
 # ---- HTML pieces ------------------------------------------------------------------------------

@@ -12,6 +12,7 @@ holds each speed (prescribed). The gas cycle is quasi-static (the same p(θ) at 
 """
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass, field, replace
 
@@ -122,18 +123,12 @@ def _linear_train(system):
 
 
 def _torsional_modes(p, rpm, spec) -> list:
-    """Torsional natural frequencies at the rated speed [Hz]: the lumped chain's, or the
-    spinning FE body's (case rigid/SBC from the journals)."""
-    from cosimshaft.physics import crank_train as ct
+    """Torsional natural frequencies at the rated speed [Hz] (:func:`campbell.torsional_frequencies`
+    of the train with ideal pins; the fe body on its films or rigid journals)."""
+    from .campbell import torsional_frequencies
 
-    if p.shaft_model == "fe":
-        from cosimshaft.physics import body_modal, modal
-        case = "SBC" if p.journal_support == "film" else "rigid"
-        tr = body_modal.BodyTrainBuilder(replace(spec, crank=p)).train(case, rpm)
-        return [m.f_hz for m in modal.undamped_modes(tr, 12) if m.label in modal.TORSIONAL_LABELS]
-    M, K = ct.torsional_matrices(p, None)
-    w2 = np.linalg.eigvals(np.linalg.solve(M, K)).real
-    return [float(f) for f in np.sort(np.sqrt(np.clip(w2, 0, None)) / (2 * math.pi)) if f > 0.5]
+    case = "SBC" if p.journal_support == "film" else "rigid"
+    return [float(f) for f in torsional_frequencies(replace(spec, crank=p, motor_inertia=None), rpm, case) if f > 0.5]
 
 
 def speed_sweep(system, rpms, max_order: int = 12, n_harmonics: int = 14, progress=None) -> SpeedSweep:
@@ -171,9 +166,8 @@ def speed_sweep(system, rpms, max_order: int = 12, n_harmonics: int = 14, progre
     if not 1 <= max_order <= n_harmonics:
         raise SweepError(f"orders {max_order}: between 1 and {n_harmonics}")
     p, base_u, notes, rated, spec = _linear_train(system)
-    cycle = periodic.indicator_gas_force(p, _cylinders(system))
-    seen: dict = {}
-    gas = lambda th: seen[th] if th in seen else seen.setdefault(th, cycle(th))   # noqa: E731 (speed-independent)
+    # the gas cycle is the same at every speed: each crank angle evaluated once
+    gas = functools.lru_cache(maxsize=None)(periodic.indicator_gas_force(p, _cylinders(system)))
     orders, total, mean = [], [], []
     theta = np.linspace(0.0, 2 * np.pi, 256, endpoint=False)
     k = np.arange(1, n_harmonics + 1)
