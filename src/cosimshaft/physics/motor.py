@@ -1,4 +1,4 @@
-"""Motor drive: prescribed speed, induction motor (Kloss), or VFD speed loop.
+"""Motor drive: prescribed speed, induction motor (Kloss or the dq model), or VFD speed loop.
 
 SI units. Angles and speeds positive in the direction of rotation.
 
@@ -15,6 +15,10 @@ Modes
 ``vfd``
     Inverter-fed drive: a PI speed loop (anti-windup by clamping) commands a torque
     limited to ±T_max, delivered through the same lag tau_em.
+``induction-dq``
+    The induction motor with its electrical transients (:mod:`.induction_dq`: stator and
+    rotor flux linkages from the equivalent circuit) on a supply with switch-on at t_on,
+    voltage dip, terminal short circuits and reclosing.
 """
 from __future__ import annotations
 
@@ -25,7 +29,10 @@ from types import SimpleNamespace
 import numpy as np
 from scipy.optimize import brentq
 
-MODES = ("prescribed", "induction", "vfd")
+from . import induction_dq as dq
+
+MODES = ("prescribed", "induction", "vfd", "induction-dq")
+DQ_MODE = MODES.index("induction-dq")
 
 #: the drive's coefficients as one vector (numpy, or the CasADi FMU's parameters)
 COEFFICIENTS = ("mode", "omega_set", "J_rotor", "tau_em", "T_k", "s_k", "a_stator", "omega_sync",
@@ -37,7 +44,8 @@ SUBSTEP_TAU = 0.2
 PY_OPS = SimpleNamespace(if_else=lambda c, a, b: a if c else b, fmin=min, fmax=max, fabs=abs,
                          logic_and=lambda a, b: a and b, logic_or=lambda a, b: a or b,
                          logic_not=lambda a: not a, fmod=math.fmod, ceil=math.ceil, sqrt=math.sqrt,
-                         vertcat=lambda *v: np.array(v, dtype=float))
+                         cos=math.cos, sin=math.sin, vertcat=lambda *v: np.array(v, dtype=float),
+                         horzcat=lambda *v: np.array(v, dtype=float), solve=np.linalg.solve)
 
 
 @dataclass
@@ -57,6 +65,21 @@ class MotorParams:
     Ki: float = 5000.0              # N·m/rad, VFD integral gain
     T_max: float = 4000.0           # N·m, VFD torque limit
     phi0: float = 0.0               # rad, initial rotor angle
+    # induction-dq: the equivalent circuit (Ω per phase at f_grid, star equivalent) and supply
+    R_s: float = dq.DEFAULT_CIRCUIT["R_s"]
+    R_r: float = dq.DEFAULT_CIRCUIT["R_r"]
+    X_ls: float = dq.DEFAULT_CIRCUIT["X_ls"]
+    X_lr: float = dq.DEFAULT_CIRCUIT["X_lr"]
+    X_m: float = dq.DEFAULT_CIRCUIT["X_m"]
+    V_line: float = dq.DEFAULT_CIRCUIT["V_line"]   # V rms, line to line
+    rpm_initial: float = 1486.0     # rpm, rotor speed at the start (induction-dq)
+    t_on: float = -1.0              # s, switch-on; before the start: running from the start
+    fault: str = "none"             # terminal short circuit: none | 3ph | 2ph (lines b-c)
+    t_fault: float = 0.0            # s, short circuit from
+    t_clear: float = 1e9            # s, supply back (reclosing)
+    dip_depth: float = 0.0          # voltage dip: v × (1 − dip_depth)
+    t_dip: float = 0.0              # s
+    dip_duration: float = 0.0       # s
 
     @property
     def omega_sync(self) -> float:
@@ -78,6 +101,8 @@ class MotorParams:
         """(parameter, problem) pairs; empty when valid."""
         known = self.mode in MODES
         bad = [] if known else [("mode", f"unknown mode, allowed: {', '.join(MODES)}")]
+        if self.fault not in dq.FAULTS:
+            bad.append(("fault", f"unknown fault, allowed: {', '.join(dq.FAULTS)}"))
         return bad + [(name, problem) for violated, name, problem
                       in parameter_checks(PY_OPS, self, MODES.index(self.mode) if known else -1) if violated]
 
@@ -99,7 +124,29 @@ def parameter_checks(ops, p, mode):
         (p.Kp < 0, "Kp", "must be >= 0"),
         (p.Ki < 0, "Ki", "must be >= 0"),
         (p.rpm_set <= 0, "rpm_set", "must be > 0"),
+        *dq_parameter_checks(ops, p, mode),
     ]
+
+
+def dq_parameter_checks(ops, p, mode):
+    """The induction-dq mode's rules (only checked in that mode)."""
+    on = mode == DQ_MODE
+    rules = [(ops.logic_and(on, ops.logic_not(getattr(p, n) > 0)), n, "must be > 0 (induction-dq mode)")
+             for n in ("R_r", "X_ls", "X_lr", "X_m", "V_line")]
+    return rules + [
+        (ops.logic_and(on, p.R_s < 0), "R_s", "must be >= 0 (induction-dq mode)"),
+        (ops.logic_and(on, p.rpm_initial < 0), "rpm_initial", "must be >= 0 (induction-dq mode)"),
+        (ops.logic_and(on, ops.logic_or(p.dip_depth < 0, p.dip_depth > 1)), "dip_depth", "must be in [0, 1]"),
+        (ops.logic_and(on, p.dip_duration < 0), "dip_duration", "must be >= 0"),
+        (ops.logic_and(on, p.t_clear < p.t_fault), "t_clear", "must be >= t_fault (the fault clears after it starts)"),
+    ]
+
+
+def dq_coefficients(p, fault):
+    """The :mod:`.induction_dq` coefficient list of MotorParams' attributes (floats or the
+    FMU's symbols); ``fault`` its index in ``induction_dq.FAULTS``."""
+    return dq.coefficients(p.R_s, p.R_r, p.X_ls, p.X_lr, p.X_m, p.V_line, p.f_grid, p.poles, p.J_rotor,
+                           p.t_on, fault, p.t_fault, p.t_clear, p.dip_depth, p.t_dip, p.dip_duration)
 
 
 def kloss_torque(s, T_k, s_k, a=0.0, ops=PY_OPS):
@@ -197,6 +244,25 @@ def breakdown_slip_bisection(ops, s_n, m, a, iterations: int = 100):
     return ops.if_else(a == 0, s_n * (m + ops.sqrt(ops.fmax(m * m - 1.0, 0.0))), 0.5 * (lo + hi))
 
 
+def dq_start_flux(ops, omega, t, c):
+    """The flux linkages at the first step's time t: the balanced steady state at ω when
+    the supply was switched on before it (t_on < t), zero (de-energised) otherwise."""
+    running = dq._c(c, "t_on") < t
+    steady = dq.steady_flux(ops, omega, t, c)
+    return [ops.if_else(running, v, 0.0) for v in steady]
+
+
+def dq_initial_torque(ops, omega, c):
+    """T_em [N·m] reported before the first step: the steady torque at ω when the machine
+    is on from before t = 0 (independent of the time in the balanced steady state)."""
+    return ops.if_else(dq._c(c, "t_on") < 0, dq.air_gap_torque(dq.steady_flux(ops, omega, 0.0, c), c), 0.0)
+
+
+def stator_current_rms(i, ops=PY_OPS):
+    """Stator current [A rms]: the space vector's magnitude (the phase peak) / √2."""
+    return ops.sqrt(i[0] * i[0] + i[1] * i[1]) / math.sqrt(2.0)
+
+
 class MotorDrive:
     """Time-stepped motor drive. State: phi, omega, T_em, integral of speed error."""
 
@@ -205,10 +271,14 @@ class MotorDrive:
         self.T_k = breakdown_torque(p)
         self.s_k = breakdown_slip(p.s_rated, p.breakdown_ratio, p.a_stator) if p.mode == "induction" else 0.0
         self.omega_set = set_speed(p)
-        w0 = self.omega_set if p.mode != "induction" else p.omega_rated
+        w0 = {"induction": p.omega_rated, "induction-dq": p.rpm_initial * math.pi / 30.0}.get(p.mode, self.omega_set)
         # start at steady state: rated torque (induction) / zero (others)
         self.state = [p.phi0, w0, p.T_rated if p.mode == "induction" else 0.0, 0.0]
         self.T_load = 0.0
+        if p.mode == "induction-dq":
+            self.dq_c = dq_coefficients(p, dq.FAULTS.index(p.fault))
+            self.psi = None                  # set at the first step, at its time
+            self.state[2] = dq_initial_torque(PY_OPS, w0, self.dq_c)
 
     @property
     def coefficients(self) -> np.ndarray:
@@ -226,6 +296,9 @@ class MotorDrive:
             self.state[1] = self.omega_set
             self.state[2] = T_load
             return
+        if p.mode == "induction-dq":
+            self._step_dq(t, dt, T_load)
+            return
         # classical RK4, substeps bounded by the electromagnetic lag for accuracy
         n = substeps(PY_OPS, dt, p.tau_em)
         h = dt / n
@@ -234,6 +307,25 @@ class MotorDrive:
         for _ in range(n):
             s = rk4_step(PY_OPS, s, T_load, c, h)
         self.state = s.tolist()
+
+    def _step_dq(self, t: float, dt: float, T_load: float) -> None:
+        c = self.dq_c
+        if self.psi is None:
+            self.psi = dq_start_flux(PY_OPS, self.omega, t, c)
+        n = int(dq.substeps(PY_OPS, dt, c))
+        h = dt / n
+        x = np.array([self.state[0], self.state[1], *self.psi], dtype=float)
+        for k in range(n):
+            x = dq.rk4_step(PY_OPS, x, t + k * h, T_load, c, h)
+        self.psi = x[2:6].tolist()
+        self.state = [x[0], x[1], dq.air_gap_torque(self.psi, c), 0.0]
+
+    @property
+    def stator_current(self) -> float:
+        """Stator current [A rms] of the space vector (induction-dq; 0 otherwise)."""
+        if self.p.mode != "induction-dq" or self.psi is None:
+            return 0.0
+        return stator_current_rms(dq.currents(self.psi, self.dq_c))
 
     @property
     def phi(self) -> float:
