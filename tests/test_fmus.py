@@ -47,31 +47,43 @@ def test_motor_fmu_matches_physics_in_induction_mode(fmu_dir):
     assert res["omega"][-1] > 1486 * math.pi / 30     # lighter than rated load: faster
 
 
-@pytest.mark.parametrize("mode, params", [("prescribed", {}), ("induction", {"a_stator": 0.3}),
-                                           ("vfd", {"T_max": 1500.0})])
+@pytest.mark.parametrize("mode, params", [
+    ("prescribed", {}), ("induction", {"a_stator": 0.3}), ("vfd", {"T_max": 1500.0}),
+    ("vfd", {"rpm_initial": 0.0, "t_on": 0.02, "ramp_time": 0.1, "A_ripple_1": 50.0, "A_ripple_2": 20.0}),
+    ("induction-dq", {"rpm_initial": 0.0, "t_on": 0.01, "J_rotor": 20.0}),
+    ("induction-dq", {"fault": "2ph", "t_fault": 0.05, "t_clear": 0.12, "dip_depth": 0.3, "t_dip": 0.15,
+                      "dip_duration": 0.03})])
 def test_native_motor_fmu_follows_the_motor_physics_step_by_step(fmu_dir, mode, params):
     """The native C MotorDrive (CasADi code of physics.motor's formulas) against the numpy
     MotorDrive over 200 steps with a load the vfd cannot hold: every output to round-off
-    (a_stator > 0: the breakdown slip by bisection in C, by brentq in numpy, 2e-12)."""
+    (a_stator > 0: the breakdown slip by bisection in C, by brentq in numpy, 2e-12); the
+    vfd ramp with ripple, the dq model's switch-on, fault, reclosing and dip included."""
     T_load = 1500.0 if mode != "vfd" else 2000.0
-    res = simulate_fmu(str(fmu_dir / "MotorDrive.fmu"), stop_time=0.2, step_size=1e-3, output_interval=1e-3,
+    dt = 1e-3 if mode != "induction-dq" else 1e-4                  # the dq model's supply period
+    # (fmpy's co-simulation step is the output interval)
+    res = simulate_fmu(str(fmu_dir / "MotorDrive.fmu"), stop_time=0.2, step_size=dt, output_interval=dt,
                        start_values={"mode": mode, **params},
                        input=np.array([(0.0, T_load)], dtype=[("time", float), ("T_load", float)]))
     m = MotorDrive(MotorParams(mode=mode, **params))
-    want = [[m.phi, m.omega, m.T_em, m.slip, m.P_el]]
-    for k in range(200):
-        m.step(k * 1e-3, 1e-3, T_load)
-        want.append([m.phi, m.omega, m.T_em, m.slip, m.P_el])
-    got = np.array([res[n] for n in ("phi", "omega", "T_em", "slip", "P_el")]).T
+    want = [[m.phi, m.omega, m.T_em, m.slip, m.P_el, m.stator_current]]
+    for k in range(round(0.2 / dt)):
+        m.step(k * dt, dt, T_load)
+        want.append([m.phi, m.omega, m.T_em, m.slip, m.P_el, m.stator_current])
+    got = np.array([res[n] for n in ("phi", "omega", "T_em", "slip", "P_el", "I_s")]).T
     want = np.array(want)
-    scale = np.abs(want).max(axis=0)
+    scale = np.maximum(np.abs(want).max(axis=0), 1e-300)
+    if mode == "induction-dq":      # numpy has no fluxes before its first step (no time yet)
+        got[0, 4:], want[0, 4:] = 0.0, 0.0
     assert np.max(np.abs(got - want) / scale) < 1e-11
     assert np.ptp(want[:, 1]) > 0 or mode == "prescribed"        # the speed moved
 
 
 @pytest.mark.parametrize("params, named", [({"poles": 5}, "parameter poles: must be an even number"),
                                            ({"mode": "induction", "rpm_rated": 1600.0}, "parameter rpm_rated"),
-                                           ({"tau_em": 0.0}, "parameter tau_em: must be > 0")])
+                                           ({"tau_em": 0.0}, "parameter tau_em: must be > 0"),
+                                           ({"mode": "induction-dq", "X_m": 0.0}, "parameter X_m: must be > 0"),
+                                           ({"mode": "induction-dq", "t_fault": 2.0, "t_clear": 1.0},
+                                            "parameter t_clear: must be >= t_fault")])
 def test_native_motor_fmu_names_a_bad_parameter(fmu_dir, tmp_path, params, named):
     """The parameter rules of physics.motor, evaluated in C at initialisation: fmi2Error
     with a log message naming the parameter, no output."""
@@ -227,9 +239,9 @@ def test_every_output_declares_its_direct_dependencies_truthfully(fmu_dir, tmp_p
         before = s.getReal([vr[n] for n in outs])
     if model == "OilFilmBearing":         # its declared feedthrough is real: the film force moves
         assert {"Fx", "Fy"} <= moved_by["x"], moved_by
-    elif model == "GasForce":             # algebraic in its inputs, cylinder by cylinder
-        for i in range(1, 5):
-            assert declared[f"F_gas_{i}"] == {f"theta_{i}", f"x_{i}"}, declared
+    elif model == "GasForce":             # algebraic in its inputs, cylinder by cylinder (and in the
+        for i in range(1, 5):             # speed, which ends the unloaded start)
+            assert declared[f"F_gas_{i}"] == {f"theta_{i}", f"x_{i}", "omega"}, declared
         assert {"F_gas_1", "p_he_1", "dFdx_1"} <= moved_by["x_1"], moved_by
     else:                                 # the others have none
         assert not any(declared.values()), declared

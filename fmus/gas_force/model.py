@@ -10,7 +10,11 @@ cosimshaft.physics.gas_force, the same expressions its numpy models run
 ``indicator`` (polytropic cycle with valve losses; Ps_i, Pd_i tunable between steps) or
 ``table`` (measured p(theta) read from ``table_file`` by ``gas_table.c`` when
 initialisation ends, periodic cubic spline; the spline is evaluated here from the model
-data D). No state: the outputs follow the inputs (direct feedthrough).
+data D). Load events: each cylinder end's suction-valve unloader holds it at the
+suction pressure over a window [unload_from, unload_until) (capacity control), every end is
+unloaded until the input omega first reaches load_rpm (an unloaded start), and at
+t_pressure_step every Ps and Pd steps by its factor (indicator mode). State: whether
+load_rpm has been reached (a latch: the speed ripple about load_rpm must not chatter).
 """
 from __future__ import annotations
 
@@ -71,6 +75,7 @@ def variables() -> list[Variable]:
                    None, None, 0.0, 1.0),
           Variable("loss_discharge", P, d.loss_discharge,
                    "Discharge valve loss fraction (cylinder at Pd*(1 + loss))", None, None, 0.0, 1.0)]
+    v += event_variables()
     for i in range(1, N_CYL + 1):
         v.append(Variable(f"theta_{i}", I, 0.0, f"Crank angle of throw {i} from its head-end dead centre, "
                           "+ in the direction of rotation, unwrapped", "rad", "deg", -1e12, 1e12))
@@ -78,6 +83,8 @@ def variables() -> list[Variable]:
         v.append(Variable(f"x_{i}", I, d.stroke, f"Piston {i} displacement from the crank-end dead centre, "
                           "+ toward the head end (stroke at theta = 0; unused in table mode)", "m", "mm",
                           -MAX_LENGTH, MAX_LENGTH))
+    v.append(Variable("omega", I, 0.0, "Shaft speed, for the unloaded start (connect motor.omega; "
+                      "unconnected: 0, so load_rpm > 0 keeps every end unloaded)", "rad/s", "rpm", -1e6, 1e6))
     for i in range(1, N_CYL + 1):
         v += [Variable(f"F_gas_{i}", O, 0.0, f"Gas force on piston {i}, p_ce*A_ce - p_he*A_he, + toward the "
                        "head end (cylinder axis)", "N", "kN"),
@@ -88,6 +95,31 @@ def variables() -> list[Variable]:
     return v
 
 
+#: per cylinder end, the unloader window's parameters
+UNLOADER = tuple(f"unload_{edge}_{end}" for end in ("he", "ce") for edge in ("from", "until"))
+
+
+def event_variables() -> list[Variable]:
+    """The load events: unloader windows per cylinder end, the unloaded start, the
+    pressure step."""
+    P = "parameter"
+    v = []
+    for i in range(1, N_CYL + 1):
+        for end, name in (("he", "head end"), ("ce", "crank end")):
+            v += [Variable(f"unload_from_{end}_{i}", P, 0.0, f"Cylinder {i} {name} unloaded (suction valve held "
+                           "open) from", "s", None, -1e9, 1e9),
+                  Variable(f"unload_until_{end}_{i}", P, 0.0, f"Cylinder {i} {name} unloaded until (equal to "
+                           f"unload_from_{end}_{i}: never)", "s", None, -1e9, 1e9)]
+    return v + [
+        Variable("load_rpm", P, 0.0, "Unloaded start: every end unloaded until the input omega first reaches "
+                 "this speed (0: loaded from the start)", "rpm", None, 0.0, 1e6),
+        Variable("t_pressure_step", P, 1e9, "Indicator mode: from this time every Ps and Pd is multiplied by "
+                 "its step factor", "s", None, -1e9, 1e9),
+        Variable("Ps_step_factor", P, 1.0, "Suction pressure after t_pressure_step / before", None, None, 0.0, 1e3),
+        Variable("Pd_step_factor", P, 1.0, "Discharge pressure after t_pressure_step / before", None, None, 0.0,
+                 1e3)]
+
+
 def _cylinders(P, names) -> list[SimpleNamespace]:
     """Per cylinder CylinderGas' attributes as the parameter vector's symbols."""
     at = {n: P[k] for k, n in enumerate(names)}
@@ -95,15 +127,22 @@ def _cylinders(P, names) -> list[SimpleNamespace]:
                             **{n: at[n] for n in SHARED}) for i in range(1, N_CYL + 1)]
 
 
-def _checks(cyls, table):
+def _checks(cyls, table, at):
     """(violated, message) of every rule, cylinder by cylinder: table mode checks the
-    geometry only."""
+    geometry only; the operating point again after the pressure step."""
     out = []
     for i, cyl in enumerate(cyls, start=1):
         for violated, field, problem, group in gf.cylinder_rules(ca, cyl):
             name = field if field in SHARED else f"{field}_{i}"
             out.append((violated if group == 0 else ca.logic_and(ca.logic_not(table), violated),
                         f"parameter {name}: {problem}"))
+    for i, cyl in enumerate(cyls, start=1):
+        after = SimpleNamespace(**{**vars(cyl), "Ps": cyl.Ps * at["Ps_step_factor"], "Pd": cyl.Pd * at["Pd_step_factor"]})
+        for violated, field, problem, group in gf.cylinder_rules(ca, after):
+            if group > 0 and field in ("Ps", "Pd", "clearance_he", "clearance_ce"):
+                name = field if field in SHARED else f"{field}_{i}"
+                out.append((ca.logic_and(ca.logic_not(table), violated),
+                            f"parameter {name} after the pressure step (Ps_step_factor, Pd_step_factor): {problem}"))
     return out
 
 
@@ -119,19 +158,41 @@ def _table_pressures(D, theta, columns):
             for col in columns]
 
 
-def _output(P, cyls, table, status):
-    S, U, t, D = ca.MX.sym("S", 0), ca.MX.sym("U", 2 * N_CYL), ca.MX.sym("t"), ca.MX.sym("D", DATA_SIZE)
+def _loaded_start(at, S, omega):
+    """Every end loaded: the latch S[0] or the speed at load_rpm now."""
+    return ca.logic_or(S[0] > 0, omega >= at["load_rpm"] * ca.pi / 30.0)
+
+
+def _output(P, names, cyls, table, status):
+    S, U, t, D = ca.MX.sym("S", 1), ca.MX.sym("U", 2 * N_CYL + 1), ca.MX.sym("t"), ca.MX.sym("D", DATA_SIZE)
+    at = {n: P[k] for k, n in enumerate(names)}
+    start_unloaded = ca.logic_not(_loaded_start(at, S, U[2 * N_CYL]))
+    stepped = t >= at["t_pressure_step"]
     Y = []
     for i, cyl in enumerate(cyls):
         k = gf.cylinder_constants(cyl)
-        F_ind, he_ind, ce_ind, slope = gf.cylinder_force_slope(ca, U[i], U[N_CYL + i], k)
+        k = [ca.if_else(stepped, a, b) for a, b in zip(
+            gf.stepped_constants(k, at["Ps_step_factor"], at["Pd_step_factor"]), k)]
+        he_off, ce_off = (ca.logic_or(start_unloaded, gf.unloaded(ca, t, at[f"unload_from_{end}_{i + 1}"],
+                                                                  at[f"unload_until_{end}_{i + 1}"]))
+                          for end in ("he", "ce"))
+        F_ind, he_ind, ce_ind, slope = gf.cylinder_force_slope(ca, U[i], U[N_CYL + i], k, he_off, ce_off)
         he_tab, ce_tab = _table_pressures(D, U[i], (i, N_CYL + i))
+        he_tab, ce_tab = ca.if_else(he_off, k[3], he_tab), ca.if_else(ce_off, k[3], ce_tab)
         F_tab = ce_tab * k[2] - he_tab * k[1]
         # both branches evaluated (no short circuit): the output's Jacobian sparsity then
         # tells each output's true inputs (theta_i, x_i), which modelDescription declares
         Y += [ca.if_else(table, ca.vertcat(F_tab, he_tab, ce_tab, 0.0),
                          ca.vertcat(F_ind, he_ind, ce_ind, slope))]
     return ca.Function("output", [P, S, U, t, D], [ca.vertcat(*Y), status])
+
+
+def _update(P, names):
+    S, U, t, dt, D = (ca.MX.sym("S", 1), ca.MX.sym("U", 2 * N_CYL + 1), ca.MX.sym("t"), ca.MX.sym("dt"),
+                      ca.MX.sym("D", DATA_SIZE))
+    at = {n: P[k] for k, n in enumerate(names)}
+    latch = ca.if_else(_loaded_start(at, S, U[2 * N_CYL]), 1.0, 0.0)
+    return ca.Function("update", [P, S, U, t, dt, D], [latch, 0.0 * t])
 
 
 def make_model() -> NativeModel:
@@ -148,11 +209,12 @@ def make_model() -> NativeModel:
     assert names[-2:] == ["mode", "table_file"]
     P = ca.MX.sym("P", len(names))
     cyls, table = _cylinders(P, names), P[len(names) - 2] == gf.GAS_MODES.index("table")
-    checks = _checks(cyls, table)
+    checks = _checks(cyls, table, {n: P[k] for k, n in enumerate(names)})
     status = first_violated(checks)
     D = ca.MX.sym("D", DATA_SIZE)
-    m.init = ca.Function("init", [P, D], [ca.MX(0, 1), status])
-    m.output = _output(P, cyls, table, status)
+    m.init = ca.Function("init", [P, D], [ca.MX(0.0), status])
+    m.output = _output(P, names, cyls, table, status)
+    m.update = _update(P, names)
     m.messages = tuple(msg for _, msg in checks)
     return m
 

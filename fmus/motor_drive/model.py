@@ -49,6 +49,13 @@ def variables() -> list[Variable]:
         Variable("Ki", P, d.Ki, "VFD speed-loop integral gain", "N.m/rad", None, 0.0, 1e12),
         Variable("T_max", P, d.T_max, "VFD torque limit", "N.m", "kN.m", 0.0, 1e12),
         Variable("phi0", P, d.phi0, "Initial rotor angle", "rad", "deg", -1e6, 1e6),
+        Variable("ramp_time", P, d.ramp_time, "vfd start: the set speed ramps from rpm_initial at t_on to rpm_set "
+                 "over this time (0: rpm_set from the start)", "s", None, 0.0, 1e6),
+        *[Variable(f"{q}_ripple_{k}", P, getattr(d, f"{q}_ripple_{k}"), text.format(k=k), unit, None, lo, hi)
+          for k in range(1, mo.N_RIPPLE + 1)
+          for q, text, unit, lo, hi in (("A", "vfd torque ripple harmonic {k}: amplitude", "N.m", -1e9, 1e9),
+                                        ("n", "vfd torque ripple harmonic {k}: order of the output frequency "
+                                         "(poles/2 x rotor speed)", None, 0.0, 1e4))],
         *dq_variables(d),
         Variable("mode", P, d.mode, f"Drive model: {' | '.join(mo.MODES)}", choices=mo.MODES),
         Variable("fault", P, d.fault, "induction-dq: terminal short circuit from t_fault to t_clear: none | "
@@ -74,9 +81,11 @@ def dq_variables(d) -> list[Variable]:
                             "the stator"), ("X_m", "magnetising reactance"))]
     return ohm + [
         Variable("V_line", P, d.V_line, "induction-dq: supply voltage, rms line to line", "V", "kV", 0.0, 1e7),
-        Variable("rpm_initial", P, d.rpm_initial, "induction-dq: rotor speed at the start", "rpm", None, 0.0, 1e6),
-        Variable("t_on", P, d.t_on, "induction-dq: supply switched on (direct on line); before the experiment's "
-                 "start: running from the start in the balanced steady state", "s", None, -1e9, 1e9),
+        Variable("rpm_initial", P, d.rpm_initial, "induction-dq, and the vfd ramp: rotor speed at the start",
+                 "rpm", None, 0.0, 1e6),
+        Variable("t_on", P, d.t_on, "induction-dq: supply switched on (direct on line; before the experiment's "
+                 "start: running from the start in the balanced steady state); vfd: the ramp's start", "s", None,
+                 -1e9, 1e9),
         Variable("t_fault", P, d.t_fault, "induction-dq: terminal short circuit from (see fault)", "s", None,
                  -1e9, 1e9),
         Variable("t_clear", P, d.t_clear, "induction-dq: short circuit cleared, supply back (reclosing)", "s",
@@ -107,7 +116,7 @@ def _init(P, p, mode, checks):
     induction, dq_mode = mode == 1, mode == mo.DQ_MODE
     s_k = ca.if_else(induction, mo.breakdown_slip_bisection(ca, p.s_rated, p.breakdown_ratio, p.a_stator), 1.0)
     w_dq = p.rpm_initial * ca.pi / 30.0
-    omega0 = ca.if_else(induction, p.omega_rated, ca.if_else(dq_mode, w_dq, mo.set_speed(p)))
+    omega0 = ca.if_else(induction, p.omega_rated, ca.if_else(dq_mode, w_dq, mo.ramp_set_speed(ca, -1e300, p)))
     T0 = ca.if_else(induction, p.T_rated, ca.if_else(dq_mode, mo.dq_initial_torque(ca, w_dq, p.dq), 0.0))
     S0 = ca.vertcat(p.phi0, omega0, T0, 0.0, s_k, 0.0, 0.0, 0.0, 0.0, 0.0)
     return ca.Function("init", [P], [S0, status])
@@ -128,8 +137,12 @@ def _update(P, p, mode, n_checks):
     c = ca.vertcat(*mo.coefficient_vector(p, mode, S[4]))
     T_load = U[0]
     n = mo.substeps(ca, dt, p.tau_em)
-    # aux = (T_load, h, n, coefficients)
-    lag = _fold(lambda x, k, a: mo.rk4_step(ca, x, a[0], a[3:], a[1]), 4, ca.vertcat(T_load, dt / n, n, c))
+    # aux = (T_load, h, n, t, the ramp's 4 coefficients, coefficients); the vfd's set
+    # speed held over each substep
+    def lag_step(x, k, a):
+        c_k = ca.vertcat(a[8], mo.ramp_speed(ca, a[3] + k * a[1], a[4], a[5], a[6], a[7]), a[10:])
+        return mo.rk4_step(ca, x, a[0], c_k, a[1])
+    lag = _fold(lag_step, 4, ca.vertcat(T_load, dt / n, n, t, *mo.ramp_coefficients(p), c))
     x = lag(S[0:4])
     prescribed = ca.vertcat(S[0] + c[1] * dt, c[1], T_load, S[3])     # independent of the start time
     S_lag = ca.vertcat(ca.if_else(mode == 0, prescribed, x, True), S[4:10])
@@ -156,8 +169,10 @@ def _output(P, p, mode):
     i = dq.currents(psi, c_dq)
     v = dq.supply_voltage(ca, t, c_dq)
     dq_on = mode == mo.DQ_MODE
-    T_em = ca.if_else(dq_on, dq.air_gap_torque(psi, c_dq), S[2])
-    P_el = ca.if_else(dq_on, 1.5 * (v[0] * i[0] + v[1] * i[1]), mo.electrical_power(ca, S[2], S[1], p.efficiency))
+    ripple = ca.if_else(mode == 2, mo.ripple_torque(ca, S[0], ca.vertcat(*mo.coefficient_vector(p, mode, 1.0))),
+                        0.0)
+    T_em = ca.if_else(dq_on, dq.air_gap_torque(psi, c_dq), S[2] + ripple)
+    P_el = ca.if_else(dq_on, 1.5 * (v[0] * i[0] + v[1] * i[1]), mo.electrical_power(ca, T_em, S[1], p.efficiency))
     I_s = ca.if_else(dq_on, mo.stator_current_rms(i, ca), 0.0)
     Y = ca.vertcat(S[0], S[1], T_em, mo.slip(S[1], p.omega_sync), P_el, I_s)
     return ca.Function("output", [P, S, U, t], [Y, 0.0 * t])

@@ -122,22 +122,23 @@ def _body_stresses(result, mask, prefix, out) -> dict:
 
 
 def _record_fatigue(out, name, t, sig, tau, material=None) -> None:
-    """Miner's damage of fillet ``name`` over the window, per hour of the same running
-    (:mod:`cosimshaft.physics.fatigue`: rainflow of the signed von Mises stress, the shaft
-    steel's curve with endurance limit and Goodman's line), into its entry and
-    ``out["fatigue"]`` (the worst fillet)."""
+    """Miner's damage of fillet ``name`` over the window (``damage``: of the event a
+    transient run is) and per hour of the same running (:mod:`cosimshaft.physics.fatigue`:
+    rainflow of the signed von Mises stress, the shaft steel's curve with endurance limit
+    and Goodman's line), into its entry and ``out["fatigue"]`` (the worst fillet)."""
     from cosimshaft.physics import fatigue
 
     material = material or fatigue.ShaftSteel()
     span = float(t[-1] - t[0]) if len(t) > 1 else 0.0
     D = fatigue.miner_damage(fatigue.signed_von_mises(sig, tau), material)
     per_hour = D * 3600.0 / span if span > 0 else 0.0
-    out["fillets"][name]["damage_per_hour"] = per_hour
-    fat = out.setdefault("fatigue", {"damage_per_hour": 0.0, "fillet": "", "hours_to_initiation": None,
-                                      "S_e": material.S_e, "S_ut": material.S_ut})
-    if per_hour > fat["damage_per_hour"] or not fat["fillet"]:
+    out["fillets"][name].update(damage=D, damage_per_hour=per_hour)
+    fat = out.setdefault("fatigue", {"damage": 0.0, "damage_per_hour": 0.0, "fillet": "",
+                                      "hours_to_initiation": None, "S_e": material.S_e, "S_ut": material.S_ut})
+    if D > fat["damage"] or not fat["fillet"]:
         # hours_to_initiation None: no damage (every cycle below the endurance limit)
-        fat.update(damage_per_hour=per_hour, fillet=name, hours_to_initiation=(1.0 / per_hour if per_hour > 0 else None))
+        fat.update(damage=D, damage_per_hour=per_hour, fillet=name,
+                   hours_to_initiation=(1.0 / per_hour if per_hour > 0 else None))
 
 
 def _record_peak(out, name, t, tau, sig, eq) -> None:
@@ -202,4 +203,5 @@ def stress_analysis(result, crank_params, mask=None, prefix: str = "crank",
     for name, (T, M, d) in series.items():
         tau, sig, eq = shaft_stresses(T, M, d, kt_torsion, kt_bending)
         _record_peak(out, name, t, tau, sig, eq)
+        _record_fatigue(out, name, t, sig, tau)
     return out

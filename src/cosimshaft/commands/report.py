@@ -97,6 +97,10 @@ def cmd_report(a) -> int:
         result, summary, system = read_folder(folder)
     except ValueError as exc:
         return _err(exc)
+    if summary.get("analysis") == "transient":
+        from cosimshaft.analysis.transient_plots import plot_transient
+        print(f"report: {plot_transient(result, summary, folder / 'transient.png')} (a transient run: its plot)")
+        return 0
     if "f0_hz" not in summary or OMEGA not in result:
         return _err(f"{folder}: a run without a crank train (summary.json has no torsional summary): "
                     "nothing to report")

@@ -72,6 +72,8 @@ def cmd_run(a) -> int:
             print(line)
         print(f"results in {out}/: results.csv, summary.json")
         return 0
+    if system.analysis == "transient":
+        return _transient(result, system, out, a.no_plots, getattr(a, "analysis_start", None))
     summary = summarize(result, system.name, analysis_start=getattr(a, "analysis_start", None), system=system)
     (out / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
     write_scenario(system, out)          # what ran: `cosimshaft report DIR` rebuilds the report from it
@@ -79,4 +81,22 @@ def cmd_run(a) -> int:
     print(human(summary))
     print(f"results in {out}/: results.csv, summary.json, scenario.json"
           + ("" if report is None else f", *.png; report {report}"))
+    return 0
+
+
+def _transient(result, system, out: Path, no_plots: bool, analysis_start) -> int:
+    """summary.json, the scenario and ``transient.png`` of a transient run (its whole
+    record: peaks, resonance passages, the event's fatigue damage)."""
+    from cosimshaft.analysis.transient import human, transient_summary
+    from cosimshaft.commands.report import write_scenario
+
+    summary = transient_summary(result, system, analysis_start)
+    (out / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
+    write_scenario(system, out)
+    plot = None
+    if not no_plots:
+        from cosimshaft.analysis.transient_plots import plot_transient
+        plot = plot_transient(result, summary, out / "transient.png")
+    print(human(summary))
+    print(f"results in {out}/: results.csv, summary.json, scenario.json" + ("" if plot is None else ", transient.png"))
     return 0

@@ -25,8 +25,9 @@ not by namespace, so these prefixes are fixed here and must not be changed.
 Annotations (``ssc:Annotation`` inside ``ssd:DefaultExperiment``):
 
 ``org.cosimshaft.experiment``
-    ``<cs:Experiment stepSize= algorithm= extrapolation= [recordInterval=]/>``: the rest of
-    our :class:`~cosimshaft.cosim.system.Experiment`, so :func:`read_ssp` round-trips it.
+    ``<cs:Experiment stepSize= algorithm= extrapolation= [recordInterval=] [analysis=]/>``:
+    the rest of our :class:`~cosimshaft.cosim.system.Experiment` and the system's
+    ``analysis`` (when transient), so :func:`read_ssp` round-trips them.
 ``com.opensimulationplatform``
     ``<osp:Algorithm><osp:FixedStepAlgorithm baseStepSize=…/></osp:Algorithm>``: the step
     size for libcosim when no step size is given to it.
@@ -67,7 +68,7 @@ from typing import Any
 
 from lxml import etree
 
-from .system import EXTRAPOLATIONS, Connection, Experiment, PowerBond, ScenarioError, System
+from .system import ANALYSES, EXTRAPOLATIONS, Connection, Experiment, PowerBond, ScenarioError, System
 
 NS_SSD = "http://ssp-standard.org/SSP1/SystemStructureDescription"
 NS_SSC = "http://ssp-standard.org/SSP1/SystemStructureCommon"
@@ -313,9 +314,10 @@ def _add_power_bonds(sysel: etree._Element, system: System) -> None:
                          effortInput=e_in, flowInput=f_in)
 
 
-def _add_default_experiment(root: etree._Element, ex: Experiment) -> None:
+def _add_default_experiment(root: etree._Element, ex: Experiment, analysis: str = "steady") -> None:
     """``ssd:DefaultExperiment`` with our :data:`EXPERIMENT_ANNOTATION` (the fields beyond
-    start and stop time, defaults left out) and the OSP fixed-step annotation."""
+    start and stop time, defaults left out; the system's ``analysis`` when transient) and
+    the OSP fixed-step annotation."""
     de = etree.SubElement(root, _q("ssd", "DefaultExperiment"),
                           startTime=_fmt_real(ex.start_time), stopTime=_fmt_real(ex.stop_time))
     anns = etree.SubElement(de, _q("ssd", "Annotations"))
@@ -324,6 +326,8 @@ def _add_default_experiment(root: etree._Element, ex: Experiment) -> None:
                             algorithm=ex.algorithm, extrapolation=str(int(ex.extrapolation)))
     if ex.record_interval is not None:
         exel.set("recordInterval", _fmt_real(ex.record_interval))
+    if analysis != "steady":
+        exel.set("analysis", analysis)
     default = Experiment()
     for field, (attr, _) in _EXTRA.items():
         v = getattr(ex, field)
@@ -361,7 +365,7 @@ def build_ssd(system: System, fmu_dir=None) -> tuple[etree._ElementTree, dict[st
         units = etree.SubElement(root, _q("ssd", "Units"))
         for name in sorted(units_used):
             units.append(_unit_element(units_used[name]))
-    _add_default_experiment(root, system.experiment)
+    _add_default_experiment(root, system.experiment, system.analysis)
     return etree.ElementTree(root), files
 
 
@@ -744,6 +748,7 @@ def _system_from_root(root: etree._Element, path: Path, fetch) -> System:
             raise SSPError(str(exc)) from None
         system.power_bonds.append(b)
     system.experiment = _experiment(root, path)
+    system.analysis = _analysis(root)
     try:
         system.validate()
     except ScenarioError as exc:
@@ -782,6 +787,13 @@ def _binding_values(pb: etree._Element, path: Path) -> dict[str, Any]:
         else:
             raise SSPError(f"{path}:{p.sourceline}: parameter {name!r} has no supported value type")
     return out
+
+
+def _analysis(root: etree._Element) -> str:
+    """The system's ``analysis`` from our experiment annotation (default steady)."""
+    got = root.xpath(f"ssd:DefaultExperiment/ssd:Annotations/ssc:Annotation[@type='{EXPERIMENT_ANNOTATION}']"
+                     "/cs:Experiment/@analysis", namespaces=NSMAP)
+    return str(got[0]) if got and got[0] in ANALYSES else "steady"
 
 
 def _experiment(root: etree._Element, path: Path) -> Experiment:

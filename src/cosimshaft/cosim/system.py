@@ -196,6 +196,10 @@ class Connection:
         return sc, sv, dc, dv
 
 
+#: what a run's summary reads (``[scenario] analysis``)
+ANALYSES = ("steady", "transient")
+
+
 @dataclass
 class System:
     """A co-simulation system: components (FMU instances), connections, power bonds and
@@ -208,6 +212,10 @@ class System:
         The system's name (the scenario's, or the file stem).
     description : str
         Free text.
+    analysis : str
+        ``steady`` (the summary reads the settled revolutions: ζ, orders) or
+        ``transient`` (an event: start-up, fault, load step; the summary reads the whole
+        run: peaks and their times, resonance passages, fatigue damage per event).
     components : dict of str to Component
         The FMU instances by component name, in definition order.
     connections : list of Connection
@@ -224,6 +232,7 @@ class System:
     """
     name: str = "system"
     description: str = ""
+    analysis: str = "steady"
     components: dict[str, Component] = field(default_factory=dict)
     connections: list[Connection] = field(default_factory=list)
     experiment: Experiment = field(default_factory=Experiment)
@@ -521,9 +530,13 @@ class System:
         loc = _Locator(source, text)
         _only(data, {"scenario", "experiment", "components", "connections", "power_bonds"}, "", loc)
         sc = data.get("scenario", {})
-        _only(sc, {"name", "description", "extends"}, "scenario", loc)
+        _only(sc, {"name", "description", "extends", "analysis"}, "scenario", loc)
+        analysis = sc.get("analysis", "steady")
+        if analysis not in ANALYSES:
+            raise ScenarioError(f"{loc.at('analysis', 'scenario')}: analysis = {analysis!r}; allowed: "
+                                f"{', '.join(ANALYSES)}")
         sysm = cls(name=str(sc.get("name", Path(source).stem)), description=str(sc.get("description", "")),
-                   source=source)
+                   analysis=analysis, source=source)
         ex = data.get("experiment", {})
         allowed = set(Experiment.__dataclass_fields__)
         _only(ex, allowed, "experiment", loc)
@@ -603,7 +616,8 @@ class System:
         """
         ex = {k: v for k, v in self.experiment.__dict__.items() if v is not None}
         return {
-            "scenario": {"name": self.name, "description": self.description},
+            "scenario": {"name": self.name, "description": self.description,
+                         **({"analysis": self.analysis} if self.analysis != "steady" else {})},
             "experiment": ex,
             "components": {n: {"fmu": c.fmu, "parameters": dict(c.parameters),
                                 **({"step_multiple": c.step_multiple} if c.step_multiple != 1 else {})}

@@ -202,13 +202,15 @@ def mod_2pi(ops, theta):
     return ops.if_else(r < 0, r + TWO_PI, r)
 
 
-def cylinder_force_slope(ops, theta, x, k):
+def cylinder_force_slope(ops, theta, x, k, unloaded_he=False, unloaded_ce=False):
     """Indicator-cycle ``(F_gas, p_he, p_ce, dF_gas/dx)`` of one cylinder at crank angle
     ``theta`` [rad] and piston displacement ``x`` [m]; ``k`` the constants of
     :data:`CYLINDER_CONSTANTS`. The slope is the gas-spring stiffness of the polytropic
     phases (dp/dV = −n·p/V) at fixed θ, 0 on the constant-pressure lines and outside the
     volume limits: it lets a crank train integrate F ≈ F_k + (dF/dx)·(x − x_k) within a
-    communication step. ``ops``: :data:`PY_OPS` or ``casadi``."""
+    communication step. An end ``unloaded_*`` (its suction valve held open by the
+    unloader: capacity control) breathes at the suction pressure p_lo and stiffens
+    nothing. ``ops``: :data:`PY_OPS` or ``casadi``."""
     stroke, A_he, A_ce, lo, hi, nc, ne, v0h, v1h, v0c, v1c = k
     head_comp = mod_2pi(ops, theta) > math.pi   # the crank end compresses in the other half
     Vh_raw = A_he * (stroke - x) + v0h
@@ -224,7 +226,20 @@ def cylinder_force_slope(ops, theta, x, k):
     # dp_he/dx = −n p/V · dV_he/dx = n p A_he / V;  dp_ce/dx = −n p A_ce / V
     dph = ops.if_else(ops.logic_and(Vh_raw > v0h, Vh_raw < v1h), nh * ph * A_he / Vh, 0.0)
     dpc = ops.if_else(ops.logic_and(Vc_raw > v0c, Vc_raw < v1c), -ncn * pc * A_ce / Vc, 0.0)
+    ph, dph = ops.if_else(unloaded_he, lo, ph), ops.if_else(unloaded_he, 0.0, dph)
+    pc, dpc = ops.if_else(unloaded_ce, lo, pc), ops.if_else(unloaded_ce, 0.0, dpc)
     return pc * A_ce - ph * A_he, ph, pc, A_ce * dpc - A_he * dph
+
+
+def stepped_constants(k, suction_factor, discharge_factor):
+    """:data:`CYLINDER_CONSTANTS` after a step of the suction and discharge pressures by
+    the given factors (the cycle's volumes stay)."""
+    return (*k[:3], k[3] * suction_factor, k[4] * discharge_factor, *k[5:])
+
+
+def unloaded(ops, t, t_from, t_until):
+    """An unloader window: unloaded for t_from ≤ t < t_until (floats or CasADi)."""
+    return ops.logic_and(t >= t_from, t < t_until)
 
 
 def cylinder_constants(cyl) -> tuple:

@@ -14,7 +14,12 @@ Modes
     tau_em*dT_em/dt = T_kloss(s) − T_em,  s = 1 − ω/ω_sync.
 ``vfd``
     Inverter-fed drive: a PI speed loop (anti-windup by clamping) commands a torque
-    limited to ±T_max, delivered through the same lag tau_em.
+    limited to ±T_max, delivered through the same lag tau_em. A start: with
+    ``ramp_time`` > 0 the set speed ramps from ``rpm_initial`` at ``t_on`` to ``rpm_set``
+    over ramp_time. The inverter's torque ripple: up to three harmonics
+    ``A_ripple_k``·sin(``n_ripple_k``·θ_e), θ_e = poles/2·φ the electrical angle of the
+    output (the drive's slip neglected), so harmonic n sits at order n·poles/2 of the
+    running speed and sweeps through the torsional modes during the ramp.
 ``induction-dq``
     The induction motor with its electrical transients (:mod:`.induction_dq`: stator and
     rotor flux linkages from the equivalent circuit) on a supply with switch-on at t_on,
@@ -36,7 +41,10 @@ DQ_MODE = MODES.index("induction-dq")
 
 #: the drive's coefficients as one vector (numpy, or the CasADi FMU's parameters)
 COEFFICIENTS = ("mode", "omega_set", "J_rotor", "tau_em", "T_k", "s_k", "a_stator", "omega_sync",
-                "Kp", "Ki", "T_max", "efficiency")
+                "Kp", "Ki", "T_max", "efficiency", "pole_pairs",
+                "A_ripple_1", "n_ripple_1", "A_ripple_2", "n_ripple_2", "A_ripple_3", "n_ripple_3")
+#: the vfd's torque-ripple harmonics
+N_RIPPLE = 3
 #: RK4 substeps of one step: h ≤ SUBSTEP_TAU · tau_em (accuracy of the lag)
 SUBSTEP_TAU = 0.2
 
@@ -65,6 +73,13 @@ class MotorParams:
     Ki: float = 5000.0              # N·m/rad, VFD integral gain
     T_max: float = 4000.0           # N·m, VFD torque limit
     phi0: float = 0.0               # rad, initial rotor angle
+    ramp_time: float = 0.0          # s, vfd start: set speed ramps rpm_initial → rpm_set from t_on
+    A_ripple_1: float = 0.0         # N·m, vfd torque ripple harmonic 1 amplitude
+    n_ripple_1: float = 6.0         # its order of the output frequency
+    A_ripple_2: float = 0.0
+    n_ripple_2: float = 12.0
+    A_ripple_3: float = 0.0
+    n_ripple_3: float = 18.0
     # induction-dq: the equivalent circuit (Ω per phase at f_grid, star equivalent) and supply
     R_s: float = dq.DEFAULT_CIRCUIT["R_s"]
     R_r: float = dq.DEFAULT_CIRCUIT["R_r"]
@@ -124,6 +139,9 @@ def parameter_checks(ops, p, mode):
         (p.Kp < 0, "Kp", "must be >= 0"),
         (p.Ki < 0, "Ki", "must be >= 0"),
         (p.rpm_set <= 0, "rpm_set", "must be > 0"),
+        (p.ramp_time < 0, "ramp_time", "must be >= 0"),
+        (ops.logic_and(mode == 2, ops.logic_and(p.ramp_time > 0, p.rpm_initial < 0)), "rpm_initial",
+         "must be >= 0 (vfd ramp)"),
         *dq_parameter_checks(ops, p, mode),
     ]
 
@@ -181,7 +199,31 @@ def coefficient_vector(p, mode, s_k) -> list:
     """The COEFFICIENTS of :func:`derivatives` from MotorParams' attributes and properties
     (``p`` a MotorParams or the FMU's symbols), the mode's index and the breakdown slip."""
     return [mode, set_speed(p), p.J_rotor, p.tau_em, breakdown_torque(p), s_k, p.a_stator, p.omega_sync,
-            p.Kp, p.Ki, p.T_max, p.efficiency]
+            p.Kp, p.Ki, p.T_max, p.efficiency, p.poles / 2.0,
+            p.A_ripple_1, p.n_ripple_1, p.A_ripple_2, p.n_ripple_2, p.A_ripple_3, p.n_ripple_3]
+
+
+def ramp_set_speed(ops, t, p):
+    """The vfd's set speed [rad/s] at time t: rpm_set, or with ramp_time > 0 the ramp
+    from rpm_initial at t_on to rpm_set at t_on + ramp_time."""
+    return ramp_speed(ops, t, *ramp_coefficients(p))
+
+
+def ramp_coefficients(p) -> list:
+    """(ω_initial, ω_set [rad/s], t_on, ramp_time [s]) of :func:`ramp_speed`."""
+    return [p.rpm_initial * math.pi / 30.0, set_speed(p), p.t_on, p.ramp_time]
+
+
+def ramp_speed(ops, t, w0, w1, t_on, ramp_time):
+    """w1, or with ramp_time > 0 the linear ramp w0 → w1 over [t_on, t_on + ramp_time]."""
+    frac = ops.fmin(1.0, ops.fmax(0.0, (t - t_on) / ops.if_else(ramp_time > 0, ramp_time, 1.0)))
+    return ops.if_else(ramp_time > 0, w0 + (w1 - w0) * frac, w1)
+
+
+def ripple_torque(ops, phi, c):
+    """The vfd's torque ripple [N·m] at rotor angle φ (COEFFICIENTS ``c``)."""
+    k = COEFFICIENTS.index("A_ripple_1")
+    return sum(c[k + 2 * j] * ops.sin(c[k + 2 * j + 1] * c[k - 1] * phi) for j in range(N_RIPPLE))
 
 
 def derived(p) -> None:
@@ -208,7 +250,8 @@ def derivatives(ops, s, T_load, c):
                          ops.fmax(-T_max, ops.fmin(T_max, Kp * (w_set - w) + Ki * integ)))
     e = w_set - w
     e = ops.if_else(ops.logic_and(mode == 2, ops.logic_and(ops.fabs(target) >= T_max, e * target > 0)), 0.0, e)
-    return ops.vertcat(w, (T_em - T_load) / J, (target - T_em) / tau, e)
+    ripple = ops.if_else(mode == 2, ripple_torque(ops, phi, c), 0.0)
+    return ops.vertcat(w, (T_em + ripple - T_load) / J, (target - T_em) / tau, e)
 
 
 def rk4_step(ops, s, T_load, c, h):
@@ -271,7 +314,8 @@ class MotorDrive:
         self.T_k = breakdown_torque(p)
         self.s_k = breakdown_slip(p.s_rated, p.breakdown_ratio, p.a_stator) if p.mode == "induction" else 0.0
         self.omega_set = set_speed(p)
-        w0 = {"induction": p.omega_rated, "induction-dq": p.rpm_initial * math.pi / 30.0}.get(p.mode, self.omega_set)
+        w0 = {"induction": p.omega_rated, "induction-dq": p.rpm_initial * math.pi / 30.0,
+              "vfd": ramp_set_speed(PY_OPS, -math.inf, p)}.get(p.mode, self.omega_set)
         # start at steady state: rated torque (induction) / zero (others)
         self.state = [p.phi0, w0, p.T_rated if p.mode == "induction" else 0.0, 0.0]
         self.T_load = 0.0
@@ -304,7 +348,8 @@ class MotorDrive:
         h = dt / n
         c = self.coefficients
         s = np.array(self.state, dtype=float)
-        for _ in range(n):
+        for k in range(n):
+            c[1] = ramp_set_speed(PY_OPS, t + k * h, p)        # held over the substep
             s = rk4_step(PY_OPS, s, T_load, c, h)
         self.state = s.tolist()
 
@@ -319,6 +364,7 @@ class MotorDrive:
             x = dq.rk4_step(PY_OPS, x, t + k * h, T_load, c, h)
         self.psi = x[2:6].tolist()
         self.state = [x[0], x[1], dq.air_gap_torque(self.psi, c), 0.0]
+        self.t_dq = t + dt
 
     @property
     def stator_current(self) -> float:
@@ -337,6 +383,9 @@ class MotorDrive:
 
     @property
     def T_em(self) -> float:
+        """Electromagnetic torque [N·m] (vfd: with its ripple)."""
+        if self.p.mode == "vfd":
+            return self.state[2] + ripple_torque(PY_OPS, self.state[0], self.coefficients)
         return self.state[2]
 
     @property
@@ -345,5 +394,9 @@ class MotorDrive:
 
     @property
     def P_el(self) -> float:
-        """Electrical input power [W] (motoring: P_mech/η; generating: P_mech·η)."""
+        """Electrical input power [W] (motoring: P_mech/η; generating: P_mech·η); the
+        induction-dq model's own 3/2·(v·i) at its time."""
+        if self.p.mode == "induction-dq" and self.psi is not None:
+            v, i = dq.supply_voltage(PY_OPS, self.t_dq, self.dq_c), dq.currents(self.psi, self.dq_c)
+            return 1.5 * (v[0] * i[0] + v[1] * i[1])
         return electrical_power(PY_OPS, self.T_em, self.omega, self.p.efficiency)

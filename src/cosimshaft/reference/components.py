@@ -18,7 +18,7 @@ N_GAS = N_CONST * N_CYL
 N_MOTOR = len(mo.COEFFICIENTS)
 NM = 4                       # motor states: phi, omega, T_em, integral of the speed error
 #: the outputs of :func:`motor_sx`, and of the gas force per cylinder (``F_gas_1`` …)
-MOTOR_OUTPUTS = ("phi", "omega", "T_em", "slip", "P_el")
+MOTOR_OUTPUTS = ("phi", "omega", "T_em", "slip", "P_el", "I_s")
 GAS_OUTPUTS = ("F_gas", "p_he", "p_ce", "dFdx")
 _MODE, _OMEGA_SYNC, _EFFICIENCY = (mo.COEFFICIENTS.index(n) for n in ("mode", "omega_sync", "efficiency"))
 
@@ -77,5 +77,6 @@ def motor_sx(s, T_load, M):
     d = mo.derivatives(ca, s, T_load, M)
     ds = ca.vertcat(w, ca.if_else(driven, d[1], 0.0), ca.if_else(driven, d[2], 0.0), ca.if_else(driven, d[3], 0.0))
     T_out = ca.if_else(driven, T_em, T_load)
-    y = ca.vertcat(phi, w, T_out, mo.slip(w, M[_OMEGA_SYNC]), mo.electrical_power(ca, T_out, w, M[_EFFICIENCY]))
+    y = ca.vertcat(phi, w, T_out, mo.slip(w, M[_OMEGA_SYNC]), mo.electrical_power(ca, T_out, w, M[_EFFICIENCY]),
+                   0.0)                     # I_s: the induction-dq mode's only (not in the reference)
     return ds, y

@@ -49,6 +49,12 @@ def motor_params(comp: str, params: dict) -> mo.MotorParams:
                           for f in fields(d)})
     for name, problem in p.check():
         raise ScenarioError(f"{comp}.{name}: {problem}")
+    if p.mode == "induction-dq":
+        raise ScenarioError(f"{comp}.mode = 'induction-dq': the monolithic reference has no electrical "
+                            "transients (run it co-simulated, without --monolithic)")
+    if p.mode == "vfd" and (p.ramp_time > 0 or any(getattr(p, f"A_ripple_{k}") for k in range(1, mo.N_RIPPLE + 1))):
+        raise ScenarioError(f"{comp}: the monolithic reference has no vfd ramp or torque ripple (ramp_time, "
+                            "A_ripple_k; run it co-simulated, without --monolithic)")
     return p
 
 

@@ -1,0 +1,86 @@
+"""Transient runs (``[scenario] analysis = "transient"``): the resonance passages of a
+speed history against their closed form, the event window, the scenario key through TOML
+and SSP, and ``cosimshaft run`` of an embedded fault scenario end to end."""
+import json
+import math
+import os
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from cosimshaft.analysis import transient as tr
+from cosimshaft.cosim.scenarios import load_system
+from cosimshaft.cosim.system import ScenarioError, System
+
+TRANSIENT = ("startup-dol", "startup-vfd", "short-circuit-3ph", "short-circuit-2ph", "unload-step")
+
+
+def test_passages_of_a_ramp_are_where_order_times_speed_meets_the_mode():
+    """A ramp 0 → 1500 rpm over 10 s past modes at 60 and 135 Hz: order k meets mode f at
+    n = 60 f / k, t = n / 150 rpm/s; the ±1 % ripple of the speed about a crossing stays
+    one passage."""
+    t = np.linspace(0.0, 10.0, 100001)
+    rpm = 150.0 * t * (1 + 0.01 * np.sin(2 * np.pi * 25 * t))
+    got = tr.passages(t, rpm, [60.0, 135.0], max_order=6)
+    want = sorted((60 * f / k / 150.0, str(k), m) for m, f in ((1, 60.0), (2, 135.0)) for k in range(1, 7)
+                  if 60 * f / k < 1500)
+    assert [(p["order"], p["mode"]) for p in got] == [(k, m) for _, k, m in want]
+    for p, (t_ref, _, _) in zip(got, want):
+        assert p["t"] == pytest.approx(t_ref, rel=0.015)            # within the ripple
+        assert int(p["order"]) * p["rpm"] / 60 == pytest.approx(p["f_hz"], rel=1e-6)
+
+
+def test_a_speed_that_turns_back_before_the_band_is_no_passage():
+    """The speed rises to 1 % below the 6× crossing and falls back: no passage; a
+    second rise through it: one."""
+    t = np.linspace(0.0, 3.0, 3001)
+    n_cross = 60 * 100.0 / 6
+    rpm = np.where(t < 1, n_cross * 0.99 * t, np.where(t < 2, n_cross * 0.99, n_cross * (0.99 + 0.05 * (t - 2))))
+    rpm[(t > 0.99) & (t < 1.01)] = n_cross * 1.005                   # a brief touch inside the band
+    got = tr.passages(t, rpm, [100.0], max_order=6)
+    assert [(p["order"], round(p["t"], 1)) for p in got] == [("6", 2.2)]
+
+
+@pytest.mark.parametrize("name,start", [("startup-dol", 0.0), ("startup-vfd", 0.0), ("short-circuit-3ph", 1.0),
+                                        ("short-circuit-2ph", 1.0), ("unload-step", 1.0)])
+def test_the_embedded_transient_scenarios_and_their_events(name, start):
+    s = load_system(name)
+    assert s.analysis == "transient"
+    assert tr.event_start(s) == pytest.approx(start)
+    assert load_system("default").analysis == "steady" and tr.event_start(load_system("default")) is None
+
+
+def test_analysis_key_is_checked_and_round_trips_through_ssp(tmp_path):
+    bad = tmp_path / "bad.toml"
+    bad.write_text('[scenario]\nextends = "default"\nanalysis = "transitory"\n')
+    with pytest.raises(ScenarioError, match=r"bad.toml:3.*analysis = 'transitory'; allowed: steady, transient"):
+        System.from_toml(bad)
+    from cosimshaft.cosim.ssp import build_ssd, read_ssp, write_ssp  # noqa: F401
+    s = load_system("short-circuit-2ph")
+    fmus = os.environ.get("COSIMSHAFT_TEST_FMUS")
+    if not fmus:
+        pytest.skip("needs the built FMUs (COSIMSHAFT_TEST_FMUS)")
+    path = write_ssp(s, tmp_path / "sc.ssp", Path(fmus))
+    assert read_ssp(path).analysis == "transient"
+
+
+def test_run_of_a_line_to_line_fault_summarises_the_event(tmp_path, capsys):
+    """`cosimshaft run short-circuit-2ph` (to 1.3 s): the summary reads the event from the
+    fault at 1.0 s, the air-gap torque peaks during the fault at a multiple of the rated
+    torque, the speed dips and the plot is drawn (the fault's physics: test_induction_dq)."""
+    fmus = os.environ.get("COSIMSHAFT_TEST_FMUS")
+    if not fmus:
+        pytest.skip("needs the built FMUs (COSIMSHAFT_TEST_FMUS)")
+    from cosimshaft.cli import main
+    out = tmp_path / "sc2"
+    assert main(["run", "short-circuit-2ph", "--stop-time", "1.3", "--fmus", fmus, "--out", str(out)]) == 0
+    printed = capsys.readouterr().out
+    s = json.loads((out / "summary.json").read_text())
+    assert s["analysis"] == "transient" and s["window"]["start_s"] == pytest.approx(1.0)
+    assert 1.0 <= s["t_peak_T_air_gap"] <= 1.08
+    assert abs(s["peak_T_air_gap"]) > 2 * 2249.0                     # a multiple of the rated torque
+    assert "the event from 1 s" in printed and "peak air-gap torque" in printed
+    assert (out / "transient.png").stat().st_size > 10_000
+    rpm = json.loads((out / "summary.json").read_text())["rpm_min"]
+    assert 1000 < rpm < 1486                                          # the fault brakes; the motor recovers
