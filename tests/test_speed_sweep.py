@@ -45,7 +45,12 @@ def test_speed_sweep_command_writes_its_files(tmp_path, capsys):
     # the 135 Hz mode meets 6× at 1351 rpm: the dynamic peak there exceeds the rated one
     assert any(c["order"] == 6 and abs(c["rpm"] - 1351) < 2 for c in rep["crossings"])
     rows = np.loadtxt(tmp_path / "speed_sweep.csv", delimiter=",", skiprows=1)
-    assert rows.shape == (8, 15)
+    assert rows.shape == (8, 15 + 13)
+    # the fillet columns: the torque through the coupling-side journal as its shear stress
+    from cosimshaft.analysis.stress import FilletGeometry, shaft_stresses
+    tau = shaft_stresses(rows[:, 3:15], 0.0, FilletGeometry.default().d_journal)[0] / 1e6
+    np.testing.assert_allclose(rows[:, 16:28], tau, rtol=1e-5)
+    assert np.allclose(rep["fillet_shear_peak_pa"], rows[:, 15] * 1e6, rtol=1e-5)
     assert (tmp_path / "speed_sweep.png").stat().st_size > 10_000
 
 

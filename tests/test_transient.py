@@ -84,3 +84,43 @@ def test_run_of_a_line_to_line_fault_summarises_the_event(tmp_path, capsys):
     assert (out / "transient.png").stat().st_size > 10_000
     rpm = json.loads((out / "summary.json").read_text())["rpm_min"]
     assert 1000 < rpm < 1486                                          # the fault brakes; the motor recovers
+
+
+@pytest.mark.slow
+def test_startup_dol_runs_up_no_faster_than_its_torque_curve_allows(tmp_path, capsys):
+    """The embedded 10 s DOL start: the time to 1330 rpm (95 % of the loading speed)
+    lies between ∫ J dω / T(ω) of the whole train's inertia on the motor's steady curve
+    (no load: a bound from below, as the DC flux only brakes) and the same with the
+    throws' drag at its largest plus the 0.7 s the switch-on's DC flux costs at most
+    (test_induction_dq); every passage sits where its order meets its mode."""
+    from scipy.integrate import quad
+
+    from cosimshaft.cli import main
+    from cosimshaft.cosim.results import Result
+    from cosimshaft.physics import crank_train as ct
+    from cosimshaft.physics import induction_dq as dq
+    from cosimshaft.physics import modal
+    from cosimshaft.physics.motor import MotorParams
+
+    fmus = os.environ.get("COSIMSHAFT_TEST_FMUS")
+    if not fmus:
+        pytest.skip("needs the built FMUs (COSIMSHAFT_TEST_FMUS)")
+    out = tmp_path / "dol"
+    assert main(["run", "startup-dol", "--fmus", fmus, "--out", str(out), "--no-plots"]) == 0
+    s = json.loads((out / "summary.json").read_text())
+    r = Result.from_csv(out / "results.csv")
+    spec, _ = modal.spec_from_system(load_system("startup-dol"))
+    M, _ = ct.torsional_matrices(spec.crank, spec.motor_inertia)
+    J = float(np.sum(M))                                   # 1ᵀ M 1: the rigid train's inertia
+    m = MotorParams()
+    circ = (m.R_s, m.R_r, m.X_ls, m.X_lr, m.X_m, m.V_line, m.f_grid, m.poles)
+    w_end = 0.95 * 1400 * math.pi / 30
+    T = lambda w: dq.equivalent_circuit(*circ, 1 - w / m.omega_sync)[0]
+    drag = sum(spec.crank.c_abs) * w_end
+    fast = quad(lambda w: J / T(w), 0.0, w_end, limit=200)[0]
+    slow = quad(lambda w: J / (T(w) - drag), 0.0, w_end, limit=200)[0] + 0.7
+    t_sim = r.time[np.argmax(r["motor.omega"] >= w_end)]
+    assert fast < t_sim < slow, (fast, t_sim, slow)
+    assert s["passages"] and all(
+        int(p["order"]) * p["rpm"] / 60 == pytest.approx(p["f_hz"], rel=1e-6) for p in s["passages"])
+    assert s["rpm_end"] == pytest.approx(1486, rel=0.02)

@@ -79,10 +79,11 @@ def write_run_report(result, summary: dict, system, out, path=None, with_modes: 
     modes = torsional_modes(spec, rpm, modal_case(view)) if with_modes and spec else \
         {"freqs": [], "api618": [], "note": "not computed" + (f" ({crank_note})" if crank_note else "")}
     torsional = plots.run_plots(result, summary, out, modes=modes["freqs"])
+    forced = _forced_response_html(data, crank, rpm, out) if with_modes and crank is not None else ""
     body = [f"<h1>Run report: {_esc(str(summary.get('scenario', data['scenario']['name'])))}</h1>",
             _intro_html(data, source, result, summary),
             _summary_html(result, summary, w, crank, view),
-            _torsional_html(torsional, modes, w),
+            _torsional_html(torsional, modes, w) + forced,
             _lateral_html(lateral, lat_notes + ([crank_note] if crank_note else [])),
             _scenario_html(data, source)]
     path = Path(path) if path else out / REPORT_NAME
@@ -434,6 +435,34 @@ def _torsional_html(paths, modes: dict, w: dict) -> str:
         L.append(_figure(p, title, _modes_caption(modes, w["f0"]) if p.name == "torque_spectrum.png" else cap))
     L.append(_modes_table(modes, w["f0"]))
     return "\n".join(L)
+
+
+#: the run report's forced response: ±12 % of the running speed by 1 %
+FORCED_SPAN, FORCED_STEP = 0.12, 0.01
+
+
+def _forced_response_html(data: dict, crank, rpm: float, out: Path) -> str:
+    """The forced response over the speed range (:func:`speed_sweep.speed_sweep` over
+    ±12 % of the running speed, ``forced_response.png``) for the lumped shaft (≈ 1 s);
+    for the fe body a pointer to ``cosimshaft speed-sweep`` (≈ 0.7 s a speed)."""
+    from cosimshaft.cosim.system import System
+    from . import speed_sweep as ss
+
+    head = '<h3 id="forced-response">Forced response over the speed range</h3>'
+    if crank.shaft_model == "fe":
+        return head + ('<p class="note">The spinning FE body: run <code>cosimshaft speed-sweep</code> on this '
+                       "scenario (≈ 0.7 s a speed).</p>")
+    rpms = rpm * (1.0 + np.arange(-FORCED_SPAN, FORCED_SPAN + 1e-9, FORCED_STEP))
+    try:
+        sw = ss.speed_sweep(System.from_dict({k: v for k, v in data.items() if k != "source"}), rpms)
+    except Exception as exc:          # a sweep that cannot be made must not lose the report
+        return head + f'<p class="note">Not computed: {_esc(f"{type(exc).__name__}: {exc}")}</p>'
+    png = ss.plot_sweep(sw, out / "forced_response.png", "Forced response over the speed range (ideal pins)")
+    cap = ("the steady crank-end torque of the linearised train per order and its dynamic peak (Hill's method "
+           "on the crank train's Jacobian, ideal pins; right axis: the coupling-side journal fillet's torsional "
+           "shear); shaded: API 618's ±10 % of the running speed; dotted: order × mode crossings"
+           + "".join(f"; {n}" for n in sw.notes))
+    return head + _figure(png, "forced response", cap)
 
 
 _LATERAL_CAPTIONS = {

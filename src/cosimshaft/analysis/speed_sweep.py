@@ -64,11 +64,32 @@ class SpeedSweep:
                                 "in_band": abs(n - self.rated_rpm) <= band * self.rated_rpm})
         return out
 
+    @property
+    def fillet_factor(self) -> float:
+        """Shear stress per crank-end torque [Pa/(N·m)] at the coupling-side main-journal
+        fillet, K_t·16/(πd³): the crank-end torque is the torque through that section
+        (:mod:`cosimshaft.analysis.stress`, its K_t and journal diameter)."""
+        from .stress import KT_TORSION, FilletGeometry
+        return KT_TORSION * 16.0 / (math.pi * FilletGeometry.default().d_journal ** 3)
+
+    @property
+    def fillet_orders(self) -> np.ndarray:
+        """Torsional shear stress amplitude per order [Pa] at that fillet."""
+        return self.fillet_factor * self.orders
+
+    @property
+    def fillet_total(self) -> np.ndarray:
+        """Its dynamic peak over a revolution [Pa]."""
+        return self.fillet_factor * self.total
+
     def to_csv(self, path) -> None:
-        """rpm, mean, total and each order's amplitude, one row per speed."""
+        """rpm, mean, total and each order's amplitude, then the fillet's shear stress
+        (dynamic peak and per order, MPa), one row per speed."""
         k = self.orders.shape[1]
-        head = "rpm,T_mean [N.m],T_dynamic_peak [N.m]," + ",".join(f"T_{i}x [N.m]" for i in range(1, k + 1))
-        rows = np.column_stack([self.rpm, self.mean, self.total, self.orders])
+        head = ("rpm,T_mean [N.m],T_dynamic_peak [N.m]," + ",".join(f"T_{i}x [N.m]" for i in range(1, k + 1))
+                + ",tau_fillet_peak [MPa]," + ",".join(f"tau_fillet_{i}x [MPa]" for i in range(1, k + 1)))
+        rows = np.column_stack([self.rpm, self.mean, self.total, self.orders, self.fillet_total / 1e6,
+                                self.fillet_orders / 1e6])
         np.savetxt(path, rows, delimiter=",", header=head, comments="", fmt="%.6g")
 
 
@@ -184,8 +205,9 @@ def speed_sweep(system, rpms, max_order: int = 12, n_harmonics: int = 14, progre
 
 
 def plot_sweep(sw: SpeedSweep, path, title: str = "Forced response over the speed range", band: float = 0.10):
-    """Crank-end torque per order and the dynamic peak against speed, the API 618 band
-    (±band of rated) shaded, the torsional resonance speeds marked; writes ``path``."""
+    """Crank-end torque per order and the dynamic peak against speed (the right axis: the
+    coupling-side journal fillet's torsional shear stress), the API 618 band (±band of
+    rated) shaded, the torsional resonance speeds marked; writes ``path``."""
     from .figures import pyplot, save
 
     plt = pyplot()
@@ -201,6 +223,9 @@ def plot_sweep(sw: SpeedSweep, path, title: str = "Forced response over the spee
                     va="top", ha="right", fontsize=7, color="#7a2f2f" if c["in_band"] else "#666666")
     ax.set_xlabel("speed [rpm]")
     ax.set_ylabel("crank-end torque amplitude [N·m]")
+    k = sw.fillet_factor / 1e6
+    ax.secondary_yaxis("right", functions=(lambda T: T * k, lambda tau: tau / k)).set_ylabel(
+        "coupling-side journal fillet: torsional shear [MPa]")
     ax.set_title(title)
     ax.grid(alpha=0.3)
     ax.legend(fontsize=7, ncol=3, loc="best")

@@ -70,7 +70,9 @@ def run(a) -> int:
     rep = {"scenario": system.name, "rated_rpm": sw.rated_rpm, "rpm": [float(r) for r in sw.rpm],
            "orders": sw.orders.tolist(), "dynamic_peak": sw.total.tolist(), "mean": sw.mean.tolist(),
            "torsional_modes_hz": sw.modes_hz, "crossings": sw.crossings(a.band), "notes": sw.notes,
-           "largest": {"rpm": float(sw.rpm[i_peak]), "dynamic_peak": float(sw.total[i_peak])},
+           "fillet_shear_orders_pa": sw.fillet_orders.tolist(), "fillet_shear_peak_pa": sw.fillet_total.tolist(),
+           "largest": {"rpm": float(sw.rpm[i_peak]), "dynamic_peak": float(sw.total[i_peak]),
+                       "fillet_shear_peak_pa": float(sw.fillet_total[i_peak])},
            "csv": str(out / "speed_sweep.csv"), "png": str(png)}
     (out / "speed_sweep.json").write_text(json.dumps(rep, indent=1), encoding="utf-8")
     if a.json:
@@ -80,7 +82,8 @@ def run(a) -> int:
           f"crank-end torque of the linearised train (ideal pins)")
     for n in sw.notes:
         print(f"  note: {n}")
-    print(f"  largest dynamic peak {sw.total[i_peak]:.0f} N·m at {sw.rpm[i_peak]:g} rpm; "
+    print(f"  largest dynamic peak {sw.total[i_peak]:.0f} N·m at {sw.rpm[i_peak]:g} rpm "
+          f"({sw.fillet_total[i_peak] / 1e6:.1f} MPa torsional shear at the coupling-side journal fillet); "
           f"at {sw.rated_rpm:g} rpm: {np.interp(sw.rated_rpm, sw.rpm, sw.total):.0f} N·m")
     for c in sw.crossings(a.band):
         print(f"  resonance {c['mode_hz']:.1f} Hz × order {c['order']} at {c['rpm']:.0f} rpm"
