@@ -93,10 +93,10 @@ def test_report_command_rebuilds_the_same_report(run_folder, tmp_path, capsys):
     assert text == first.read_text(encoding="utf-8")          # figures and all, byte for byte
     # self-contained: every figure a PNG data URI, nothing loaded from elsewhere
     srcs = re.findall(r'<img [^>]*src="([^"]*)"', text)
-    assert len(srcs) == 8 and all(s.startswith("data:image/png;base64,") for s in srcs)
+    assert len(srcs) == 9 and all(s.startswith("data:image/png;base64,") for s in srcs)
     assert not re.search(r'(src|href)="(?!data:|#)', text)
     for png in ("torque_time.png", "torque_angle.png", "torque_spectrum.png", "crank_speed.png",
-                "journal_orbits.png", "rub.png", "pin_contact.png", "piston_errors.png"):
+                "forced_response.png", "journal_orbits.png", "rub.png", "pin_contact.png", "piston_errors.png"):
         assert (again / png).stat().st_size > 10_000, png
 
 
