@@ -6,6 +6,9 @@ induction-dq motor switched on at 0 s, unloaded until 1400 rpm) and then the ``d
 scenario (prescribed speed) over the same simulated time, in one process on the same
 FMUs, and prints their wall times and the ratio; the median over the rounds last.
 
+Measured (2 rounds, this 2-core machine, idle): 65.3 / 46.2 s and 58.5 / 45.4 s, median
+1.35×.
+
 Usage: python bench/bench_transient.py [--fmus build/fmus] [--stop-time 10] [--rounds 3]
 """
 import argparse

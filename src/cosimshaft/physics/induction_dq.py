@@ -56,7 +56,8 @@ def coefficients(R_s, R_r, X_ls, X_lr, X_m, V_line, f_grid, poles, J, t_on=0.0, 
             poles / 2.0, J, t_on, fault, t_fault, t_clear, dip_depth, t_dip, dip_duration]
 
 
-def _c(c, name):
+def coef(c, name):
+    """Coefficient ``name`` (one of :data:`COEFFICIENTS`) of the list ``c``."""
     return c[COEFFICIENTS.index(name)]
 
 
@@ -67,22 +68,22 @@ def supply_voltage(ops, t, c, t_switch=None):
     event on the step grid then starts exactly there, not in the previous step's last
     stage)."""
     ts = t if t_switch is None else t_switch
-    on = ts >= _c(c, "t_on")
-    in_dip = ops.logic_and(ts >= _c(c, "t_dip"), ts < _c(c, "t_dip") + _c(c, "dip_duration"))
-    faulted = ops.logic_and(ts >= _c(c, "t_fault"), ts < _c(c, "t_clear"))
-    scale = ops.if_else(on, 1.0, 0.0) * ops.if_else(in_dip, 1.0 - _c(c, "dip_depth"), 1.0)
-    fault = _c(c, "fault")
+    on = ts >= coef(c, "t_on")
+    in_dip = ops.logic_and(ts >= coef(c, "t_dip"), ts < coef(c, "t_dip") + coef(c, "dip_duration"))
+    faulted = ops.logic_and(ts >= coef(c, "t_fault"), ts < coef(c, "t_clear"))
+    scale = ops.if_else(on, 1.0, 0.0) * ops.if_else(in_dip, 1.0 - coef(c, "dip_depth"), 1.0)
+    fault = coef(c, "fault")
     a_on = ops.if_else(ops.logic_and(faulted, fault == 1), 0.0, 1.0)
     b_on = ops.if_else(ops.logic_and(faulted, fault >= 1), 0.0, 1.0)
-    ph = _c(c, "omega_s") * t
-    v = _c(c, "v_peak") * scale
+    ph = coef(c, "omega_s") * t
+    v = coef(c, "v_peak") * scale
     return v * a_on * ops.cos(ph), v * b_on * ops.sin(ph)
 
 
 def currents(psi, c):
     """(i_sα, i_sβ, i_rα, i_rβ) [A] of the flux linkages ψ = (ψ_sα, ψ_sβ, ψ_rα, ψ_rβ) [Wb]."""
-    L_m = _c(c, "L_m")
-    L_s, L_r = _c(c, "L_ls") + L_m, _c(c, "L_lr") + L_m
+    L_m = coef(c, "L_m")
+    L_s, L_r = coef(c, "L_ls") + L_m, coef(c, "L_lr") + L_m
     D = L_s * L_r - L_m * L_m
     return ((L_r * psi[0] - L_m * psi[2]) / D, (L_r * psi[1] - L_m * psi[3]) / D,
             (L_s * psi[2] - L_m * psi[0]) / D, (L_s * psi[3] - L_m * psi[1]) / D)
@@ -91,15 +92,15 @@ def currents(psi, c):
 def air_gap_torque(psi, c):
     """Electromagnetic (air-gap) torque [N·m] on the rotor, positive motoring."""
     i = currents(psi, c)
-    return 1.5 * _c(c, "pole_pairs") * (psi[0] * i[1] - psi[1] * i[0])
+    return 1.5 * coef(c, "pole_pairs") * (psi[0] * i[1] - psi[1] * i[0])
 
 
 def flux_derivatives(ops, psi, omega, t, c, t_switch=None):
     """dψ/dt [V] at rotor speed ω [rad/s] and time t (events at ``t_switch``)."""
     v_a, v_b = supply_voltage(ops, t, c, t_switch)
     i = currents(psi, c)
-    w_e = _c(c, "pole_pairs") * omega
-    R_s, R_r = _c(c, "R_s"), _c(c, "R_r")
+    w_e = coef(c, "pole_pairs") * omega
+    R_s, R_r = coef(c, "R_s"), coef(c, "R_r")
     return (v_a - R_s * i[0], v_b - R_s * i[1], -R_r * i[2] - w_e * psi[3], -R_r * i[3] + w_e * psi[2])
 
 
@@ -107,7 +108,7 @@ def derivatives(ops, x, t, T_load, c, t_switch=None):
     """d/dt of x = (φ, ω, ψ_sα, ψ_sβ, ψ_rα, ψ_rβ): the rotor J·dω/dt = T_em − T_load."""
     psi = [x[2], x[3], x[4], x[5]]
     d = flux_derivatives(ops, psi, x[1], t, c, t_switch)
-    return ops.vertcat(x[1], (air_gap_torque(psi, c) - T_load) / _c(c, "J"), *d)
+    return ops.vertcat(x[1], (air_gap_torque(psi, c) - T_load) / coef(c, "J"), *d)
 
 
 def rk4_step(ops, x, t, T_load, c, h):
@@ -123,25 +124,25 @@ def rk4_step(ops, x, t, T_load, c, h):
 
 def substeps(ops, dt, c):
     """RK4 substeps of a step dt: h·ω_s ≤ DQ_H_OMEGA."""
-    return ops.fmax(1, ops.ceil(dt * _c(c, "omega_s") / DQ_H_OMEGA))
+    return ops.fmax(1, ops.ceil(dt * coef(c, "omega_s") / DQ_H_OMEGA))
 
 
 def steady_flux(ops, omega, t, c):
     """The balanced steady state's flux linkages at rotor speed ω and time t (the machine
     running on the undisturbed supply): the phasors of j ω_s Ψ_s = V − R_s I_s,
     j (ω_s − ω_e) Ψ_r = −R_r I_r, turned to time t. A 4 × 4 real solve, ``ops.solve``."""
-    L_m = _c(c, "L_m")
-    L_s, L_r = _c(c, "L_ls") + L_m, _c(c, "L_lr") + L_m
+    L_m = coef(c, "L_m")
+    L_s, L_r = coef(c, "L_ls") + L_m, coef(c, "L_lr") + L_m
     D = L_s * L_r - L_m * L_m
-    w_s, R_s, R_r = _c(c, "omega_s"), _c(c, "R_s"), _c(c, "R_r")
-    w_slip = w_s - _c(c, "pole_pairs") * omega
+    w_s, R_s, R_r = coef(c, "omega_s"), coef(c, "R_s"), coef(c, "R_r")
+    w_slip = w_s - coef(c, "pole_pairs") * omega
     # Ψ = (a + jb) for the stator, (e + jf) for the rotor; I = L⁻¹Ψ; unknowns (a, b, e, f)
     gs, gm, gr = R_s * L_r / D, R_s * L_m / D, R_r * L_s / D
     hm = R_r * L_m / D
     A = ops.vertcat(
         ops.horzcat(gs, -w_s, -gm, 0.0), ops.horzcat(w_s, gs, 0.0, -gm),
         ops.horzcat(-hm, 0.0, gr, -w_slip), ops.horzcat(0.0, -hm, w_slip, gr))
-    v = _c(c, "v_peak")
+    v = coef(c, "v_peak")
     a, b, e, f = (ops.solve(A, ops.vertcat(v, 0.0, 0.0, 0.0))[k] for k in range(4))
     cs, sn = ops.cos(w_s * t), ops.sin(w_s * t)
     return a * cs - b * sn, a * sn + b * cs, e * cs - f * sn, e * sn + f * cs

@@ -87,7 +87,7 @@ class MotorParams:
     X_lr: float = dq.DEFAULT_CIRCUIT["X_lr"]
     X_m: float = dq.DEFAULT_CIRCUIT["X_m"]
     V_line: float = dq.DEFAULT_CIRCUIT["V_line"]   # V rms, line to line
-    rpm_initial: float = 1486.0     # rpm, rotor speed at the start (induction-dq)
+    rpm_initial: float = 1486.0     # rpm, rotor speed at the start (induction-dq; the vfd ramp's start)
     t_on: float = -1.0              # s, switch-on; before the start: running from the start
     fault: str = "none"             # terminal short circuit: none | 3ph | 2ph (lines b-c)
     t_fault: float = 0.0            # s, short circuit from
@@ -290,7 +290,7 @@ def breakdown_slip_bisection(ops, s_n, m, a, iterations: int = 100):
 def dq_start_flux(ops, omega, t, c):
     """The flux linkages at the first step's time t: the balanced steady state at ω when
     the supply was switched on before it (t_on < t), zero (de-energised) otherwise."""
-    running = dq._c(c, "t_on") < t
+    running = dq.coef(c, "t_on") < t
     steady = dq.steady_flux(ops, omega, t, c)
     return [ops.if_else(running, v, 0.0) for v in steady]
 
@@ -298,7 +298,7 @@ def dq_start_flux(ops, omega, t, c):
 def dq_initial_torque(ops, omega, c):
     """T_em [N·m] reported before the first step: the steady torque at ω when the machine
     is on from before t = 0 (independent of the time in the balanced steady state)."""
-    return ops.if_else(dq._c(c, "t_on") < 0, dq.air_gap_torque(dq.steady_flux(ops, omega, 0.0, c), c), 0.0)
+    return ops.if_else(dq.coef(c, "t_on") < 0, dq.air_gap_torque(dq.steady_flux(ops, omega, 0.0, c), c), 0.0)
 
 
 def stator_current_rms(i, ops=PY_OPS):
@@ -307,7 +307,8 @@ def stator_current_rms(i, ops=PY_OPS):
 
 
 class MotorDrive:
-    """Time-stepped motor drive. State: phi, omega, T_em, integral of speed error."""
+    """Time-stepped motor drive. State: phi, omega, T_em, integral of speed error; in
+    induction-dq mode also the flux linkages ``psi`` (set at the first step)."""
 
     def __init__(self, p: MotorParams):
         self.p = p
