@@ -82,6 +82,9 @@ def test_run_of_a_line_to_line_fault_summarises_the_event(tmp_path, capsys):
     assert abs(s["peak_T_air_gap"]) > 2 * 2249.0                     # a multiple of the rated torque
     assert "the event from 1 s" in printed and "peak air-gap torque" in printed
     assert (out / "transient.png").stat().st_size > 10_000
+    page = (out / "report.html").read_text(encoding="utf-8")
+    assert "Transient run: short-circuit-2ph" in page
+    assert "peak air-gap torque (at" in page and "data:image/png;base64," in page
     rpm = json.loads((out / "summary.json").read_text())["rpm_min"]
     assert 1000 < rpm < 1486                                          # the fault brakes; the motor recovers
 

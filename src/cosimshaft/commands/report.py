@@ -99,7 +99,9 @@ def cmd_report(a) -> int:
         return _err(exc)
     if summary.get("analysis") == "transient":
         from cosimshaft.analysis.transient_plots import plot_transient
-        print(f"report: {plot_transient(result, summary, folder / 'transient.png')} (a transient run: its plot)")
+        from cosimshaft.analysis.transient_report import write_transient_report
+        plot = plot_transient(result, summary, folder / "transient.png")
+        print(f"report: {write_transient_report(result, summary, system, folder, plot)}")
         return 0
     if "f0_hz" not in summary or OMEGA not in result:
         return _err(f"{folder}: a run without a crank train (summary.json has no torsional summary): "

@@ -85,18 +85,21 @@ def cmd_run(a) -> int:
 
 
 def _transient(result, system, out: Path, no_plots: bool, analysis_start) -> int:
-    """summary.json, the scenario and ``transient.png`` of a transient run (its whole
-    record: peaks, resonance passages, the event's fatigue damage)."""
+    """summary.json, the scenario, ``transient.png`` and ``report.html`` of a transient run
+    (over its event: peaks, resonance passages, the event's fatigue damage)."""
     from cosimshaft.analysis.transient import human, transient_summary
     from cosimshaft.commands.report import write_scenario
 
     summary = transient_summary(result, system, analysis_start)
     (out / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
     write_scenario(system, out)
-    plot = None
+    report = None
     if not no_plots:
         from cosimshaft.analysis.transient_plots import plot_transient
-        plot = plot_transient(result, summary, out / "transient.png")
+        from cosimshaft.analysis.transient_report import write_transient_report
+        report = write_transient_report(result, summary, system, out, plot_transient(result, summary,
+                                                                                     out / "transient.png"))
     print(human(summary))
-    print(f"results in {out}/: results.csv, summary.json, scenario.json" + ("" if plot is None else ", transient.png"))
+    print(f"results in {out}/: results.csv, summary.json, scenario.json"
+          + ("" if report is None else f", transient.png; report {report}"))
     return 0
