@@ -41,10 +41,11 @@ def torque(x, c):
 def test_steady_state_is_the_equivalent_circuits(s):
     """From switch-on at a fixed speed, the torque averaged over the last supply cycle
     and the stator current's fundamental equal T = 3|I_r|²R_r/(s ω_sync) and |I_s| of
-    the T equivalent circuit within 0.1 % (the switch-on's DC flux decays slowest at
-    standstill; its torque against the rotating field averages out over a cycle, its
-    torque against the rotor's DC flux does not: 6 s of decay)."""
-    t, x, c = trajectory(replace(P, J_rotor=LOCKED, t_on=0.0), (1 - s) * W_SYNC, 6.0)
+    the T equivalent circuit within 0.1 %. The switch-on's DC flux: its torque against
+    the rotating field averages out over a cycle, its torque against the rotor's DC flux
+    does not, and at standstill it decays with τ ≈ 2 s (measured: −9.7e-4 after 6 s,
+    −4.7e-5 after 12 s), so 12 s there, 6 s elsewhere (measured ≤ 4e-6)."""
+    t, x, c = trajectory(replace(P, J_rotor=LOCKED, t_on=0.0), (1 - s) * W_SYNC, 12.0 if s == 1.0 else 6.0)
     cycle = t >= t[-1] - 1.0 / P.f_grid
     T_ref, I_ref = dq.equivalent_circuit(*CIRCUIT, s)
     i_a = np.array([dq.currents(r[2:], c)[0] for r in x[cycle]])
