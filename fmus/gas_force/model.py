@@ -95,10 +95,6 @@ def variables() -> list[Variable]:
     return v
 
 
-#: per cylinder end, the unloader window's parameters
-UNLOADER = tuple(f"unload_{edge}_{end}" for end in ("he", "ce") for edge in ("from", "until"))
-
-
 def event_variables() -> list[Variable]:
     """The load events: unloader windows per cylinder end, the unloaded start, the
     pressure step."""
