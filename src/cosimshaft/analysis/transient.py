@@ -1,5 +1,6 @@
 """The summary of a transient run (``[scenario] analysis = "transient"``: a start-up, a
-drive fault, a load step): over the whole run, not its settled revolutions.
+drive fault, a load step): over the event (from its start to the run's end), not over
+settled revolutions.
 
 What an analyst of a motor-driven train's torsional transients reads (API 684 practice):
 the peak coupling and air-gap torques and their times, the speed range and the run-up
@@ -52,8 +53,10 @@ def passages(t, rpm, freqs, max_order: int = MAX_ORDER, slip_hz=None, extra_orde
         excitations.append(("slip", np.asarray(slip_hz, float)))
     for order, f_exc in excitations:
         for m, f in enumerate(freqs, start=1):
-            d = f_exc - f
-            for i in _crossings(f_exc / f - 1.0, band):
+            d, rel = f_exc - f, f_exc / f - 1.0
+            if not (rel.min() < -band and rel.max() > band):
+                continue                       # never crosses the band: no passage (and no loop)
+            for i in _crossings(rel, band):
                 a = d[i] / (d[i] - d[i + 1]) if d[i] != d[i + 1] else 0.0
                 out.append({"t": float(t[i] + a * (t[i + 1] - t[i])), "rpm": float(rpm[i] + a * (rpm[i + 1] - rpm[i])),
                             "order": order, "mode": m, "f_hz": float(f)})
@@ -79,8 +82,9 @@ def _crossings(d, band: float) -> list[int]:
 
 
 def run_up_time(t, rpm, fraction: float = 0.95):
-    """Seconds from the start until the speed first reaches ``fraction`` of its final
-    mean (the last 10 % of the run); None unless the run starts below 10 % of it."""
+    """Seconds from the record's start (the event's) until the speed first reaches
+    ``fraction`` of its final mean (the last 10 % of the record); None unless the record
+    starts below 10 % of it."""
     end = float(np.mean(rpm[t >= t[0] + 0.9 * (t[-1] - t[0])]))
     if not (end > 0 and rpm[0] < 0.1 * end) or not np.any(rpm >= fraction * end):
         return None
