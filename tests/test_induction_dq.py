@@ -148,3 +148,17 @@ def test_line_to_line_fault_pulsates_at_twice_the_supply_frequency():
     f = (len(up) - 1) / (t[late][up[-1]] - t[late][up[0]])
     assert f == pytest.approx(2 * P.f_grid, rel=0.01)
     assert np.ptp(T[late]) > 0.5 * dq.equivalent_circuit(*CIRCUIT, P.s_rated)[0]
+
+
+def test_a_voltage_dip_scales_the_steady_torque_by_the_voltage_squared():
+    """A 30 % dip held for 1 s at rated slip, speed held: the torque settles at the
+    equivalent circuit's value at 0.7 V_line (T ∝ V² at a given slip) within 0.1 %, and
+    returns to the full value after the dip."""
+    p = replace(P, J_rotor=LOCKED, t_on=-1.0, dip_depth=0.3, t_dip=0.1, dip_duration=1.0)
+    t, x, c = trajectory(p, P.omega_rated, 2.2)
+    T = torque(x, c)
+    low = dq.equivalent_circuit(*CIRCUIT[:5], 0.7 * P.V_line, *CIRCUIT[6:], P.s_rated)[0]
+    full = dq.equivalent_circuit(*CIRCUIT, P.s_rated)[0]
+    assert low == pytest.approx(0.49 * full, rel=1e-12)
+    assert np.mean(T[(t > 1.05) & (t <= 1.1)]) == pytest.approx(low, rel=1e-3)
+    assert np.mean(T[(t > 2.15)]) == pytest.approx(full, rel=1e-3)
