@@ -325,8 +325,9 @@ def test_validate_parses_the_record_once_and_the_replay_gets_the_parsed_rows(fmu
 
     def npz_reads(event, args):
         # the FMU runs its own copy of torque_record (its bundle), not the module patched
-        # here: its reads are seen as .npz files opened for reading
-        if active[0] and event == "open" and str(args[0]).endswith(".npz"):
+        # here: its reads are seen as .npz files opened for reading (the replay's own
+        # temporary files: the report's forced response reads the bearing tables' too)
+        if active[0] and event == "open" and str(args[0]).endswith(".npz") and "cosimshaft_replay_" in str(args[0]):
             mode = str(args[1] or "r")
             if "r" in mode and "+" not in mode:
                 loaded.append(str(args[0]))

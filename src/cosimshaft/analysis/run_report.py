@@ -445,7 +445,6 @@ def _forced_response_html(data: dict, crank, rpm: float, out: Path) -> str:
     """The forced response over the speed range (:func:`speed_sweep.speed_sweep` over
     ±12 % of the running speed, ``forced_response.png``) for the lumped shaft (≈ 1 s);
     for the fe body a pointer to ``cosimshaft speed-sweep`` (≈ 0.7 s a speed)."""
-    from cosimshaft.cosim.system import System
     from . import speed_sweep as ss
 
     head = '<h3 id="forced-response">Forced response over the speed range</h3>'
@@ -454,7 +453,7 @@ def _forced_response_html(data: dict, crank, rpm: float, out: Path) -> str:
                        "scenario (≈ 0.7 s a speed).</p>")
     rpms = rpm * (1.0 + np.arange(-FORCED_SPAN, FORCED_SPAN + 1e-9, FORCED_STEP))
     try:
-        sw = ss.speed_sweep(System.from_dict({k: v for k, v in data.items() if k != "source"}), rpms)
+        sw = ss.speed_sweep(system_view(data), rpms)      # components and parameters are all it reads
     except Exception as exc:          # a sweep that cannot be made must not lose the report
         return head + f'<p class="note">Not computed: {_esc(f"{type(exc).__name__}: {exc}")}</p>'
     png = ss.plot_sweep(sw, out / "forced_response.png", "Forced response over the speed range (ideal pins)")
