@@ -248,7 +248,8 @@ def human(s: dict) -> str:
             f"{s['events_to_initiation']:.3g} such events" if s["fatigue_damage"] > 0
             else "none (every cycle below the endurance limit)"))
     modes = ", ".join(f"{f:.1f}" for f in s["modes_hz"][:4])
-    lines.append(f"  torsional modes {modes} Hz: {len(s['passages'])} passages" + (
+    n = len(s["passages"])
+    lines.append(f"  torsional modes {modes} Hz: {n} passage{'' if n == 1 else 's'}" + (
         ": " + "; ".join(f"{_excitation(p['order'])} through mode {p['mode']} "
                          f"at {p['t']:.2f} s, {p['rpm']:.0f} rpm" for p in s["passages"][:8])
         + (" …" if len(s["passages"]) > 8 else "") if s["passages"] else ""))
