@@ -127,3 +127,22 @@ def test_startup_dol_runs_up_no_faster_than_its_torque_curve_allows(tmp_path, ca
     assert s["passages"] and all(
         int(p["order"]) * p["rpm"] / 60 == pytest.approx(p["f_hz"], rel=1e-6) for p in s["passages"])
     assert s["rpm_end"] == pytest.approx(1486, rel=0.02)
+
+
+@pytest.mark.slow
+def test_a_fault_on_the_fe_body_reads_the_shafts_own_fillet_stresses(tmp_path, capsys):
+    """short-circuit-3ph on the spinning FE body (to 1.3 s): the event's stress is the
+    body's own fillet stress, its peak inside the fault, and the modes the body's."""
+    from cosimshaft.cli import main
+
+    fmus = os.environ.get("COSIMSHAFT_TEST_FMUS")
+    if not fmus:
+        pytest.skip("needs the built FMUs (COSIMSHAFT_TEST_FMUS)")
+    toml = tmp_path / "sc-fe.toml"
+    toml.write_text('[scenario]\nextends = "short-circuit-3ph"\nname = "sc-fe"\n[experiment]\nstop_time = 1.3\n'
+                    '[components.crank.parameters]\nshaft_model = "fe"\n')
+    out = tmp_path / "out"
+    assert main(["run", str(toml), "--fmus", fmus, "--out", str(out), "--no-plots"]) == 0
+    s = json.loads((out / "summary.json").read_text())
+    assert s["stress_source"] == "FE body" and 1.0 <= s["t_peak_stress"] <= 1.1
+    assert "spinning FE body" in s["modes_note"]
