@@ -6,6 +6,7 @@ Scenario file format (all keys shown; units SI)::
     [scenario]
     name = "default"
     description = "…"
+    analysis = "steady"     # steady | transient (an event: start-up, fault, load step)
 
     [experiment]
     start_time = 0.0        # s
@@ -214,8 +215,8 @@ class System:
         Free text.
     analysis : str
         ``steady`` (the summary reads the settled revolutions: ζ, orders) or
-        ``transient`` (an event: start-up, fault, load step; the summary reads the whole
-        run: peaks and their times, resonance passages, fatigue damage per event).
+        ``transient`` (an event: start-up, fault, load step; the summary reads the event:
+        peaks and their times, resonance passages, fatigue damage per event).
     components : dict of str to Component
         The FMU instances by component name, in definition order.
     connections : list of Connection
