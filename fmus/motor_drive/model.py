@@ -167,12 +167,11 @@ def _output(P, p, mode):
     psi = ca.if_else(S[9] == 0, ca.vertcat(*mo.dq_start_flux(ca, S[1], t, c_dq)), S[5:9])
     psi = [psi[k] for k in range(4)]
     i = dq.currents(psi, c_dq)
-    v = dq.supply_voltage(ca, t, c_dq)
     dq_on = mode == mo.DQ_MODE
     ripple = ca.if_else(mode == 2, mo.ripple_torque(ca, S[0], ca.vertcat(*mo.coefficient_vector(p, mode, 1.0))),
                         0.0)
     T_em = ca.if_else(dq_on, dq.air_gap_torque(psi, c_dq), S[2] + ripple)
-    P_el = ca.if_else(dq_on, 1.5 * (v[0] * i[0] + v[1] * i[1]), mo.electrical_power(ca, T_em, S[1], p.efficiency))
+    P_el = ca.if_else(dq_on, dq.electrical_power(ca, psi, t, c_dq), mo.electrical_power(ca, T_em, S[1], p.efficiency))
     I_s = ca.if_else(dq_on, mo.stator_current_rms(i, ca), 0.0)
     Y = ca.vertcat(S[0], S[1], T_em, mo.slip(S[1], p.omega_sync), P_el, I_s)
     return ca.Function("output", [P, S, U, t], [Y, 0.0 * t])

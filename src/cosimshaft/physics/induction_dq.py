@@ -31,7 +31,8 @@ import numpy as np
 #: supply faults, their codes in the coefficient vector
 FAULTS = ("none", "3ph", "2ph")
 #: RK4 substep bound h·ω_s ≤ DQ_H_OMEGA. Measured (tests/test_induction_dq.py): at
-#: 0.05 the steady torque of the default motor is within 1e-7 of the closed form.
+#: 0.05 the steady torque of the default motor at rated slip is within 7.8e-7 of the
+#: closed form.
 DQ_H_OMEGA = 0.05
 
 #: the dq model's coefficients, in the order of :func:`coefficients`
@@ -87,6 +88,13 @@ def currents(psi, c):
     D = L_s * L_r - L_m * L_m
     return ((L_r * psi[0] - L_m * psi[2]) / D, (L_r * psi[1] - L_m * psi[3]) / D,
             (L_s * psi[2] - L_m * psi[0]) / D, (L_s * psi[3] - L_m * psi[1]) / D)
+
+
+def electrical_power(ops, psi, t, c):
+    """Electrical input power [W] at the terminals, 3/2·(v_α i_sα + v_β i_sβ) (amplitude-
+    invariant space vectors), at time t."""
+    v, i = supply_voltage(ops, t, c), currents(psi, c)
+    return 1.5 * (v[0] * i[0] + v[1] * i[1])
 
 
 def air_gap_torque(psi, c):

@@ -398,6 +398,5 @@ class MotorDrive:
         """Electrical input power [W] (motoring: P_mech/η; generating: P_mech·η); the
         induction-dq model's own 3/2·(v·i) at its time."""
         if self.p.mode == "induction-dq" and self.psi is not None:
-            v, i = dq.supply_voltage(PY_OPS, self.t_dq, self.dq_c), dq.currents(self.psi, self.dq_c)
-            return 1.5 * (v[0] * i[0] + v[1] * i[1])
+            return dq.electrical_power(PY_OPS, self.psi, self.t_dq, self.dq_c)
         return electrical_power(PY_OPS, self.T_em, self.omega, self.p.efficiency)
