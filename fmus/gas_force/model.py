@@ -154,15 +154,10 @@ def _table_pressures(D, theta, columns):
             for col in columns]
 
 
-def _loaded_start(at, S, omega):
-    """Every end loaded: the latch S[0] or the speed at load_rpm now."""
-    return ca.logic_or(S[0] > 0, omega >= at["load_rpm"] * ca.pi / 30.0)
-
-
 def _output(P, names, cyls, table, status):
     S, U, t, D = ca.MX.sym("S", 1), ca.MX.sym("U", 2 * N_CYL + 1), ca.MX.sym("t"), ca.MX.sym("D", DATA_SIZE)
     at = {n: P[k] for k, n in enumerate(names)}
-    start_unloaded = ca.logic_not(_loaded_start(at, S, U[2 * N_CYL]))
+    start_unloaded = ca.logic_not(gf.start_loaded(ca, S[0], U[2 * N_CYL], at["load_rpm"]))
     stepped = t >= at["t_pressure_step"]
     Y = []
     for i, cyl in enumerate(cyls):
@@ -187,7 +182,7 @@ def _update(P, names):
     S, U, t, dt, D = (ca.MX.sym("S", 1), ca.MX.sym("U", 2 * N_CYL + 1), ca.MX.sym("t"), ca.MX.sym("dt"),
                       ca.MX.sym("D", DATA_SIZE))
     at = {n: P[k] for k, n in enumerate(names)}
-    latch = ca.if_else(_loaded_start(at, S, U[2 * N_CYL]), 1.0, 0.0)
+    latch = ca.if_else(gf.start_loaded(ca, S[0], U[2 * N_CYL], at["load_rpm"]), 1.0, 0.0)
     return ca.Function("update", [P, S, U, t, dt, D], [latch, 0.0 * t])
 
 

@@ -67,10 +67,10 @@ class SpeedSweep:
     @property
     def fillet_factor(self) -> float:
         """Shear stress per crank-end torque [Pa/(N·m)] at the coupling-side main-journal
-        fillet, K_t·16/(πd³): the crank-end torque is the torque through that section
-        (:mod:`cosimshaft.analysis.stress`, its K_t and journal diameter)."""
-        from .stress import KT_TORSION, FilletGeometry
-        return KT_TORSION * 16.0 / (math.pi * FilletGeometry.default().d_journal ** 3)
+        fillet, K_t·16/(πd³) (:func:`.stress.shaft_stresses` of a unit torque at the default
+        journal diameter): the crank-end torque is the torque through that section."""
+        from .stress import FilletGeometry, shaft_stresses
+        return float(shaft_stresses(1.0, 0.0, FilletGeometry.default().d_journal)[0])
 
     @property
     def fillet_orders(self) -> np.ndarray:

@@ -242,6 +242,12 @@ def unloaded(ops, t, t_from, t_until):
     return ops.logic_and(t >= t_from, t < t_until)
 
 
+def start_loaded(ops, latched, omega, load_rpm):
+    """An unloaded start ended: the latch already set, or the speed ω [rad/s] at
+    ``load_rpm`` [rpm] now (0: loaded from the start)."""
+    return ops.logic_or(latched > 0, omega >= load_rpm * math.pi / 30.0)
+
+
 def cylinder_constants(cyl) -> tuple:
     """:data:`CYLINDER_CONSTANTS` of a cylinder (a :class:`CylinderGas`, or anything with
     its attributes, e.g. CasADi symbols)."""
