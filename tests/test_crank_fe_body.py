@@ -197,7 +197,7 @@ def test_substeps_bound_the_bodys_top_eigenvalue():
     Jacobian on cross-coupled, damped films with the rub off, and within 2.5× of it;
     h·|λ| ≤ FE_H_LAMBDA, which lies inside the largest left half-disc of RK4's stability
     region (|R(z)| ≤ 1 with R the RK4 amplification polynomial, searched here)."""
-    p = replace(at_rest(), K_rub=1e-9, C_rub=0.0)
+    p = replace(at_rest(), K_rub=1e-9, C_rub=0.0, fe_stepper="rk4")
     model = ct.CrankTrain(p)
     u = film_inputs([2e8, 3e8, 2.5e8, 1.5e8])
     for j in range(ct.N_JOURNALS):                     # cross-coupled K, damping C

@@ -2,7 +2,7 @@
 (the same CasADi-generated RK4 substep through the ctypes stepper, the substep count and
 film-drift rule written in Python): step by step, every output and the substep count of
 every step (read from the FMU state), over lumped and FE shafts, ideal and clearance pins,
-rigid journals and films whose K, C drift. Then what only the FMU does: fmi2Discard with
+rigid journals and films whose K, C drift, the FE body's RK4 and implicit–explicit substeps. Then what only the FMU does: fmi2Discard with
 the state kept, parameter rules in C naming the parameter."""
 import math
 import struct
@@ -29,7 +29,9 @@ CASES = {
     "lumped clearance, three contact laws": {"clearance": (1e-4, 0.0, 2e-4, 1e-4),
                                              "contact_model": ("ln", "efm", "hybrid", "ln")},
     "rigid journals, pre-twisted": {"journal_support": "rigid", "T_initial": 500.0},
-    "fe shaft, drifting films": {**FE, "clearance": (1e-4,) * 4},
+    "fe shaft, drifting films": {**FE, "clearance": (1e-4,) * 4, "fe_stepper": "rk4"},
+    # fe_stepper auto: the ×4 films of _inputs make the implicit–explicit substep the cheaper
+    "fe shaft, films, either substep": {**FE, "clearance": (1e-4,) * 4},
     "fe shaft, rigid journals": {**FE, "journal_support": "rigid"},
 }
 
@@ -53,14 +55,16 @@ class Native:
         self.n_reals = sum(v.type == "Real" for v in self.md.modelVariables)
         self.n_strings = sum(v.type == "String" for v in self.md.modelVariables)
 
-    def substeps(self) -> int:
-        """The substeps of the last step, from the serialised FMU state (its layout:
-        length, phase, time, dirty, reals, string indices, model state)."""
+    def substeps(self) -> tuple[int, bool]:
+        """The substeps of the last step and whether they were the implicit–explicit ones,
+        from the serialised FMU state (its layout: length, phase, time, dirty, reals,
+        string indices, model state)."""
         st = self.s.getFMUstate()
         blob = bytes(self.s.serializeFMUstate(st))
         self.s.freeFMUstate(st)
         d = struct.unpack(f"{len(blob) // 8}d", blob)
-        return int(d[4 + self.n_reals + self.n_strings + DEF.S_NSUB])
+        at = 4 + self.n_reals + self.n_strings
+        return int(d[at + DEF.S_NSUB]), bool(d[at + DEF.S_IMEX])
 
     def free(self):
         self.s.terminate()
@@ -105,7 +109,7 @@ def test_native_crank_train_follows_the_numpy_stepper_step_by_step(fmu_dir, tmp_
         got.append(fmu.s.getReal(vro))
         want.append(ref.outputs()[:len(DEF.OUTPUTS)])
         n_got.append(fmu.substeps())
-        n_want.append(ref.n_sub)
+        n_want.append((ref.n_sub, ref.imex))
     fmu.free()
     got, want = np.array(got), np.array(want)
     assert n_got == n_want                                   # the substep rule, step by step
@@ -115,6 +119,8 @@ def test_native_crank_train_follows_the_numpy_stepper_step_by_step(fmu_dir, tmp_
     assert np.ptp(want[:, 0]) > 1.0                          # the train moved
     if "drifting" in case:                                   # the FE rule redid its bound
         assert len(set(n_want)) > 1, set(n_want)
+    if "either" in case:                                     # the cheaper substep, each step
+        assert {imex for _, imex in n_want} == {False, True}, set(n_want)
 
 
 def test_blow_up_is_discarded_with_the_state_kept(fmu_dir, tmp_path):

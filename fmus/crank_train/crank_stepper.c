@@ -5,10 +5,11 @@
  * lambda_contacts, lambda_rub] [1/s]; lambda_torsion = sqrt of the largest eigenvalue of
  * K v = lambda M v (Cholesky, then cyclic Jacobi on L^-1 K L^-T).
  *
- * CrankTrain_step (fmi2DoStep): the substep count of CrankTrain._substeps (h lambda_max <= 1,
+ * CrankTrain_step (fmi2DoStep): the substep count of CrankTrain._plan (h lambda_max <= 1,
  * the FE body's bound divided by CT_FE_H_LAMBDA, and h <= max_substep, at most
- * CT_MAX_SUBSTEPS), the RK4 substeps of the variant the
- * parameter vector selects, the blow-up guard. A failed step leaves the state as it was:
+ * CT_MAX_SUBSTEPS), the RK4 substeps of the variant the parameter vector selects (the FE
+ * body on films: or the implicit-explicit ones, ctb_imex, by fe_stepper and the bound
+ * without the films' damping over CT_IMEX_H_LAMBDA), the blow-up guard. A failed step leaves the state as it was:
  * status -k (fmi2Discard) for a state that became non-finite or a pin beyond
  * blowup_factor times its clearance, +k (fmi2Error) for a step that needs too many
  * substeps. */
@@ -143,7 +144,7 @@ int CrankTrain_prepare(const double *P, const char *const *strings, const char *
 typedef struct {
     casadi_int *iw;
     casadi_real *w;  /* the generated functions' work */
-    double *x, *xn, *u, *y, *S0, *S1, *T; /* scratch (S0, S1, T: NL x NL) */
+    double *x, *xn, *u, *y, *S0, *S1, *S2, *T; /* scratch (S0, S1, S2, T: NL x NL) */
 } Work;
 
 static casadi_int casadi_w_size(void) {
@@ -151,6 +152,7 @@ static casadi_int casadi_w_size(void) {
     grow(ct_rk4_work, &na, &nr, &ni, &nw);
     grow(ctb_rk4_work, &na, &nr, &ni, &nw);
     grow(ctr_rk4_work, &na, &nr, &ni, &nw);
+    grow(ctb_imex_work, &na, &nr, &ni, &nw);
     grow(ct_out_work, &na, &nr, &ni, &nw);
     grow(ctb_out_work, &na, &nr, &ni, &nw);
     grow(ctr_out_work, &na, &nr, &ni, &nw);
@@ -158,13 +160,14 @@ static casadi_int casadi_w_size(void) {
     return nw;
 }
 
-#define N_SCRATCH (2 * CT_NX + CT_NU + CT_NY + 3 * NL * NL)
+#define N_SCRATCH (2 * CT_NX + CT_NU + CT_NY + 4 * NL * NL)
 
 int CrankTrain_step_work(casadi_int *sz_arg, casadi_int *sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
     casadi_int na = 6, nr = 4, ni = 0, nw = 0;
     grow(ct_rk4_work, &na, &nr, &ni, &nw);
     grow(ctb_rk4_work, &na, &nr, &ni, &nw);
     grow(ctr_rk4_work, &na, &nr, &ni, &nw);
+    grow(ctb_imex_work, &na, &nr, &ni, &nw);
     grow(ct_out_work, &na, &nr, &ni, &nw);
     grow(ctb_out_work, &na, &nr, &ni, &nw);
     grow(ctr_out_work, &na, &nr, &ni, &nw);
@@ -193,14 +196,17 @@ static double symmetric_top(double *S, Work *wk) {
 }
 
 /* The FE body's bound on |lambda| on the films of u (physics.crank_train.body_lambda):
- * c/2 + sqrt(c^2/4 + k), k = k0 + top(S_K), c = c0 + top(S_C). */
-static double fe_body_lambda(const double *pv, const double *u, Work *wk) {
+ * c/2 + sqrt(c^2/4 + k), k = k0 + top(S_K), c = c0 + top(S_C); *no_film_damping: the
+ * same with S_C of the rub alone (the implicit-explicit substep's explicit part). */
+static double fe_body_lambda(const double *pv, const double *u, Work *wk, double *no_film_damping) {
     const casadi_real *arg[N_ARG] = {pv, u};
-    double k0, c0, k, c;
-    casadi_real *res[N_ARG] = {wk->S0, wk->S1, &k0, &c0};
+    double k0, c0, k, c, c_rub;
+    casadi_real *res[N_ARG] = {wk->S0, wk->S1, &k0, &c0, wk->S2};
     CrankTrain_body(arg, res, wk->iw, wk->w, 0);
     k = k0 + symmetric_top(wk->S0, wk);
     c = c0 + symmetric_top(wk->S1, wk);
+    c_rub = c0 + symmetric_top(wk->S2, wk);
+    *no_film_damping = 0.5 * c_rub + sqrt(0.25 * c_rub * c_rub + k);
     return 0.5 * c + sqrt(0.25 * c * c + k);
 }
 
@@ -218,30 +224,59 @@ static double film_lambda(const double *pv, const double *u) {
     return lam;
 }
 
-/* The substeps for a step dt (CrankTrain._substeps): 0 and *n, or a message number. */
-static int substep_count(const double *P, const double *D, const double *u, double dt, int fe, int film,
-                         double fe_lambda, long *n) {
-    double lam[4], n_acc, n_stab, best = -1.0;
-    int driver[4], k_best = 0, n_terms = 2;
-    lam[0] = D[CT_D_LAM]; driver[0] = CT_MSG_TORSION;
-    lam[1] = D[CT_D_LAM + 1]; driver[1] = CT_MSG_CONTACTS;
-    if (fe) {
-        lam[2] = fe_lambda / CT_FE_H_LAMBDA; driver[2] = CT_MSG_FE_LATERAL; n_terms = 3;
-    } else if (film) {
-        lam[2] = film_lambda(D, u); driver[2] = CT_MSG_FILM;
-        lam[3] = D[CT_D_LAM + 2]; driver[3] = CT_MSG_RUB;
-        n_terms = 4;
-    }
+/* The substeps h <= max_substep and h lambda <= 1 ask over lam[0..n_terms), unrounded
+ * (CrankTrain._count); *driver: the message of the largest lambda. */
+static void count(const double *P, const double *lam, const int *drivers, int n_terms, double dt,
+                  double *n_acc, double *n_stab, int *driver) {
+    double best = -1.0;
+    int k_best = 0;
     for (int k = 0; k < n_terms; ++k) { /* the first largest; not finite counts as infinite */
         double key = isfinite(lam[k]) ? lam[k] : INFINITY;
         if (key > best) { best = key; k_best = k; }
     }
     /* (1 - 1e-9): a host's dt a few ulp above a multiple of max_substep (an integer-
      * nanosecond clock) must not add a substep */
-    n_acc = dt / P[P_max_substep] * (1 - 1e-9);
-    n_stab = dt * lam[k_best] / 1.0;
+    *n_acc = dt / P[P_max_substep] * (1 - 1e-9);
+    *n_stab = dt * lam[k_best] / 1.0;
+    *driver = drivers[k_best];
+}
+
+/* the substeps a count asks, for comparing two (not finite: infinite) */
+static double needed(double n_acc, double n_stab) {
+    double n = 1.0;
+    n = fmax(n, isfinite(n_acc) ? ceil(n_acc) : INFINITY);
+    n = fmax(n, isfinite(n_stab) ? ceil(n_stab) : INFINITY);
+    return n;
+}
+
+/* The substeps for a step dt (CrankTrain._plan): 0 with *n and *imex, or a message number. */
+static int substep_count(const double *P, const double *D, const double *u, double dt, int fe, int film,
+                         const double *fe_lambda, long *n, int *imex) {
+    double lam[4], n_acc, n_stab;
+    int drivers[4], n_terms = 2, driver;
+    lam[0] = D[CT_D_LAM]; drivers[0] = CT_MSG_TORSION;
+    lam[1] = D[CT_D_LAM + 1]; drivers[1] = CT_MSG_CONTACTS;
+    *imex = 0;
+    if (fe) {
+        lam[2] = fe_lambda[0] / CT_FE_H_LAMBDA; drivers[2] = CT_MSG_FE_LATERAL; n_terms = 3;
+    } else if (film) {
+        lam[2] = film_lambda(D, u); drivers[2] = CT_MSG_FILM;
+        lam[3] = D[CT_D_LAM + 2]; drivers[3] = CT_MSG_RUB;
+        n_terms = 4;
+    }
+    count(P, lam, drivers, n_terms, dt, &n_acc, &n_stab, &driver);
+    if (fe && film && P[P_fe_stepper] != CT_STEPPER_RK4) {
+        double ie_acc, ie_stab;
+        int ie_driver;
+        lam[2] = fe_lambda[1] / CT_IMEX_H_LAMBDA; drivers[2] = CT_MSG_FE_IMEX;
+        count(P, lam, drivers, n_terms, dt, &ie_acc, &ie_stab, &ie_driver);
+        if (P[P_fe_stepper] == CT_STEPPER_IMEX || needed(ie_acc, ie_stab) * CT_IMEX_COST < needed(n_acc, n_stab)) {
+            n_acc = ie_acc; n_stab = ie_stab; driver = ie_driver;
+            *imex = 1;
+        }
+    }
     if (!(n_acc <= CT_MAX_SUBSTEPS)) return CT_MSG_ACCURACY;
-    if (!(n_stab <= CT_MAX_SUBSTEPS)) return driver[k_best];
+    if (!(n_stab <= CT_MAX_SUBSTEPS)) return driver;
     *n = 1;
     if ((long)ceil(n_acc) > *n) *n = (long)ceil(n_acc);
     if ((long)ceil(n_stab) > *n) *n = (long)ceil(n_stab);
@@ -251,8 +286,9 @@ static int substep_count(const double *P, const double *D, const double *u, doub
 int CrankTrain_step(const casadi_real **arg, casadi_real **res, casadi_int *iw, casadi_real *w, int mem) {
     const double *P = arg[0], *S = arg[1], *U = arg[2], dt = *arg[4], *D = arg[5], *pv = D;
     double *S_next = res[0], *status = res[1];
-    int fe = P[P_shaft_model] == CT_FE, film = P[P_journal_support] == CT_FILM, st;
+    int fe = P[P_shaft_model] == CT_FE, film = P[P_journal_support] == CT_FILM, st, imex = 0;
     long n = 0;
+    double fe_lambda[2] = {0.0, 0.0};
     Work wk;
     int variant = (int)pv[CT_P_LATERAL];  /* 0 lumped, 1 the FE body on films, 2 on rigid journals */
     casadi_fn rk4 = variant == 1 ? ctb_rk4 : variant == 2 ? ctr_rk4 : ct_rk4;
@@ -266,7 +302,8 @@ int CrankTrain_step(const casadi_real **arg, casadi_real **res, casadi_int *iw, 
     wk.y = wk.u + CT_NU;
     wk.S0 = wk.y + CT_NY;
     wk.S1 = wk.S0 + NL * NL;
-    wk.T = wk.S1 + NL * NL;
+    wk.S2 = wk.S1 + NL * NL;
+    wk.T = wk.S2 + NL * NL;
     *status = 0.0;
     memcpy(S_next, S, sizeof(double) * CT_N_STATE);
     /* u: the inputs, the journals' states at the step's start (the film's reference; fe: in
@@ -284,8 +321,10 @@ int CrankTrain_step(const casadi_real **arg, casadi_real **res, casadi_int *iw, 
     wk.u[CT_U_FRAME + 1] = S[CT_X_FRAME_SPEED];
     memcpy(wk.u + CT_U_SLOPE, U + CT_N_FILM_U, sizeof(double) * CT_N_THROWS);
     memcpy(wk.u + CT_U_XREF, S + CT_S_XREF, sizeof(double) * CT_N_THROWS);
-    st = substep_count(P, D, wk.u, dt, fe, film, fe ? fe_body_lambda(pv, wk.u, &wk) : 0.0, &n);
+    if (fe) fe_lambda[0] = fe_body_lambda(pv, wk.u, &wk, fe_lambda + 1);
+    st = substep_count(P, D, wk.u, dt, fe, film, fe_lambda, &n, &imex);
     if (st) { *status = st; return 0; }
+    if (imex && variant == 1) rk4 = ctb_imex;
     memcpy(wk.x, S, sizeof(double) * CT_NX);
     wk.x[CT_IDX_TAU] = 0.0;
     {
@@ -303,5 +342,6 @@ int CrankTrain_step(const casadi_real **arg, casadi_real **res, casadi_int *iw, 
     memcpy(S_next + CT_S_U, wk.u, sizeof(double) * CT_NU);
     memcpy(S_next + CT_S_XREF, wk.y + CT_OUT_X, sizeof(double) * CT_N_THROWS);
     S_next[CT_S_NSUB] = (double)n;
+    S_next[CT_S_IMEX] = (double)imex;
     return 0;
 }

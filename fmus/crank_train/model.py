@@ -16,7 +16,7 @@ stepper's parameter vector (:func:`param_vector` of the FMU parameters) and the 
 chain's top frequency (a Jacobi eigen-solve of :func:`torsion_matrices`).
 
 State S: [x (NX), u of the last step (NU), piston positions at x (4), substeps of the last
-step]. The outputs are those of the state and
+step, 1 if they were the implicit–explicit ones]. The outputs are those of the state and
 the inputs of the last step (no direct feedthrough, as the co-simulation expects).
 """
 from __future__ import annotations
@@ -129,7 +129,8 @@ N_TORSION = 1 + ct.N_SHAFT + ct.N_MODES   # DOFs of torsion_matrices (lumped: mo
 S_X, S_U = 0, ct.NX
 S_XREF = S_U + ct.NU
 S_NSUB = S_XREF + ct.N_THROWS
-N_STATE = S_NSUB + 1
+S_IMEX = S_NSUB + 1          # 1 when the last step's substeps were the implicit–explicit ones
+N_STATE = S_IMEX + 1
 # model data D: the stepper's parameter vector, then λ of torsion, contacts, rub
 D_LAM = ct.NP
 DATA_SIZE = ct.NP + 3
@@ -158,6 +159,11 @@ def variables() -> list[Variable]:
                       "journals, the 5th FE journal on bearing 4's film; damping beta*K with beta = c/k of the "
                       "lumped sections; J_throw, k_crank_input, k_crank, m_journal unused)",
                       choices=ct.SHAFT_MODELS))
+    v.append(Variable("fe_stepper", P, d.fe_stepper,
+                      "Substep of the fe body on films: auto (the cheaper by the substep rule, each step) | rk4 "
+                      "(classical RK4, every term explicit) | imex (ARK4(3)6L[2]SA, the films' damping implicit: "
+                      "nonlinear films' C of 1e7 N.s/m and more no longer set the substep)",
+                      choices=ct.FE_STEPPERS))
     v += [Variable(f"contact_model_{i + 1}", P, d.contact_model[i],
                    f"Pin contact law of throw {i + 1}: {' | '.join(pc.MODELS)} (Lankarani-Nikravesh, improved "
                    "elastic foundation, paper's hybrid)", choices=pc.MODELS) for i in range(ct.N_THROWS)]
@@ -198,12 +204,12 @@ def _output(name: str) -> Variable:
 def params(P, names) -> SimpleNamespace:
     """CrankTrainParams' attributes as the FMU parameter vector's symbols (arrays as
     tuples; the Strings as their indices: ``journal_support``, ``shaft_model``,
-    ``contact_code``)."""
+    ``fe_stepper``, ``contact_code``)."""
     at = {n: P[k] for k, n in enumerate(names)}
     p = SimpleNamespace(**{n: at[n] for n, *_ in SCALARS})
     for n, *_rest, count in ARRAYS:
         setattr(p, n, tuple(at[f"{n}_{i + 1}"] for i in range(count)))
-    p.journal_support, p.shaft_model = at["journal_support"], at["shaft_model"]
+    p.journal_support, p.shaft_model, p.fe_stepper = at["journal_support"], at["shaft_model"], at["fe_stepper"]
     p.contact_code = tuple(at[f"contact_model_{i + 1}"] for i in range(ct.N_THROWS))
     return p
 
@@ -230,10 +236,13 @@ def torsion_matrices(p, pv) -> tuple[ca.MX, ca.MX]:
 
 def body_bound_terms(pv, u) -> list[ca.MX]:
     """:func:`cosimshaft.physics.crank_train.body_bound_terms` (S_K, S_C as N_LAT² matrices,
-    k0, c0) of the parameter vector pv on the films of u."""
+    k0, c0) of the parameter vector pv on the films of u, then S_C without the films'
+    damping (the implicit–explicit substep's bound)."""
     S_K, S_C, k0, c0 = ct.body_bound_terms(ct._unpack(pv), u, ops=ct.CASADI_OPS)
+    S_C0 = ct.body_bound_terms(ct._unpack(pv), u, ops=ct.CASADI_OPS, film_damping=False)[1]
     n = ct.N_LAT
-    return [ca.reshape(ca.vertcat(*S_K), n, n), ca.reshape(ca.vertcat(*S_C), n, n), k0, c0]
+    mat = lambda S: ca.reshape(ca.vertcat(*S), n, n)
+    return [mat(S_K), mat(S_C), k0, c0, mat(S_C0)]
 
 
 # ---- model functions ------------------------------------------------------------------------
@@ -295,7 +304,8 @@ STEP_MESSAGES = (
                     "the pin contacts (clearance_i, E_pin, E_bush, restitution_i, C_max)",
                     "the FE body (shaft, film inputs K, C, K_rub, C_rub)",
                     "the film inputs K, C (the bearing's coefficients over m_journal)",
-                    "the rub contact (K_rub, C_rub)")),
+                    "the rub contact (K_rub, C_rub)",
+                    "the FE body (shaft, film inputs K, K_rub, C_rub; the films' damping implicit)")),
     "the crank-train state became non-finite in an RK4 substep: the step is too large for the contact "
     "stiffness (retry with a smaller step)",
     "pin penetration beyond blowup_factor times the clearance (retry with a smaller step)",
@@ -313,18 +323,21 @@ def _c_defines(names, n_rules) -> dict[str, int | float]:
             "CT_P_M_JOURNAL": ct.param_index("m_journal"), "CT_P_K_RUB": ct.param_index("K_rub"),
             "CT_P_C_RUB": ct.param_index("C_rub"),
             "CT_N_TORSION": N_TORSION, "CT_MAX_SUBSTEPS": MAX_SUBSTEPS,
-            "CT_S_U": S_U, "CT_S_XREF": S_XREF, "CT_S_NSUB": S_NSUB, "CT_N_STATE": N_STATE,
+            "CT_S_U": S_U, "CT_S_XREF": S_XREF, "CT_S_NSUB": S_NSUB, "CT_S_IMEX": S_IMEX, "CT_N_STATE": N_STATE,
             "CT_D_LAM": D_LAM,
             "CT_FE": ct.SHAFT_MODELS.index("fe"), "CT_FILM": ct.JOURNAL_SUPPORTS.index("film"),
             "CT_MSG_ACCURACY": n_rules + 1, "CT_MSG_TORSION": n_rules + 2, "CT_MSG_CONTACTS": n_rules + 3,
             "CT_MSG_FE_LATERAL": n_rules + 4, "CT_MSG_FILM": n_rules + 5, "CT_MSG_RUB": n_rules + 6,
-            "CT_MSG_NONFINITE": n_rules + 7, "CT_MSG_BLOWUP": n_rules + 8,
+            "CT_MSG_FE_IMEX": n_rules + 7, "CT_MSG_NONFINITE": n_rules + 8, "CT_MSG_BLOWUP": n_rules + 9,
+            "CT_STEPPER_RK4": ct.FE_STEPPERS.index("rk4"), "CT_STEPPER_IMEX": ct.FE_STEPPERS.index("imex"),
+            "CT_IMEX_H_LAMBDA": ct.imex.IMEX_H_LAMBDA, "CT_IMEX_COST": ct.imex.IMEX_COST,
             "CT_N_RULES": n_rules}
 
 
 def _extra_functions(names):
     """The generated functions crank_stepper.c calls: the RK4 substep and outputs of the
-    three variants, the preparation of D, the FE body's substep bound."""
+    three variants, the FE body's implicit–explicit substep, the preparation of D, the FE
+    body's substep bound."""
     P = ca.MX.sym("P", len(names))
     p = params(P, names)
     fe = _fe(p)
@@ -339,7 +352,7 @@ def _extra_functions(names):
     pvs, us = ca.MX.sym("pv", ct.NP), ca.MX.sym("u", ct.NU)
     body = ca.Function("CrankTrain_body", [pvs, us], [ca.densify(s) for s in body_bound_terms(pvs, us)])
     steppers = [fn for v in (0, 1, 2) for fn in (ct.functions(v)[2], ct.functions(v)[1])]
-    return [*steppers, prepare, body]
+    return [*steppers, ct.imex_function(), prepare, body]
 
 
 def build_fmu(out_dir: Path) -> Path:

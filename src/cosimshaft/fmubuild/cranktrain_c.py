@@ -1,4 +1,5 @@
-"""The crank train's stepper as compiled C: CasADi-generated RK4 substep and outputs,
+"""The crank train's stepper as compiled C: CasADi-generated RK4 substep and outputs (and the
+FE body's implicit–explicit substep),
 plus a small C driver (``c/cranktrain_driver.c``) that runs n substeps in one call (no
 Python loop), loaded through ctypes.
 
@@ -59,6 +60,7 @@ def generate(out_dir: Path) -> list[Path]:
     to compile (ct_gen.c, ct_driver.c)."""
     out_dir = Path(out_dir)
     funcs = [fn for v in (0, 1, 2) for fn in (ct.functions(v)[2], ct.functions(v)[1])]   # rk4, outputs
+    funcs.append(ct.imex_function())                  # the FE body's implicit–explicit substep
     gen_c, _ = casadi_c("ct_gen.c", funcs, out_dir, casadi_int="long long int")
     (out_dir / "ct_dims.h").write_text(dims_header())
     driver = out_dir / "ct_driver.c"
@@ -95,7 +97,7 @@ class CompiledStepper:
     def __init__(self, path: Path):
         self.path = Path(path)
         self.lib = ctypes.CDLL(str(self.path))
-        self.lib.ct_step.argtypes = [_DP, _DP, _DP, ctypes.c_double, ctypes.c_int]
+        self.lib.ct_step.argtypes = [_DP, _DP, _DP, ctypes.c_double, ctypes.c_int, ctypes.c_int]
         self.lib.ct_step.restype = ctypes.c_int
         self.lib.ct_outputs.argtypes = [_DP, _DP, _DP, _DP]
         self.lib.ct_outputs.restype = ctypes.c_int
@@ -112,9 +114,10 @@ class CompiledStepper:
 
     _p_src = None
 
-    def step(self, x: np.ndarray, u: np.ndarray, p: np.ndarray, h: float, n: int) -> np.ndarray:
+    def step(self, x: np.ndarray, u: np.ndarray, p: np.ndarray, h: float, n: int, imex: bool = False) -> np.ndarray:
+        """n substeps of h from x; ``imex``: the FE body's implicit–explicit ones."""
         self._load(x, u, p)
-        rc = self.lib.ct_step(self._px, self._pu, self._pp, h, n)
+        rc = self.lib.ct_step(self._px, self._pu, self._pp, h, n, int(imex))
         if rc != 0:
             raise FloatingPointError(f"crank-train state became non-finite in substep {rc} of {n} "
                                      f"(h = {h:.3g} s): the step is too large for the contact stiffness")

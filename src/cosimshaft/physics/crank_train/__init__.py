@@ -81,14 +81,14 @@ from .layout import (_BX, _CB, _FILM, _FILM_KC, _J5, _JB, _MB, _OUT_X, _PARRAYS,
                      N_BODY_MODES, N_CHAIN, N_FE_JOURNALS, N_JOURNALS, N_LAT, N_MODES, N_SHAFT, N_THROWS, NP, NU,
                      NX, OUTPUT_NAMES, P_LATERAL, THROW_OUTPUTS, _unpack, idx_angle, idx_body, idx_clear,
                      idx_journal, idx_mode, idx_speed, param_index, u_index)
-from .params import (JOURNAL_SUPPORTS, MATH_OPS, SHAFT_MODELS, CrankTrainParams, _four, fe_shaft_geometry,
+from .params import (FE_STEPPERS, JOURNAL_SUPPORTS, MATH_OPS, SHAFT_MODELS, CrankTrainParams, _four, fe_shaft_geometry,
                      parameter_rules)
 from .matrices import (_FE, CASADI_OPS, NUMPY_OPS, body_bound_terms, body_lambda, body_unit_twist, fe_body,
                        fe_shaft, param_entries, param_vector, shaft_block, shaft_matrices, torsional_chain_matrices,
                        torsional_matrices)
 from .model import JOURNAL_RADIUS, _film_and_rub, _journal_forces, _journal_outputs, _ldl_solve, _rot
 from .equations import _model
-from .model_body import body_equations, coordinate_slots
+from .model_body import body_equations, coordinate_slots, journal_rate_slots
 from .stepper import (_CACHE, _IMPACT, FE_H_LAMBDA, MAX_SUBSTEPS, CrankTrain, SubstepLimit, contact_lambda, functions,
-                      impact_function, impact_speed, initial_state, rk4_impact_step, rub_lambda, uses_lateral_block,
+                      imex_function, impact_function, impact_speed, initial_state, rk4_impact_step, rub_lambda, uses_lateral_block,
                       variant)

@@ -24,3 +24,13 @@ def _model(lateral: int = 0):
     f = ca.Function("ct_rhs", [X, U, P], [ca.vertcat(*dX)], ["x", "u", "p"], ["xdot"])
     g = ca.Function("ct_out", [X, U, P], [ca.vertcat(*y)], ["x", "u", "p"], ["y"])
     return f, g, imp_update, (X, U, P)
+
+
+def _damping_model():
+    """The fe variant on films: CasADi function (x, u, p) → (ẋ, M_J, C_J), the state
+    derivative with the films' damping block (:func:`.model_body._film_damping_block`)
+    from one expression graph (they share the mass matrix's factor)."""
+    X, U, P = ca.SX.sym("x", NX), ca.SX.sym("u", NU), ca.SX.sym("p", NP)
+    dX, _, _, (M, C) = body_equations(X, U, _unpack(P), damping_block=True)
+    dX[IDX_TAU] = ca.SX(1.0)
+    return ca.Function("ctb_damping", [X, U, P], [ca.vertcat(*dX), M, C], ["x", "u", "p"], ["xdot", "M_J", "C_J"])

@@ -237,7 +237,7 @@ def _spectral_norm2(a, b, c, d, ops):
     return ops.sqrt(0.5 * (s + ops.sqrt(ops.fmax(s * s - 4 * det * det, 0.0))))
 
 
-def body_bound_terms(par: dict, u, ops=NUMPY_OPS):
+def body_bound_terms(par: dict, u, ops=NUMPY_OPS, film_damping: bool = True):
     """The FE body's substep bound from the films of u: (S_K, S_C, k0, c0), lists of
     N_LAT² entries (row-major) and scalars, with
 
@@ -250,7 +250,8 @@ def body_bound_terms(par: dict, u, ops=NUMPY_OPS):
     ‖K_j‖ + K_rub; k0 = μ_K + ω²μ_c (spin softening), c0 = β·μ_K + |ω|·μ_G (shaft
     damping, Coriolis). ω: the frame's reference speed in u. Measured on the default
     body with random films: 1.2–2.1 × the exact spectral radius. ``par``: the parameter
-    vector by name (:func:`~.layout._unpack`)."""
+    vector by name (:func:`~.layout._unpack`). ``film_damping`` False: the bound of the
+    explicit part of the implicit–explicit substep (:mod:`.imex`), the films' C left out."""
     from .layout import _U_FRAME
     nb = len(BEARING_PORTS)
     dk, dc = [], []
@@ -258,7 +259,8 @@ def body_bound_terms(par: dict, u, ops=NUMPY_OPS):
     for j in range(N_FE_JOURNALS):
         b0 = 2 + N_THROWS + nb * min(j, N_JOURNALS - 1)
         k = on * (_spectral_norm2(*[u[b0 + 2 + m] for m in range(4)], ops) + par["K_rub"])
-        c = on * (_spectral_norm2(*[u[b0 + 6 + m] for m in range(4)], ops) + par["C_rub"])
+        c_film = _spectral_norm2(*[u[b0 + 6 + m] for m in range(4)], ops) if film_damping else 0.0
+        c = on * (c_film + par["C_rub"])
         dk += [ops.sqrt(k)] * 2
         dc += [ops.sqrt(c)] * 2
     F = par["body_flex"]
@@ -270,9 +272,9 @@ def body_bound_terms(par: dict, u, ops=NUMPY_OPS):
     return S_K, S_C, mu[0] + omega ** 2 * mu[1], par["body_beta"][0] * mu[0] + omega * mu[2]
 
 
-def body_lambda(par: dict, u) -> float:
+def body_lambda(par: dict, u, film_damping: bool = True) -> float:
     """The bound of :func:`body_bound_terms` evaluated (numpy) [1/s]."""
-    S_K, S_C, k0, c0 = body_bound_terms(par, u)
+    S_K, S_C, k0, c0 = body_bound_terms(par, u, film_damping=film_damping)
     k = k0 + float(np.linalg.eigvalsh(np.reshape(S_K, (N_LAT, N_LAT))).max())
     c = c0 + float(np.linalg.eigvalsh(np.reshape(S_C, (N_LAT, N_LAT))).max())
     return 0.5 * c + math.sqrt(0.25 * c * c + k)

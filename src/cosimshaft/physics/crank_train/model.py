@@ -39,16 +39,23 @@ def _rot(a):
     return ca.vertcat(ca.horzcat(ca.cos(a), -ca.sin(a)), ca.horzcat(ca.sin(a), ca.cos(a)))
 
 
-def _ldl_solve(A, b):
-    """x with A x = b for a symmetric positive definite A (lists of SX, lower triangle
-    read), by an unrolled LDLᵀ factorisation; exact divisions for a diagonal A."""
-    n = len(b)
+def _ldl_factor(A):
+    """(L, D) of A = L·diag(D)·Lᵀ for a symmetric positive definite A (lists of SX, lower
+    triangle read), unrolled; exact divisions for a diagonal A."""
+    n = len(A)
     L = [[None] * n for _ in range(n)]
     D = [None] * n
     for j in range(n):
         D[j] = A[j][j] - sum(L[j][k] ** 2 * D[k] for k in range(j))
         for i in range(j + 1, n):
             L[i][j] = (A[i][j] - sum(L[i][k] * L[j][k] * D[k] for k in range(j))) / D[j]
+    return L, D
+
+
+def _ldl_apply(factor, b):
+    """x with A x = b from A's :func:`_ldl_factor`."""
+    L, D = factor
+    n = len(b)
     z = []
     for i in range(n):
         z.append(b[i] - sum(L[i][k] * z[k] for k in range(i)))
@@ -56,6 +63,12 @@ def _ldl_solve(A, b):
     for i in reversed(range(n)):
         x[i] = z[i] / D[i] - sum(L[k][i] * x[k] for k in range(i + 1, n))
     return x
+
+
+def _ldl_solve(A, b):
+    """x with A x = b for a symmetric positive definite A (lists of SX, lower triangle
+    read), by an unrolled LDLᵀ factorisation; exact divisions for a diagonal A."""
+    return _ldl_apply(_ldl_factor(A), b)
 
 
 def _matrix(par, name, n_cols):

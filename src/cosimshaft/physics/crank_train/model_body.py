@@ -39,7 +39,7 @@ from .. import spinning_body as sb
 from .layout import (_U_FRAME, _U_SLOPE, _U_XREF, IDX_TAU, JOURNAL_OUTPUTS, N_FE_JOURNALS, N_JOURNALS, N_THROWS, NX,
                      THROW_OUTPUTS, idx_angle, idx_body, idx_clear, idx_journal, idx_speed)
 from .matrices import body_fillet_recovery, fe_body
-from .model import _clearance_lagrange, _drive_torques, _film_and_rub, _ldl_solve, _record_throw, _rot
+from .model import _clearance_lagrange, _drive_torques, _film_and_rub, _ldl_apply, _ldl_factor, _record_throw, _rot
 
 _JH = np.array([[0.0, -1.0], [1.0, 0.0]])     # Ĵ: the quarter turn about z
 
@@ -296,10 +296,11 @@ def _fillet_outputs(q) -> list:
 
 
 # ---- the whole fe model ------------------------------------------------------------------------
-def body_equations(X, U, par, rigid: bool = False):
-    """The fe variant: (ẋ entries, outputs in OUTPUT_NAMES order, impact-velocity entries).
-    ``rigid``: the journals held centred (journal_support = rigid: no films, no rub; their
-    coordinates are not integrated)."""
+def body_equations(X, U, par, rigid: bool = False, damping_block: bool = False):
+    """The fe variant: (ẋ entries, outputs in OUTPUT_NAMES order, impact-velocity entries),
+    and with ``damping_block`` the films' damping block (M_J, C_J) of
+    :func:`_film_damping_block` as a fourth. ``rigid``: the journals held centred
+    (journal_support = rigid: no films, no rub; their coordinates are not integrated)."""
     body = fe_body()
     slots = coordinate_slots()
     st = SimpleNamespace(q=[X[s] for s, _ in slots], qd=[X[r] for _, r in slots],
@@ -310,7 +311,7 @@ def body_equations(X, U, par, rigid: bool = False):
     A, Q = _body_terms(body, par, st.th, st.om, st.q, st.qd)
     energy_body = _body_energy(body, par, st.th, st.om, st.q, st.qd, A)
     throws, journals = _loads(X, U, par, body, st, A, Q, rigid)
-    zdd = _accelerations(body, A, Q, rigid)
+    zdd, solve = _accelerations(body, A, Q, rigid)
     dX = [ca.SX(0.0)] * NX
     dX[idx_angle(0)], dX[idx_angle(1)] = X[idx_speed(0)], st.om
     dX[idx_speed(0)] = (st.T_me - st.T_cp) / par["J_hub_motor"]
@@ -329,6 +330,8 @@ def body_equations(X, U, par, rigid: bool = False):
     y += _journal_output_entries(body, st, journals)
     y += _fillet_outputs(st.q)
     y += [energy.T_kin + energy.V_el + energy_body, energy.max_pen]
+    if damping_block:
+        return dX, y, imp_update, _film_damping_block(U, st, journals, solve)
     return dX, y, imp_update
 
 
@@ -350,14 +353,58 @@ def _loads(X, U, par, body, st, A, Q, rigid):
     return throws, journals
 
 
-def _accelerations(body, A, Q, rigid) -> list:
-    """z̈ = A⁻¹Q by LDLᵀ in :func:`_solve_order` (rigid journals: not solved for, at rest)."""
+def _accelerations(body, A, Q, rigid):
+    """z̈ = A⁻¹Q by LDLᵀ in :func:`_solve_order` (rigid journals: not solved for, at rest);
+    returns (z̈, solve) with ``solve(b)`` = A⁻¹b over z by the same factor."""
     order = _solve_order(body, rigid)
-    acc = _ldl_solve([[A[a][b] for b in order] for a in order], [Q[a] for a in order])
-    zdd = [ca.SX(0.0)] * (body.n + 1)
-    for pos, a in enumerate(order):
-        zdd[a] = acc[pos]
-    return zdd
+    factor = _ldl_factor([[A[a][b] for b in order] for a in order])
+
+    def solve(b):
+        acc = _ldl_apply(factor, [b[a] for a in order])
+        z = [ca.SX(0.0)] * (body.n + 1)
+        for pos, a in enumerate(order):
+            z[a] = acc[pos]
+        return z
+    return solve(Q), solve
+
+
+def journal_coordinates() -> list:
+    """The body coordinates (``coords`` indices) of the five journals' x, y, in journal order
+    — the columns of the films' damping block (:func:`_film_damping_block`)."""
+    coords = fe_body().coords
+    return [coords.index(f"journal_{j + 1}.{d}") for j in range(N_FE_JOURNALS) for d in ("ux", "uy")]
+
+
+def journal_rate_slots() -> list:
+    """The state slots of the journals' rates in :func:`journal_coordinates` order."""
+    slots = coordinate_slots()
+    return [slots[k][1] for k in journal_coordinates()]
+
+
+def _film_damping_block(U, st, journals, solve):
+    """The films' damping as the stepper's implicit part (:mod:`.imex`): (M_J, C_J) with
+    ∂ẋ/∂u̇_J = −M_J·C_J over the journals' rates u̇_J (body frame, journal_coordinates
+    order). C_J: block diagonal, R(θ)ᵀC_jR(θ) of each journal's film C_j (bearing frame:
+    its ∂F/∂V, V = R(θ)(u̇ + θ̇Ĵu)); M_J (NX × N_LAT): the state rates of A⁻¹ on a unit
+    force at each journal coordinate. The films' moment on θ (|X|·C ≈ 1e-4 m × C) and the
+    transport term stay in the explicit part: they are not stiff."""
+    n = N_FE_JOURNALS * 2
+    C = ca.SX.zeros(n, n)
+    R = _rot(st.th)
+    for j, jr in enumerate(journals):
+        b0 = 2 + N_THROWS + 10 * min(j, N_JOURNALS - 1)
+        Cj = ca.vertcat(ca.horzcat(U[b0 + 6], U[b0 + 7]), ca.horzcat(U[b0 + 8], U[b0 + 9]))
+        C[2 * j:2 * j + 2, 2 * j:2 * j + 2] = ca.mtimes([R.T, Cj, R])
+    M = ca.SX.zeros(NX, n)
+    body = fe_body()
+    for m, k in enumerate(journal_coordinates()):
+        unit = [0.0] * (body.n + 1)
+        unit[1 + k] = 1.0
+        z = solve(unit)
+        M[idx_speed(1), m] = z[0]
+        for kk, (_, r) in enumerate(st.slots):
+            M[r, m] = z[1 + kk]
+    return M, C
 
 
 def _journal_output_entries(body, st, journals) -> list:

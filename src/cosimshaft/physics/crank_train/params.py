@@ -13,6 +13,8 @@ from .layout import N_THROWS
 
 JOURNAL_SUPPORTS = ("film", "rigid")
 SHAFT_MODELS = ("lumped", "fe")
+#: the FE body's substep on films (:mod:`.imex`): the cheaper by the substep rule, or one of them
+FE_STEPPERS = ("auto", "rk4", "imex")
 
 
 def _four(v):
@@ -49,6 +51,7 @@ class CrankTrainParams:
     max_substep: float = 5e-5        # s, accuracy bound on the RK4 substep
     journal_support: str = "film"    # film: journals on the bearing inputs; rigid: held centred
     shaft_model: str = "lumped"      # lumped: J_throw/k_crank chain; fe: the spinning FE body
+    fe_stepper: str = "auto"         # fe on films: auto | rk4 | imex (the films' damping implicit)
     # ---- crosshead-pin clearance joints (paper §2.1) ----
     clearance: tuple = _four(0.0)    # m, radial pin clearance per throw; 0 ⇒ ideal joint
     contact_model: tuple = _four("ln")   # ln | efm | hybrid per throw
@@ -82,6 +85,8 @@ class CrankTrainParams:
             bad.append(("journal_support", f"allowed: {', '.join(JOURNAL_SUPPORTS)}"))
         if self.shaft_model not in SHAFT_MODELS:
             bad.append(("shaft_model", f"allowed: {', '.join(SHAFT_MODELS)}"))
+        if self.fe_stepper not in FE_STEPPERS:
+            bad.append(("fe_stepper", f"allowed: {', '.join(FE_STEPPERS)}"))
         fe = self.shaft_model == "fe"
         return [(name, problem) for violated, name, problem in parameter_rules(self, fe) if violated] + bad
 

@@ -12,10 +12,11 @@ import numpy as np
 from .. import pin_contact as pc
 from .. import slider_crank as sc
 from .layout import (_FILM_KC, _OUT_X, _REF_U, _REF_X, _U_SLOPE, _U_XREF, BEARING_PORTS, IDX_TAU, N_CHAIN, N_JOURNALS,
-                     N_THROWS, NU, NX, OUTPUT_NAMES, _unpack, idx_angle, idx_clear, idx_speed)
+                     N_THROWS, NP, NU, NX, OUTPUT_NAMES, _unpack, idx_angle, idx_clear, idx_speed)
 from .matrices import body_lambda, body_unit_twist, param_vector, shaft_matrices, torsional_matrices
-from .equations import _model
-from .model_body import coordinate_slots
+from .equations import _damping_model, _model
+from . import imex
+from .model_body import coordinate_slots, journal_rate_slots
 from .params import MATH_OPS, CrankTrainParams
 
 #: most RK4 substeps of one communication step: beyond it a step is refused with a
@@ -98,13 +99,19 @@ def rk4_impact_step(rhs, X, h, impact, P):
     casadi.SX or casadi.MX
         The state after the step, the shape of ``X``.
     """
-    # the crank train's part of a vector (the whole vector when there is nothing else)
-    crank = (lambda v: v) if X.shape[0] == NX else (lambda v: v[:NX])
     k1 = rhs(X)
     k2 = rhs(X + 0.5 * h * k1)
     k3 = rhs(X + 0.5 * h * k2)
     k4 = rhs(X + h * k3)
-    Xn = X + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+    return impact_update(X, X + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4), k1, h, impact, P)
+
+
+def impact_update(X, Xn, k1, h, impact, P):
+    """Xn, the state after a step of length h from X (derivative k1 at X), with the pin
+    contacts' impact-velocity states set where a contact begins within the step
+    (:func:`rk4_impact_step`); entries of X beyond the crank train's NX are kept."""
+    # the crank train's part of a vector (the whole vector when there is nothing else)
+    crank = (lambda v: v) if X.shape[0] == NX else (lambda v: v[:NX])
     pen0, hd0, hdd0 = impact(crank(X), crank(k1), P)
     pen1, _, _ = impact(crank(Xn), crank(k1), P)
     v_imp = impact_speed(pen0, hd0, hdd0, pen1, h)
@@ -130,6 +137,19 @@ def functions(lateral: int = 0):
         rk4 = ca.Function(f"{pre}_rk4", [X, U, P, h], [Xn], ["x", "u", "p", "h"], ["x_next"])
         _CACHE[lateral] = (f, g, rk4)
     return _CACHE[lateral]
+
+
+def imex_function():
+    """The FE body's implicit–explicit substep on its films (:mod:`.imex`), with the
+    impact-velocity update: CasADi function (x, u, p, h) → x_next, built once per process."""
+    if "imex" not in _CACHE:
+        rhs = functions(1)[0]
+        X, U, P, h = ca.MX.sym("x", NX), ca.MX.sym("u", NU), ca.MX.sym("p", NP), ca.MX.sym("h")
+        Xn, f1 = imex.imex_substep(rhs, _damping_model(), imex.stage_matrix_function(), journal_rate_slots(),
+                                   X, U, P, h)
+        Xn = impact_update(X, Xn, f1, h, impact_function(1), P)
+        _CACHE["imex"] = ca.Function("ctb_imex", [X, U, P, h], [Xn], ["x", "u", "p", "h"], ["x_next"])
+    return _CACHE["imex"]
 
 
 def variant(p: CrankTrainParams) -> int:
@@ -216,6 +236,13 @@ def initial_state(p, Ks, ops=MATH_OPS, fe_on=0.0):
     return ops.vector(x)
 
 
+def _needed(count) -> float:
+    """The substeps a :meth:`CrankTrain._count` asks, for comparing two (not finite: ∞)."""
+    n = max(1.0, math.ceil(count[0]) if math.isfinite(count[0]) else math.inf,
+            math.ceil(count[1]) if math.isfinite(count[1]) else math.inf)
+    return n
+
+
 class CrankTrain:
     """Communication-step integrator of the crank train.
 
@@ -236,7 +263,7 @@ class CrankTrain:
         self._lam_rub = float(rub_lambda(p.m_journal, p.K_rub, p.C_rub))
         self.x = self.initial_state()
         self.u = np.zeros(NU)
-        self.n_sub = 0
+        self.n_sub, self.imex = 0, False
 
     def _contact_eigen_estimate(self) -> float:
         """:func:`contact_lambda` of the parameters."""
@@ -264,16 +291,21 @@ class CrankTrain:
         return functions(uses_lateral_block(self.p))[2]
 
     def substeps(self, dt: float, u: np.ndarray) -> int:
+        return self.plan(dt, u)[0]
+
+    def plan(self, dt: float, u: np.ndarray) -> tuple[int, bool]:
+        """(substeps, imex) of a communication step dt: how many substeps, and whether
+        they are the implicit–explicit ones (:mod:`.imex`; the FE body on films only)."""
         if self.p.shaft_model == "fe":       # the body's bound follows the films and the speed
-            return self._substeps(dt, u)
+            return self._plan(dt, u)
         # the film K, C inputs rarely change (linear mode: never): reuse the last count
         key = (dt, u[_FILM_KC].tobytes()) if self.p.journal_support == "film" else dt
         if key != self._sub_key:
-            self._sub_key, self._sub_n = key, self._substeps(dt, u)
+            self._sub_key, self._sub_n = key, self._plan(dt, u)
         return self._sub_n
 
-    def _substeps(self, dt: float, u: np.ndarray) -> int:
-        """RK4 substeps for one communication step dt.
+    def _plan(self, dt: float, u: np.ndarray) -> tuple[int, bool]:
+        """RK4 substeps for one communication step dt, or the implicit–explicit ones.
 
         Stability: RK4's region reaches |h·λ| ≈ 2.8 on both axes; we keep h·λ_max ≤ 1.0
         with λ_max the largest of the torsional chain's top frequency, the film
@@ -285,26 +317,45 @@ class CrankTrain:
         replaced by a bound on the spinning body's |λ| on its films with the rub engaged
         (:func:`~.matrices.body_lambda`, every step: it costs two 10 × 10 eigenvalues).
         Rigid journals: the same bound without films counts the journals' own motion too.
+        On films the implicit–explicit substep needs the bound without the films' damping
+        (h·λ ≤ IMEX_H_LAMBDA); ``fe_stepper`` = auto takes it where its count times
+        IMEX_COST is below RK4's.
         """
         p = self.p
         terms = [(self.omega_torsion_max, self._torsion_driver()),
                  (self.omega_contact_max, "the pin contacts (clearance_i, E_pin, E_bush, restitution_i, C_max)")]
-        if p.shaft_model == "fe":
-            terms.append((body_lambda(self._par, u) / FE_H_LAMBDA,
-                          "the FE body (shaft, film inputs K, C, K_rub, C_rub)"))
-        elif p.journal_support == "film":
-            nb = len(BEARING_PORTS)
-            b = np.abs(u[2 + N_THROWS:2 + N_THROWS + nb * N_JOURNALS].reshape(N_JOURNALS, nb))
-            Kn, Cn = b[:, 2:6].max(axis=1), b[:, 6:10].max(axis=1)
-            terms += [(float(np.max(2.0 * np.sqrt(Kn * self._inv_mj) + 2.0 * Cn * self._inv_mj)),
-                       "the film inputs K, C (the bearing's coefficients over m_journal)"),
-                      (self._lam_rub, f"the rub contact (K_rub = {p.K_rub:g} N/m, C_rub = {p.C_rub:g} N.s/m)")]
+        if p.shaft_model != "fe":
+            if p.journal_support == "film":
+                nb = len(BEARING_PORTS)
+                b = np.abs(u[2 + N_THROWS:2 + N_THROWS + nb * N_JOURNALS].reshape(N_JOURNALS, nb))
+                Kn, Cn = b[:, 2:6].max(axis=1), b[:, 6:10].max(axis=1)
+                terms += [(float(np.max(2.0 * np.sqrt(Kn * self._inv_mj) + 2.0 * Cn * self._inv_mj)),
+                           "the film inputs K, C (the bearing's coefficients over m_journal)"),
+                          (self._lam_rub, f"the rub contact (K_rub = {p.K_rub:g} N/m, C_rub = {p.C_rub:g} N.s/m)")]
+            return self._checked(dt, self._count(dt, terms)), False
+        rk4 = self._count(dt, terms + [(body_lambda(self._par, u) / FE_H_LAMBDA,
+                                        "the FE body (shaft, film inputs K, C, K_rub, C_rub)")])
+        if p.journal_support == "film" and p.fe_stepper != "rk4":
+            lam = body_lambda(self._par, u, film_damping=False) / imex.IMEX_H_LAMBDA
+            ie = self._count(dt, terms + [(lam, "the FE body (shaft, film inputs K, K_rub, C_rub; the films' "
+                                                "damping implicit)")])
+            if p.fe_stepper == "imex" or _needed(ie) * imex.IMEX_COST < _needed(rk4):
+                return self._checked(dt, ie), True
+        return self._checked(dt, rk4), False
+
+    def _count(self, dt, terms) -> tuple:
+        """(n_accuracy, n_stability, λ, driver): the substeps h ≤ max_substep and
+        h·λ_max ≤ 1 over ``terms`` ask, unrounded and unchecked."""
         lam, driver = max(terms, key=lambda t: t[0] if math.isfinite(t[0]) else math.inf)
         # (1 − 1e-9): a host's dt a few ulp above a multiple of max_substep (libcosim's
         # integer-nanosecond clock) must not add a substep
-        n_accuracy, n_stability = dt / p.max_substep * (1 - 1e-9), dt * lam / 1.0
+        return dt / self.p.max_substep * (1 - 1e-9), dt * lam / 1.0, lam, driver
+
+    def _checked(self, dt, count) -> int:
+        """The substeps of a :meth:`_count`, or SubstepLimit beyond MAX_SUBSTEPS."""
+        n_accuracy, n_stability, lam, driver = count
         if not n_accuracy <= MAX_SUBSTEPS:
-            raise SubstepLimit(f"max_substep = {p.max_substep:g} s asks {math.ceil(n_accuracy):.3g} RK4 "
+            raise SubstepLimit(f"max_substep = {self.p.max_substep:g} s asks {math.ceil(n_accuracy):.3g} RK4 "
                                f"substeps for a step of {dt:g} s (at most {MAX_SUBSTEPS})")
         if not n_stability <= MAX_SUBSTEPS:
             raise SubstepLimit(f"{n_stability:.3g} RK4 substeps needed for a step of {dt:g} s by {driver} "
@@ -333,18 +384,19 @@ class CrankTrain:
         ``y_now``: the outputs at the current state, if known (saves one evaluation)."""
         u = np.asarray(u, dtype=float).copy()
         self.set_reference(u, y_now)
-        n = self.substeps(dt, u)
+        n, use_imex = self.plan(dt, u)
         x = self.x.copy()
         x[IDX_TAU] = 0.0
         if self.lib is not None:
-            x = self.lib.step(x, u, self.pvec, dt / n, n)
+            x = self.lib.step(x, u, self.pvec, dt / n, n, use_imex)
         else:
             h = dt / n
+            substep = imex_function() if use_imex else self.rk4
             for _ in range(n):                # reference path only (no compiled library)
-                x = np.asarray(self.rk4(x, u, self.pvec, h)).ravel()
+                x = np.asarray(substep(x, u, self.pvec, h)).ravel()
         self.x = x
         self.u = u
-        self.n_sub = n
+        self.n_sub, self.imex = n, use_imex
         return n
 
     def outputs(self, u: np.ndarray | None = None) -> np.ndarray:
