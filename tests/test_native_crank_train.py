@@ -30,10 +30,14 @@ CASES = {
                                              "contact_model": ("ln", "efm", "hybrid", "ln")},
     "rigid journals, pre-twisted": {"journal_support": "rigid", "T_initial": 500.0},
     "fe shaft, drifting films": {**FE, "clearance": (1e-4,) * 4, "fe_stepper": "rk4"},
-    # fe_stepper auto: the ×4 films of _inputs make the implicit–explicit substep the cheaper
+    # fe_stepper auto, films' C × FILM_C: the ×4 films of _inputs make the implicit–explicit
+    # substep the cheaper, the others RK4
     "fe shaft, films, either substep": {**FE, "clearance": (1e-4,) * 4},
     "fe shaft, rigid journals": {**FE, "journal_support": "rigid"},
 }
+
+
+FILM_C = {"fe shaft, films, either substep": 3.0}
 
 
 class Native:
@@ -71,10 +75,10 @@ class Native:
         self.s.fmi2FreeInstance(self.s.component)
 
 
-def _inputs(k, dt, w, film):
+def _inputs(k, dt, w, film, c_scale=1.0):
     """u entries of the FMU inputs at step k: the motor at speed w, gas forces, and films
     whose K, C jump every 40 steps (×4, ×0.5: the substep count follows) and drift by
-    0.1 % per step in between (below the FE rule's 2 %, then past it)."""
+    0.1 % per step in between (below the FE rule's 2 %, then past it); their C × c_scale."""
     t = k * dt
     U = np.zeros(len(DEF.INPUT_NAMES))
     U[0], U[1] = w * t, w
@@ -83,7 +87,7 @@ def _inputs(k, dt, w, film):
         f = (1.0, 4.0, 0.5)[(k // 40) % 3] * (1.0 + 0.001 * (k % 40))   # small drift inside a block too
         for j in range(4):
             b = 6 + 10 * j
-            U[b:b + 10] = [-500.0, 1200.0, 2e9 * f, 1e8, -1e8, 3e9 * f, 2e5 * f, 0.0, 0.0, 3e5]
+            U[b:b + 10] = [-500.0, 1200.0, 2e9 * f, 1e8, -1e8, 3e9 * f, 2e5 * f * c_scale, 0.0, 0.0, 3e5 * c_scale]
     return U
 
 
@@ -100,7 +104,7 @@ def test_native_crank_train_follows_the_numpy_stepper_step_by_step(fmu_dir, tmp_
     dt, film = 1e-4, p.journal_support == "film"
     got, want, n_got, n_want = [], [], [], []
     for k in range(400):
-        U = _inputs(k, dt, p.omega0, film)
+        U = _inputs(k, dt, p.omega0, film, FILM_C.get(case, 1.0))
         fmu.s.setReal([fmu.vr[n] for n in DEF.INPUT_NAMES], list(U))
         fmu.s.doStep(k * dt, dt)
         uu = np.zeros(ct.NU)

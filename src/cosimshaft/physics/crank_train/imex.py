@@ -21,7 +21,7 @@ from __future__ import annotations
 import casadi as ca
 import numpy as np
 
-from .layout import N_LAT, NX
+from .layout import N_LAT
 from .model import _ldl_apply, _ldl_factor
 
 #: ARK4(3)6L[2]SA (Kennedy & Carpenter 2003, Table 5 … 6): explicit and implicit
@@ -52,9 +52,10 @@ WEIGHTS = A_IMPLICIT[-1].copy()
 #: keeps to RK4's 2.6157
 IMEX_H_LAMBDA = 3.6
 
-#: an IMEX substep's cost in RK4 substeps (six state derivatives and the N_LAT solves
-#: against four derivatives; measured on the FE body's generated C: see bench_shaft_runs)
-IMEX_COST = 1.6
+#: an IMEX substep's cost in RK4 substeps (six state derivatives, the journals' columns of
+#: the mass matrix's inverse and the N_LAT solves against four derivatives): measured 1.92
+#: on the FE body's generated C (128 k instructions against 70 k), 2000 substeps side by side
+IMEX_COST = 1.9
 
 
 def _lu_factor(A):
@@ -113,19 +114,19 @@ def imex_substep(rhs, damping, stage_matrix, rates, X, U, P, h):
         :func:`stage_matrix_function`.
     rates : list of int
         The state slots of the journals' rates (E), N_LAT of them.
-    X, U, P, h : casadi.MX
+    X, U, P, h : casadi.SX or casadi.MX
         State at the substep's start, inputs, parameter vector, substep [s].
 
     Returns
     -------
-    (casadi.MX, casadi.MX)
+    (casadi.SX, casadi.SX) or (casadi.MX, casadi.MX)
         The state after the substep (before the impact-velocity update) and f(X).
     """
     f1, M, C = damping(X, U, P)
     hg = h * GAMMA
     W = stage_matrix(M[rates, :], C, hg)
     B = -ca.mtimes(M, C)
-    fs, gs = [f1], [ca.MX.zeros(NX)]
+    fs, gs = [f1], [0.0 * f1]
     for i in range(1, len(WEIGHTS)):
         r = 0
         for j in range(i):
