@@ -43,7 +43,7 @@ def fmu():
 
 def fmu_values(p: ct.CrankTrainParams, names) -> np.ndarray:
     """The FMU parameter vector P of p (Strings as their index among the choices)."""
-    choices = {"journal_support": ct.JOURNAL_SUPPORTS, "shaft_model": ct.SHAFT_MODELS}
+    choices = {"journal_support": ct.JOURNAL_SUPPORTS, "shaft_model": ct.SHAFT_MODELS, "fe_stepper": ct.FE_STEPPERS}
     out = []
     for n in names:
         base, _, i = n.rpartition("_")
@@ -189,8 +189,9 @@ def test_crank_train_two_inertia_chain_closed_form(fmu):
 def test_crank_train_fmu_body_bound_is_the_assembled_one(fmu):
     """The FMU's terms of the FE body's substep bound on the films of u (cross-coupled K, C)
     against the bound written out here: S_K = D^½·F·D^½ with D the journals' ‖K_j‖₂ +
-    K_rub (journal 5 on bearing 4), k0 = μ_K + ω²μ_c, c0 = β·μ_K + |ω|·μ_G; numpy's backend
-    of the same formula gives the same numbers."""
+    K_rub (journal 5 on bearing 4), k0 = μ_K + ω²μ_c, c0 = β·μ_K + |ω|·μ_G, and S_C of the
+    rub alone (the implicit–explicit substep's); numpy's backend of the same formula gives
+    the same numbers."""
     names, prepare, body_fn = fmu
     p = ct.CrankTrainParams(**FE, c_crank=(30.0, 45.0, 30.0))
     pv = np.array(prepare(fmu_values(p, names))[0]).ravel()
@@ -199,7 +200,7 @@ def test_crank_train_fmu_body_bound_is_the_assembled_one(fmu):
         b = 6 + 10 * j
         u[b:b + 10] = [-500.0, 1200.0, 2e9 * (1 + j), 1e8, -1e8, 3e9, 2e5, 1e3, -1e3, 3e5 * (1 + j)]
     u[ct._U_FRAME + 1] = 150.0
-    S_K, S_C, k0, c0 = (np.array(v) for v in body_fn(pv, u))
+    S_K, S_C, k0, c0, S_C0 = (np.array(v) for v in body_fn(pv, u))
     par = ct._unpack(pv)
     F = np.reshape(par["body_flex"], (10, 10))
     mu = par["body_mu"]
@@ -210,6 +211,7 @@ def test_crank_train_fmu_body_bound_is_the_assembled_one(fmu):
     dk, dc = np.sqrt(np.repeat(kj, 2)), np.sqrt(np.repeat(cj, 2))
     np.testing.assert_allclose(S_K, dk[:, None] * F * dk[None, :], rtol=1e-12)
     np.testing.assert_allclose(S_C, dc[:, None] * F * dc[None, :], rtol=1e-12)
+    np.testing.assert_allclose(S_C0, p.C_rub * F, rtol=1e-12)
     beta = (p.c_crank_input + sum(p.c_crank)) / (p.k_crank_input + sum(p.k_crank))
     assert k0.item() == pytest.approx(mu[0] + 150.0 ** 2 * mu[1], rel=1e-14)
     assert c0.item() == pytest.approx(beta * mu[0] + 150.0 * mu[2], rel=1e-14)
