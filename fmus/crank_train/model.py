@@ -49,7 +49,7 @@ SCALARS = [
     ("g", "m/s2", None, "Gravitational acceleration (acts in -y)", 0.0),
     ("omega0", "rad/s", "rpm", "Initial speed of every inertia", None),
     ("T_initial", "N.m", "kN.m", "Torque pre-twisting the chain at t = 0", None),
-    ("max_substep", "s", "ms", "Largest RK4 substep (accuracy bound)", 0.0),
+    ("max_substep", "s", "ms", "Largest substep, RK4 or implicit-explicit (accuracy bound)", 0.0),
     ("R_pin", "m", "mm", "Crosshead pin radius", 0.0),
     ("L_pin", "m", "mm", "Small-end bushing contact length", 0.0),
     ("E_pin", "Pa", "MPa", "Young's modulus of the pin", 0.0),

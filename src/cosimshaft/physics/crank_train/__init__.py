@@ -64,13 +64,16 @@ picking the variant from the parameter vector
 otherwise. The impact velocity of each pin contact (ḣ⁻ of Lankarani–Nikravesh) is
 a state updated after each substep: in the substep where a contact begins, the approach
 speed at the instant the gap closes (:func:`impact_speed`), so the contact's damping does
-not depend on the substep. Substep count: see :meth:`CrankTrain.substeps`.
+not depend on the substep. The FE body on films has a second substep, implicit–explicit
+(:mod:`.imex`: the films' damping implicit, ARK4(3)6L[2]SA), which :meth:`CrankTrain.plan`
+takes where it is the cheaper (``fe_stepper``). Substep count: see :meth:`CrankTrain.plan`.
 
 Modules: :mod:`.params` (CrankTrainParams, parameter_rules), :mod:`.layout` (sizes; the
 input, state, output and parameter-vector layouts), :mod:`.matrices` (shaft and torsional
 matrices, the FE body's constants and substep bound; param_vector), :mod:`.model` (the
 lumped CasADi equations), :mod:`.model_body` (the fe ones), :mod:`.equations` (the
-variants' functions), :mod:`.stepper` (the CasADi functions, initial state, CrankTrain).
+variants' functions), :mod:`.imex` (the FE body's implicit–explicit substep),
+:mod:`.stepper` (the CasADi functions, initial state, CrankTrain).
 Every name is re-exported here.
 """
 from __future__ import annotations
