@@ -9,7 +9,8 @@
  * the FE body's bound divided by CT_FE_H_LAMBDA, and h <= max_substep, at most
  * CT_MAX_SUBSTEPS), the RK4 substeps of the variant the parameter vector selects (the FE
  * body on films: or the implicit-explicit ones, ctb_imex, by fe_stepper and the bound
- * without the films' damping over CT_IMEX_H_LAMBDA), the blow-up guard. A failed step leaves the state as it was:
+ * without the films' damping over CT_IMEX_H_LAMBDA), the blow-up guard. A failed step
+ * leaves the state as it was:
  * status -k (fmi2Discard) for a state that became non-finite or a pin beyond
  * blowup_factor times its clearance, +k (fmi2Error) for a step that needs too many
  * substeps. */

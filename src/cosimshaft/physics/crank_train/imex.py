@@ -24,7 +24,7 @@ import numpy as np
 from .layout import N_LAT
 from .model import _ldl_apply, _ldl_factor
 
-#: ARK4(3)6L[2]SA (Kennedy & Carpenter 2003, Table 5 … 6): explicit and implicit
+#: ARK4(3)6L[2]SA (Kennedy & Carpenter 2003): explicit and implicit
 #: coefficients a_ij, the common weights b; c (abscissae) is the rows' sums of either
 GAMMA = 0.25
 A_EXPLICIT = np.array([

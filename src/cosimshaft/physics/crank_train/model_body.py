@@ -36,8 +36,8 @@ import numpy as np
 
 from .. import fillet_stress
 from .. import spinning_body as sb
-from .layout import (_U_FRAME, _U_SLOPE, _U_XREF, IDX_TAU, JOURNAL_OUTPUTS, N_FE_JOURNALS, N_JOURNALS, N_THROWS, NX,
-                     THROW_OUTPUTS, idx_angle, idx_body, idx_clear, idx_journal, idx_speed)
+from .layout import (_U_FRAME, _U_SLOPE, _U_XREF, IDX_TAU, JOURNAL_OUTPUTS, N_FE_JOURNALS, N_JOURNALS, N_LAT,
+                     N_THROWS, NX, THROW_OUTPUTS, idx_angle, idx_body, idx_clear, idx_journal, idx_speed)
 from .matrices import body_fillet_recovery, fe_body
 from .model import _clearance_lagrange, _drive_torques, _film_and_rub, _ldl_apply, _ldl_factor, _record_throw, _rot
 
@@ -388,10 +388,10 @@ def _film_damping_block(U, st, journals, solve):
     its ∂F/∂V, V = R(θ)(u̇ + θ̇Ĵu)); M_J (NX × N_LAT): the state rates of A⁻¹ on a unit
     force at each journal coordinate. The films' moment on θ (|X|·C ≈ 1e-4 m × C) and the
     transport term stay in the explicit part: they are not stiff."""
-    n = N_FE_JOURNALS * 2
+    n = N_LAT
     C = ca.SX.zeros(n, n)
     R = _rot(st.th)
-    for j, jr in enumerate(journals):
+    for j in range(len(journals)):
         b0 = 2 + N_THROWS + 10 * min(j, N_JOURNALS - 1)
         Cj = ca.vertcat(ca.horzcat(U[b0 + 6], U[b0 + 7]), ca.horzcat(U[b0 + 8], U[b0 + 9]))
         C[2 * j:2 * j + 2, 2 * j:2 * j + 2] = ca.mtimes([R.T, Cj, R])

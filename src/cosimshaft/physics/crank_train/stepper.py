@@ -240,9 +240,7 @@ def initial_state(p, Ks, ops=MATH_OPS, fe_on=0.0):
 
 def _needed(count) -> float:
     """The substeps a :meth:`CrankTrain._count` asks, for comparing two (not finite: ∞)."""
-    n = max(1.0, math.ceil(count[0]) if math.isfinite(count[0]) else math.inf,
-            math.ceil(count[1]) if math.isfinite(count[1]) else math.inf)
-    return n
+    return max(1.0, *(math.ceil(c) if math.isfinite(c) else math.inf for c in count[:2]))
 
 
 class CrankTrain:
@@ -261,7 +259,7 @@ class CrankTrain:
         self.omega_contact_max = self._contact_eigen_estimate()
         self._inv_mj = 1.0 / np.asarray(p.m_journal, dtype=float)
         self._par = _unpack(self.pvec)
-        self._sub_key, self._sub_n = None, 0
+        self._sub_key, self._sub_n = None, (0, False)
         self._lam_rub = float(rub_lambda(p.m_journal, p.K_rub, p.C_rub))
         self.x = self.initial_state()
         self.u = np.zeros(NU)
