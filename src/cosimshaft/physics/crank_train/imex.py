@@ -54,7 +54,8 @@ IMEX_H_LAMBDA = 3.6
 
 #: an IMEX substep's cost in RK4 substeps (six state derivatives, the journals' columns of
 #: the mass matrix's inverse and the N_LAT solves against four derivatives): measured 1.92
-#: on the FE body's generated C (128 k instructions against 70 k), 2000 substeps side by side
+#: (a loaded machine) and 2.07 (a quiet one) on the FE body's generated C (128 k
+#: instructions against 70 k), 2000 substeps side by side; near a tie either is as cheap
 IMEX_COST = 1.9
 
 
