@@ -2,8 +2,9 @@
 (the same CasADi-generated RK4 substep through the ctypes stepper, the substep count and
 film-drift rule written in Python): step by step, every output and the substep count of
 every step (read from the FMU state), over lumped and FE shafts, ideal and clearance pins,
-rigid journals and films whose K, C drift, the FE body's RK4 and implicit–explicit substeps. Then what only the FMU does: fmi2Discard with
-the state kept, parameter rules in C naming the parameter."""
+rigid journals and films whose K, C drift, the FE body's RK4 and implicit–explicit substeps.
+Then what only the FMU does: fmi2Discard with the state kept, parameter rules in C naming
+the parameter."""
 import math
 import struct
 import sys
@@ -35,8 +36,7 @@ CASES = {
     "fe shaft, films, either substep": {**FE, "clearance": (1e-4,) * 4},
     "fe shaft, rigid journals": {**FE, "journal_support": "rigid"},
 }
-
-
+#: the films' C of _inputs scaled per case
 FILM_C = {"fe shaft, films, either substep": 3.0}
 
 
