@@ -12,9 +12,8 @@ additive Runge–Kutta method ARK4(3)6L[2]SA of Kennedy & Carpenter (Appl. Numer
 
 L acts on the journals' rates only, so each implicit stage solves a system of N_LAT
 unknowns: with s = E·(Y − x_n), (I + hγ·F·C_J)·s = E·r, F = E·M_J the journals' block of
-the mass matrix's inverse (Woodbury); W = (I + hγFC_J)⁻¹ = H⁻¹F⁻¹, H = F⁻¹ + hγC_J, is
-formed once per substep by LDLᵀ of F (positive definite) and LU of H (its symmetric
-part is positive definite where the film dissipates, so no pivoting is needed).
+the mass matrix's inverse (Woodbury); W = (I + hγFC_J)⁻¹ is formed once per substep
+(CasADi's symbolic QR solve) and applied in every stage.
 """
 from __future__ import annotations
 
@@ -22,7 +21,6 @@ import casadi as ca
 import numpy as np
 
 from .layout import N_LAT
-from .model import _ldl_apply, _ldl_factor
 
 #: ARK4(3)6L[2]SA (Kennedy & Carpenter 2003): explicit and implicit
 #: coefficients a_ij, the common weights b; c (abscissae) is the rows' sums of either
@@ -54,50 +52,16 @@ IMEX_H_LAMBDA = 3.6
 
 #: an IMEX substep's cost in RK4 substeps (six state derivatives, the journals' columns of
 #: the mass matrix's inverse and the N_LAT solves against four derivatives): measured 1.92
-#: (a loaded machine) and 2.07 (a quiet one) on the FE body's generated C (128 k
+#: (a loaded machine) and 2.07 (a quiet one) on the FE body's generated C (127 k
 #: instructions against 70 k), 2000 substeps side by side; near a tie either is as cheap
 IMEX_COST = 1.9
 
 
-def _lu_factor(A):
-    """Doolittle LU of a square list-of-lists A without pivoting (unrolled)."""
-    n = len(A)
-    L = [[None] * n for _ in range(n)]
-    U = [[None] * n for _ in range(n)]
-    for i in range(n):
-        for k in range(i, n):
-            U[i][k] = A[i][k] - sum(L[i][m] * U[m][k] for m in range(i))
-        for k in range(i + 1, n):
-            L[k][i] = (A[k][i] - sum(L[k][m] * U[m][i] for m in range(i))) / U[i][i]
-    return L, U
-
-
-def _lu_apply(factor, b):
-    L, U = factor
-    n = len(b)
-    z = []
-    for i in range(n):
-        z.append(b[i] - sum(L[i][m] * z[m] for m in range(i)))
-    x = [None] * n
-    for i in reversed(range(n)):
-        x[i] = (z[i] - sum(U[i][m] * x[m] for m in range(i + 1, n))) / U[i][i]
-    return x
-
-
-def _columns_to_matrix(cols):
-    return ca.horzcat(*[ca.vertcat(*c) for c in cols])
-
-
 def stage_matrix_function():
-    """CasADi function (F, C, hγ) → W = (I + hγ·F·C)⁻¹ (N_LAT × N_LAT) by H⁻¹F⁻¹."""
+    """CasADi function (F, C, hγ) → W = (I + hγ·F·C)⁻¹ (N_LAT × N_LAT), by CasADi's
+    symbolic QR solve (no pivoting needed)."""
     F, C, hg = ca.SX.sym("F", N_LAT, N_LAT), ca.SX.sym("C", N_LAT, N_LAT), ca.SX.sym("hg")
-    n = N_LAT
-    fF = _ldl_factor([[0.5 * (F[i, k] + F[k, i]) for k in range(n)] for i in range(n)])
-    unit = lambda m: [1.0 if i == m else 0.0 for i in range(n)]
-    Finv = [_ldl_apply(fF, unit(m)) for m in range(n)]          # columns of F⁻¹
-    H = [[Finv[k][i] + hg * C[i, k] for k in range(n)] for i in range(n)]
-    fH = _lu_factor(H)
-    W = _columns_to_matrix([_lu_apply(fH, Finv[m]) for m in range(n)])
+    W = ca.solve(ca.SX.eye(N_LAT) + hg * ca.mtimes(F, C), ca.SX.eye(N_LAT))
     return ca.Function("ctb_imex_w", [F, C, hg], [W], ["F", "C", "hg"], ["W"])
 
 

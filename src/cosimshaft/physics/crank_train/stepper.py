@@ -144,7 +144,7 @@ def imex_function():
     impact-velocity update: CasADi function (x, u, p, h) → x_next, built once per process."""
     if "imex" not in _CACHE:
         rhs = functions(1)[0]
-        # SX, the derivatives inlined (as the RK4 substep): 128 k instructions against 70 k of
+        # SX, the derivatives inlined (as the RK4 substep): 127 k instructions against 70 k of
         # RK4; an MX composition of the same calls measured 2.7× RK4's time per substep
         X, U, P, h = ca.SX.sym("x", NX), ca.SX.sym("u", NU), ca.SX.sym("p", NP), ca.SX.sym("h")
         Xn, f1 = imex.imex_substep(rhs, _damping_model(), imex.stage_matrix_function(), journal_rate_slots(),
