@@ -20,6 +20,7 @@ ALLOWED = {
     "cbuild": set(),
     "physics": {"cbuild"},
     "fmubuild": {"cbuild", "physics"},
+    "machine": {"physics"},
     "analysis": {"physics"},
     "fmu_definitions": {"cbuild", "physics", "fmubuild"},
 }

@@ -54,3 +54,14 @@ def acceleration(theta, omega, alpha, r, l, ops=np):
 def rod_angle(theta, r, l, ops=np):
     """Conrod obliquity β with sin β = (r/l)·sin θ [rad]."""
     return ops.arcsin(r * ops.sin(theta) / l) if ops is np else ops.asin(r * ops.sin(theta) / l)
+
+
+#: crank angles of the revolution mean of x'² (the torsional chain's effective inertia)
+MEAN_ANGLES = np.linspace(0.0, 2 * np.pi, 721)[:-1]
+
+
+def mean_dx_dtheta_sq(r: float, l: float) -> float:
+    """Mean of x'(θ)² over a revolution [m²/rad²]: a throw's reciprocating mass m_rec adds
+    m_rec·mean(x'²) to the torsional inertia of a linear chain (the same 720 angles as the
+    crank train's chain matrices)."""
+    return float(np.mean(dx_dtheta(MEAN_ANGLES, r, l) ** 2))
