@@ -7,6 +7,11 @@ Scenario file format (all keys shown; units SI)::
     name = "default"
     description = "…"
     analysis = "steady"     # steady | transient (an event: start-up, fault, load step)
+    machine = "paper-4throw"  # a machine file (relative to this file) or a shipped machine:
+                            # its components and connections are generated; the sections
+                            # below override its parameters and add components/connections
+    films = "machine"       # with machine: machine | nonlinear | linear | rigid (all journals)
+    load_step = "full"      # with machine: one of its [[load_step]] names (default: all loaded)
 
     [experiment]
     start_time = 0.0        # s
@@ -50,6 +55,10 @@ import re
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
+
+from cosimshaft.machine import MachineError, load_machine, resolve_path
+
+from .machine_system import FILMS, scenario_data
 
 try:
     import tomllib
@@ -243,6 +252,9 @@ class System:
     #: unpacked them (``run`` uses it instead of ``--fmus``, ``write_ssp`` falls back to
     #: it); None for a scenario file. Where the FMUs are, not what the system is: not compared.
     fmu_dir: Path | None = field(default=None, compare=False)
+    #: the machine the components were generated from (``[scenario] machine``), or None;
+    #: its values are in the components' parameters, which are compared
+    machine: Any = field(default=None, compare=False)
 
     # ---- Python API ---------------------------------------------------------------
     def add(self, name: str, fmu: str, **parameters) -> Component:
@@ -531,13 +543,19 @@ class System:
         loc = _Locator(source, text)
         _only(data, {"scenario", "experiment", "components", "connections", "power_bonds"}, "", loc)
         sc = data.get("scenario", {})
-        _only(sc, {"name", "description", "extends", "analysis"}, "scenario", loc)
+        _only(sc, {"name", "description", "extends", "analysis", "machine", "films", "load_step"}, "scenario", loc)
+        machine = None
+        if "machine" in sc:
+            machine, data = _with_machine(data, source, loc)
+        elif "films" in sc or "load_step" in sc:
+            key = "films" if "films" in sc else "load_step"
+            raise ScenarioError(f"{loc.at(key, 'scenario')}: {key} needs [scenario] machine")
         analysis = sc.get("analysis", "steady")
         if analysis not in ANALYSES:
             raise ScenarioError(f"{loc.at('analysis', 'scenario')}: analysis = {analysis!r}; allowed: "
                                 f"{', '.join(ANALYSES)}")
         sysm = cls(name=str(sc.get("name", Path(source).stem)), description=str(sc.get("description", "")),
-                   analysis=analysis, source=source)
+                   analysis=analysis, source=source, machine=machine)
         ex = data.get("experiment", {})
         allowed = set(Experiment.__dataclass_fields__)
         _only(ex, allowed, "experiment", loc)
@@ -693,9 +711,44 @@ def _extend(path: Path, data: dict, base_ref: str, loc: "_Locator") -> dict:
     base = tomllib.loads(_read_scenario_text(base_path))
     if "extends" in base.get("scenario", {}):
         base = _extend(base_path, base, str(base["scenario"]["extends"]), _Locator(str(base_path), ""))
+    merged = _merge(base, data)
+    merged["scenario"].pop("extends", None)
+    return merged
+
+
+def _with_machine(data: dict, source: str, loc: "_Locator"):
+    """(machine, data merged onto the machine's generated components and connections)
+    for a scenario with ``[scenario] machine``."""
+    sc = data["scenario"]
+    ref = sc["machine"]
+    if not isinstance(ref, str):
+        raise ScenarioError(f"{loc.at('machine', 'scenario')}: machine = {ref!r}; expected a file name")
+    path = resolve_path(ref)
+    if not path.exists() and not Path(ref).is_absolute() and Path(source).parent.joinpath(ref).exists():
+        path = Path(source).parent / ref
+    try:
+        machine = load_machine(path)
+    except MachineError as exc:
+        raise ScenarioError(f"{loc.at('machine', 'scenario')}: machine = {ref!r}: {exc}") from None
+    films = sc.get("films", "machine")
+    if films not in FILMS:
+        raise ScenarioError(f"{loc.at('films', 'scenario')}: films = {films!r}; allowed: {', '.join(FILMS)}")
+    try:
+        base = scenario_data(machine, films, sc.get("load_step"))
+    except ValueError as exc:
+        key = "load_step" if "load step" in str(exc) else "machine"
+        raise ScenarioError(f"{loc.at(key, 'scenario')}: {exc}") from None
+    merged = _merge(base, data)
+    for k in ("machine", "films", "load_step"):
+        merged["scenario"].pop(k, None)
+    return machine, merged
+
+
+def _merge(base: dict, data: dict) -> dict:
+    """Scenario ``data`` onto ``base``: scenario and experiment keys and component
+    parameters override, components, connections and power bonds add."""
     merged = {k: v for k, v in base.items()}
     merged["scenario"] = {**base.get("scenario", {}), **data.get("scenario", {})}
-    merged["scenario"].pop("extends", None)
     merged["experiment"] = {**base.get("experiment", {}), **data.get("experiment", {})}
     comps = {n: {**c, "parameters": dict(c.get("parameters", {}))}
              for n, c in base.get("components", {}).items()}

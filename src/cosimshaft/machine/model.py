@@ -73,7 +73,8 @@ class Crankshaft:
 @dataclass(frozen=True)
 class Bearing:
     """A main bearing: sizes [m], ``viscosity`` [Pa·s], ``film`` model,
-    ``static_load`` [N], ``journal_mass`` [kg]."""
+    ``static_load`` [N], ``journal_mass`` [kg], ``linearisation_speed`` [rad/s] (None:
+    the machine's rated speed)."""
     diameter: float
     length: float
     clearance: float
@@ -82,6 +83,7 @@ class Bearing:
     static_load: float = 1344.0
     journal_mass: float = 40.0
     name: str = ""
+    linearisation_speed: float | None = None
 
 
 @dataclass(frozen=True)

@@ -143,6 +143,8 @@ BEARING = Table("A main bearing and its journal", {
               "equilibrium), rigid (journal held centred)", FILM_MODELS, "nonlinear"),
     "static_load": Q("Static load the film carries (linear film's equilibrium)", "N", 1344.0, minimum=0.0),
     "journal_mass": Q("Crankshaft mass carried by the journal", "kg", 40.0, positive=True),
+    "linearisation_speed": Q("Journal speed of the linear film's coefficients (default: the rated speed)",
+                             "rad/s", positive=True),
 }, array=True)
 
 CYLINDER = Table("A cylinder on a throw (one per throw)", {
