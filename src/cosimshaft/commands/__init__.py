@@ -17,8 +17,12 @@ from decimal import Decimal
 from pathlib import Path
 
 #: the command modules, in the order of ``cosimshaft --help``
-COMMANDS = ("build", "run", "export_ssp", "bearing", "campbell", "speed_sweep", "study", "sweep", "validate", "plot",
+COMMANDS = ("build", "machine", "run", "export_ssp", "bearing", "campbell", "speed_sweep", "study", "sweep", "validate", "plot",
             "report")
+
+#: the ``--machine`` option of every command that runs or analyses a scenario
+MACHINE_HELP = ("machine file or shipped machine (cosimshaft machine list): the default scenario on it, or with a "
+                "scenario, that scenario with its machine replaced")
 
 #: where ``build`` writes the FMUs and the other commands look for them (relative to the
 #: working folder)
@@ -164,7 +168,7 @@ def checked_analysis_start(fn, command: str):
             from cosimshaft.cosim.scenarios import load_system
             from cosimshaft.cosim.system import ScenarioError
             try:
-                system = load_system(a.scenario)
+                system = load_system(a.scenario, getattr(a, "machine", None))
             except ScenarioError:
                 system = None               # fn says why
             if system is not None:

@@ -19,7 +19,7 @@ from pathlib import Path
 
 import numpy as np
 
-from cosimshaft.commands import error, plain_help
+from cosimshaft.commands import MACHINE_HELP, error, plain_help
 
 N_SWEEP = 50
 
@@ -29,6 +29,7 @@ def register(subparsers) -> None:
         "campbell", help="natural frequencies, resonance table, API 618 check and Campbell diagram",
         description=plain_help(__doc__.split("\n\n", 1)[1]))
     p.add_argument("scenario", nargs="?", help="scenario .toml/.ssp or embedded name (default: default)")
+    p.add_argument("--machine", help=MACHINE_HELP)
     p.add_argument("--frequencies", help="check these frequencies instead: f1:label,f2:label,… (Hz)")
     p.add_argument("--rpm", type=float, default=None,
                    help="running speed [rpm] (default: the scenario motor's rpm_set, else 1486)")
@@ -68,7 +69,7 @@ def run(a) -> int:
             title = "Campbell diagram (given frequencies)"
         else:
             from cosimshaft.cosim.scenarios import load_system
-            system = load_system(a.scenario)
+            system = load_system(a.scenario, a.machine)
             spec, rpm_s = modal.spec_from_system(system)
             spec.prestress = a.prestress
             rpm = rpm_s if a.rpm is None else a.rpm

@@ -5,12 +5,13 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-from cosimshaft.commands import DEFAULT_FMU_DIR
+from cosimshaft.commands import DEFAULT_FMU_DIR, MACHINE_HELP
 
 
 def register(subparsers) -> None:
     r = subparsers.add_parser("run", help="run a scenario (TOML or SSP; default: the embedded default)")
     r.add_argument("scenario", nargs="?", help="scenario .toml/.ssp or embedded name (default, rigid)")
+    r.add_argument("--machine", help=MACHINE_HELP)
     r.add_argument("--out", default="out", help="results folder (default out)")
     r.add_argument("--fmus", default=str(DEFAULT_FMU_DIR), help="folder of built FMUs")
     r.add_argument("--stop-time", type=float, default=None, help="override the stop time [s]")
@@ -50,7 +51,7 @@ def cmd_run(a) -> int:
     from cosimshaft.cosim.master import Master, MasterError
     from cosimshaft.cosim.scenarios import load_system
 
-    system = load_system(a.scenario)
+    system = load_system(a.scenario, a.machine)
     if a.stop_time is not None:
         system.experiment.stop_time = a.stop_time
     out = results_folder(a.out)

@@ -17,7 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
-from cosimshaft.commands import error, plain_help
+from cosimshaft.commands import MACHINE_HELP, error, plain_help
 
 
 def register(subparsers) -> None:
@@ -25,6 +25,7 @@ def register(subparsers) -> None:
         "speed-sweep", help="forced response of the linearised train over a speed range (per order, API 618 band)",
         description=plain_help(__doc__.split("\n\n", 1)[1]))
     p.add_argument("scenario", nargs="?", help="scenario .toml/.ssp or embedded name (default: default)")
+    p.add_argument("--machine", help=MACHINE_HELP)
     p.add_argument("--rpm", default="1300:1650:5", help="speeds FIRST:LAST:STEP [rpm] (default 1300:1650:5)")
     p.add_argument("--orders", type=int, default=12, help="orders of running speed reported (default 12, at most 14)")
     p.add_argument("--band", type=float, default=0.10, help="API 618 band half-width, fraction (default 0.10)")
@@ -57,7 +58,7 @@ def run(a) -> int:
         return _err(f"--band {a.band:g}: must lie between 0 and 1")
     try:
         rpms = parse_rpm(a.rpm)
-        system = load_system(a.scenario)
+        system = load_system(a.scenario, a.machine)
         with tqdm(total=len(rpms), desc="speed-sweep", unit="speed", disable=a.json) as bar:
             sw = ss.speed_sweep(system, rpms, a.orders, progress=lambda r: bar.update(1))
     except (ValueError, ss.SweepError) as exc:

@@ -17,7 +17,7 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
-from cosimshaft.commands import add_analysis_start, analysis_start_problem
+from cosimshaft.commands import MACHINE_HELP, add_analysis_start, analysis_start_problem
 
 
 def register(subparsers) -> None:
@@ -25,6 +25,7 @@ def register(subparsers) -> None:
         "sweep", help="clearance and operating-point sweep on dask.distributed, ranked by the paper's criteria",
         description=__doc__.split("\n\n", 1)[1])
     p.add_argument("--scenario", default=None, help="scenario .toml or embedded name (default: default = MC)")
+    p.add_argument("--machine", help=MACHINE_HELP)
     p.add_argument("--cpc", help="crosshead-pin clearances [mm], e.g. 0.07,0.10,0.13")
     p.add_argument("--sbc", help="main-bearing radial clearances [mm], e.g. 0.07,0.10,0.13")
     p.add_argument("--ps", help="suction pressures [MPa, absolute]")
@@ -75,7 +76,7 @@ def run(a) -> int:
     out = Path(a.out) / "sweep"
     try:
         axes = axes_from_args(a)
-        system = load_system(a.scenario)
+        system = load_system(a.scenario, a.machine)
         cases = plan(system, axes, a.fmus, a.stop_time)
         if a.scheduler is None and a.workers is not None and a.workers < 0:
             raise SweepError(f"--workers {a.workers}: must be >= 0")

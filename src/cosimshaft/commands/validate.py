@@ -25,7 +25,7 @@ from pathlib import Path
 
 import numpy as np
 
-from cosimshaft.commands import DEFAULT_FMU_DIR, error, plain_help
+from cosimshaft.commands import DEFAULT_FMU_DIR, MACHINE_HELP, error, plain_help
 
 #: the sample record shipped with the package (synthetic: see its header)
 SAMPLE_RECORD = Path(__file__).resolve().parents[1] / "data" / "records" / "synthetic_torque_record.csv"
@@ -40,6 +40,7 @@ def register(subparsers) -> None:
         description=plain_help(__doc__.split("\n\n", 1)[1]))
     p.add_argument("--record", help="torque record CSV (default: the shipped synthetic sample)")
     p.add_argument("--scenario", help="scenario .toml/.ssp or embedded name (default: default)")
+    p.add_argument("--machine", help=MACHINE_HELP)
     p.add_argument("--fmus", default=None, help="folder of built FMUs (default build/fmus)")
     p.add_argument("--out", default="out/validation", help="output folder (default out/validation)")
     p.add_argument("--align", choices=("time", "angle"), default="angle",
@@ -229,7 +230,7 @@ def run(a) -> int:
         return _err(exc)
     summary = record.summary()
 
-    system = load_system(a.scenario)
+    system = load_system(a.scenario, a.machine)
     if a.stop_time is not None:
         system.experiment.stop_time = a.stop_time
     crank = _component(system, "CrankTrain")
