@@ -177,7 +177,7 @@ BAD_TORS = [
     (_tors_text('{"name": "T", "type": "ShaftDiscrete", "stiffness": -3, "damping": 0}', '["A.T", "B.D"]'), 6,
      "A.T.stiffness: must be a number > 0, got -3"),
     (_tors_text('{"name": "T", "type": "ShaftDiscrete", "stiffness": 1e6, "damping": 0}',
-                '["A.T", "B.D"]'), 6, "node 1: no inertia at node 1 between A.S and A.T"),
+                '["A.T", "B.D"]'), 6, "node 1 between A.S and A.T: no inertia"),
     (_tors_text('{"name": "X", "type": "Spring", "inertia": 1.0}', '["A.X", "B.D"]'), 6,
      "'Spring' is not one of Disk"),
     (_tors_text(structure='["A.E", "C.D"]'), 11, "'C.D': no such component.element"),
@@ -206,9 +206,9 @@ def test_tors_second_group_is_refused(tmp_path):
 
 
 def test_rated_speed_is_required_and_checked():
-    with pytest.raises(TypeError):
-        from_csv(DATA / "compressor-train.csv")                     # noqa: the keyword is required
+    with pytest.raises(TypeError, match="rated_speed"):
+        from_csv(DATA / "compressor-train.csv")
     with pytest.raises(MachineError, match=r"compressor-train\.csv: rated_speed: .*not a rotational speed"):
         from_csv(DATA / "compressor-train.csv", rated_speed="3 m")
     with pytest.raises(MachineError, match="rated_speed: must be > 0"):
-        _tors_speed = from_tors(DATA / "windmill.tors.json", rated_speed=0.0)   # noqa: F841
+        from_tors(DATA / "windmill.tors.json", rated_speed=0.0)

@@ -196,7 +196,8 @@ def from_tors(path: str | Path, *, rated_speed: float | str, name: str | None = 
     slightly below; its parser also drops a continuous shaft's damping, kept here).
 
     A node is a station, named by its first disk (``"component.element"``) or, without
-    one, by the shaft that ends there. ``excitation`` entries are ignored.
+    one, by the continuous shaft that starts or ends there (``"component.element end"``).
+    ``excitation`` entries are ignored.
 
     Parameters
     ----------
@@ -233,8 +234,8 @@ def from_tors(path: str | Path, *, rated_speed: float | str, name: str | None = 
         if not inertia > 0:
             around = [links[j] for j in (i - 1, i) if 0 <= j < len(links)]
             between = f" between {' and '.join(a[2] for a in around)}" if around else ""
-            raise MachineError(f"{path}:{around[-1][3] if around else data.line}: {label}: no inertia at node {i}"
-                               f"{between}: put a Disk or a ShaftContinuous there (or join the shafts in series)")
+            raise MachineError(f"{path}:{around[-1][3] if around else data.line}: node {i}{between}: no inertia:"
+                               f" put a Disk or a ShaftContinuous there (or join the shafts in series)")
         stations.append(Station(label, inertia, math.fsum(p[2] for p in parts)))
     shafts = [Shaft(a.name, b.name, k, c) for a, b, (k, c, *_) in zip(stations, stations[1:], links)]
     name = name or (data.get("name") if NAME.match(str(data.get("name", ""))) else None)
