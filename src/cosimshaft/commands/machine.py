@@ -110,11 +110,12 @@ def cmd_check(a) -> int:
     if a.opentorsion:
         from cosimshaft.machine import torsional_chain
         try:
-            from cosimshaft.machine.opentorsion_bridge import natural_frequencies
+            from cosimshaft.machine.opentorsion_bridge import opentorsion_frequencies, to_opentorsion
+            assembly = to_opentorsion(torsional_chain(m))
         except ImportError as exc:
             return _err(f"--opentorsion: {exc}")
         ours = torsional_chain(m).natural_frequencies(rotor_held=False)
-        theirs = natural_frequencies(torsional_chain(m))
+        theirs = opentorsion_frequencies(assembly)
         print("  openTorsion, motor rotor free [Hz]: " + ", ".join(f"{x:.2f}" for x in theirs))
         n = min(len(ours), len(theirs))
         dev = max(abs(ours[:n] / theirs[:n] - 1.0)) if n else 0.0

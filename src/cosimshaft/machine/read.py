@@ -32,9 +32,9 @@ class _Where:
         self.source, self.lines = source, KeyLines(text)
 
     def __call__(self, path: tuple) -> str:
-        line = self.lines.line(path)
+        line = self.lines.line(path) or 1       # a key missing at the top: the file's start
         key = _dotted(path)
-        at = f"{self.source}:{line}" if line else self.source
+        at = f"{self.source}:{line}"
         return f"{at}: {key}" if key else at
 
     def error(self, path: tuple, message: str) -> MachineError:
