@@ -63,6 +63,9 @@ def cmd_run(a) -> int:
             raise MasterError(str(exc)) from None
     else:
         fmu_dir = system.fmu_dir or Path(a.fmus)     # an SSP's own FMUs first
+        if system.machine is not None:                # a machine of its own sizes: its FMUs once
+            from cosimshaft.commands.build import sized_fmus
+            sized_fmus(system.machine, Path(fmu_dir), only_missing=True)
         result = Master(system, fmu_dir).run(out / "results.csv")
     if not has_train(result):            # e.g. a motor and a bearing alone: no train to summarise
         summary = run_facts(result, system.name)

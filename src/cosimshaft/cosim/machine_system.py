@@ -20,6 +20,23 @@ ALWAYS = 1e9
 BEARING_PORTS = ("Fx", "Fy", "Kxx", "Kxy", "Kyx", "Kyy", "Cxx", "Cxy", "Cyx", "Cyy")
 
 
+def fmu_names(m: Machine) -> dict[str, str]:
+    """The FMU (model name in the FMU folder) of each component kind for machine ``m``:
+    the sized FMUs carry their sizes in the name (``CrankTrain_6t6j``, ``GasForce_6c``),
+    so that machines of different sizes run side by side in one process; machines of the
+    same sizes share them (the machine's values are their parameters). The paper's
+    compressor's sizes keep the plain names of the default set."""
+    n, j = m.n_throws, m.n_bearings
+    default = n == DEFAULT_THROWS and j == DEFAULT_THROWS
+    return {"motor": "MotorDrive", "bearing": "OilFilmBearing",
+            "crank": "CrankTrain" if default else f"CrankTrain_{n}t{j}j",
+            "gas": "GasForce" if n == DEFAULT_THROWS else f"GasForce_{n}c"}
+
+
+#: the throws (and lumped journals) of the default FMU set: the paper's compressor
+DEFAULT_THROWS = 4
+
+
 def simulation_problem(m: Machine) -> str | None:
     """Why machine ``m`` cannot run in time on the crank train, or None when it can."""
     if m.crankshaft is None or m.n_throws == 0:
@@ -146,12 +163,13 @@ def components(m: Machine, films: str = "machine", load_step: str | None = None)
         raise ValueError(f"machine {m.name!r} cannot run in time: {problem}")
     if films not in FILMS:
         raise ValueError(f"films = {films!r}; allowed: {', '.join(FILMS)}")
-    out = {"motor": {"fmu": "MotorDrive", "parameters": motor_parameters(m)},
-           "gas": {"fmu": "GasForce", "parameters": gas_parameters(m, load_step)},
-           "crank": {"fmu": "CrankTrain", "parameters": crank_parameters(m, films)}}
+    fmu = fmu_names(m)
+    out = {"motor": {"fmu": fmu["motor"], "parameters": motor_parameters(m)},
+           "gas": {"fmu": fmu["gas"], "parameters": gas_parameters(m, load_step)},
+           "crank": {"fmu": fmu["crank"], "parameters": crank_parameters(m, films)}}
     if out["crank"]["parameters"]["journal_support"] == "film":
         for j in range(m.n_bearings):
-            out[f"bearing{j + 1}"] = {"fmu": "OilFilmBearing", "parameters": bearing_parameters(m, j, films)}
+            out[f"bearing{j + 1}"] = {"fmu": fmu["bearing"], "parameters": bearing_parameters(m, j, films)}
     return out
 
 
