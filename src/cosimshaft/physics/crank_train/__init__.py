@@ -68,8 +68,9 @@ not depend on the substep. The FE body on films has a second substep, implicitâ€
 (:mod:`.imex`: the films' damping implicit, ARK4(3)6L[2]SA), which :meth:`CrankTrain.plan`
 takes where it is the cheaper (``fe_stepper``). Substep count: see :meth:`CrankTrain.plan`.
 
-Modules: :mod:`.params` (CrankTrainParams, parameter_rules), :mod:`.layout` (sizes; the
-input, state, output and parameter-vector layouts), :mod:`.matrices` (shaft and torsional
+Modules: :mod:`.params` (CrankTrainParams, parameter_rules), :mod:`.layout` (sizes as
+data, :class:`Layout`: 1 to MAX_THROWS throws, DEFAULT_LAYOUT the four above; the input,
+state, output and parameter-vector layouts), :mod:`.matrices` (shaft and torsional
 matrices, the FE body's constants and substep bound; param_vector), :mod:`.model` (the
 lumped CasADi equations), :mod:`.model_body` (the fe ones), :mod:`.equations` (the
 variants' functions), :mod:`.imex` (the FE body's implicitâ€“explicit substep),
@@ -80,11 +81,12 @@ from __future__ import annotations
 
 # ruff: noqa: F401 -- this module's purpose is the re-export
 from .layout import (_BX, _CB, _FILM, _FILM_KC, _J5, _JB, _MB, _OUT_X, _PARRAYS, _PSCALARS, _REF_U, _REF_X,
-                     _U_FRAME, _U_SLOPE, _U_XREF, BEARING_PORTS, IDX_TAU, JOURNAL_OUTPUTS, N_BODY_EXTRA,
+                     _U_FRAME, _U_SLOPE, _U_XREF, BEARING_PORTS, DEFAULT_LAYOUT, FE_LAYOUT, FILLET_OUTPUTS,
+                     IDX_TAU, JOURNAL_OUTPUTS, MAX_THROWS, N_BODY_EXTRA, Layout, Unpacked,
                      N_BODY_MODES, N_CHAIN, N_FE_JOURNALS, N_JOURNALS, N_LAT, N_MODES, N_SHAFT, N_THROWS, NP, NU,
                      NX, OUTPUT_NAMES, P_LATERAL, THROW_OUTPUTS, _unpack, idx_angle, idx_body, idx_clear,
                      idx_journal, idx_mode, idx_speed, param_index, u_index)
-from .params import (FE_STEPPERS, JOURNAL_SUPPORTS, MATH_OPS, SHAFT_MODELS, CrankTrainParams, _four, fe_shaft_geometry,
+from .params import (FE_ONLY_DEFAULT, FE_STEPPERS, JOURNAL_SUPPORTS, MATH_OPS, SHAFT_MODELS, CrankTrainParams, _four, fe_shaft_geometry,
                      parameter_rules)
 from .matrices import (_FE, CASADI_OPS, NUMPY_OPS, body_bound_terms, body_lambda, body_unit_twist, fe_body,
                        fe_shaft, param_entries, param_vector, shaft_block, shaft_matrices, torsional_chain_matrices,

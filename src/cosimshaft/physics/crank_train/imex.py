@@ -20,7 +20,9 @@ from __future__ import annotations
 import casadi as ca
 import numpy as np
 
-from .layout import N_LAT
+from .layout import FE_LAYOUT
+
+N_LAT = FE_LAYOUT.N_LAT     # the FE body's journal coordinates (it has the default geometry only)
 
 #: ARK4(3)6L[2]SA (Kennedy & Carpenter 2003): explicit and implicit
 #: coefficients a_ij, the common weights b; c (abscissae) is the rows' sums of either

@@ -22,9 +22,8 @@ import numpy as np
 
 from .. import pin_contact as pc
 from .. import slider_crank as sc
-from .layout import (_PARRAYS, _PSCALARS, BEARING_PORTS, N_BODY_MODES, N_FE_JOURNALS, N_JOURNALS, N_LAT, N_MODES,
-                     N_SHAFT, N_THROWS)
-from .params import MATH_OPS, SHAFT_MODELS
+from .layout import _PSCALARS, BEARING_PORTS, FE_LAYOUT, N_BODY_MODES, N_MODES
+from .params import FE_ONLY_DEFAULT, MATH_OPS, SHAFT_MODELS
 
 if TYPE_CHECKING:
     from .params import CrankTrainParams
@@ -106,14 +105,16 @@ def _fe_selected(p: CrankTrainParams) -> bool:
     """shaft_model of the numpy parameters is fe (ValueError for an unknown model)."""
     if p.shaft_model not in SHAFT_MODELS:
         raise _bad_shaft_model(p)
+    if p.shaft_model == "fe" and not p.layout.has_fe:
+        raise ValueError(FE_ONLY_DEFAULT)
     return p.shaft_model == "fe"
 
 
 # ---- the shaft block (hub_c, throws, modes) -------------------------------------------------
 def _sections(values) -> list:
-    """Σ k·[[1, −1], [−1, 1]] over the consecutive sections k of a chain (N_SHAFT DOFs),
-    row-major entries."""
-    n = N_SHAFT
+    """Σ k·[[1, −1], [−1, 1]] over the consecutive sections k of a chain (one DOF more
+    than sections), row-major entries."""
+    n = len(values) + 1
     M = [[0.0] * n for _ in range(n)]
     for i, k in enumerate(values):
         M[i][i] = M[i][i] + k
@@ -124,7 +125,7 @@ def _sections(values) -> list:
 
 
 def _shaft_lumped(p) -> dict:
-    nb = N_SHAFT
+    nb = 1 + len(p.J_throw)
     S = [0.0] * nb ** 2
     for i, J in enumerate(p.J_throw):
         S[(i + 1) * (nb + 1)] = J
@@ -133,7 +134,7 @@ def _shaft_lumped(p) -> dict:
 
 
 def _shaft_fe(p, beta) -> dict:
-    Mbb, Mbm, Kb, w2 = _reduced_block(fe_shaft(), N_SHAFT, N_MODES)
+    Mbb, Mbm, Kb, w2 = _reduced_block(fe_shaft(), FE_LAYOUT.N_SHAFT, N_MODES)
     K = Kb.ravel()
     return {"S": (Mbb - Mbm @ Mbm.T).ravel(), "Mbm": Mbm.ravel(), "K": K, "C": [beta * k for k in K],
             "w2": w2, "cm": [beta * w for w in w2]}
@@ -141,8 +142,9 @@ def _shaft_fe(p, beta) -> dict:
 
 def shaft_block(p, fe, ops=NUMPY_OPS) -> dict:
     """The shaft block as the stepper takes it, over q_b = (hub_c, throws) and η, as lists
-    of entries (matrices row-major): ``S`` = M_bb − M_bm·M_mb (5×5, without J_hub_crank),
-    ``Mbm`` (5×N_MODES), ``K``, ``C`` (5×5, boundary part), ``w2``, ``cm`` (N_MODES: modal
+    of entries (matrices row-major): ``S`` = M_bb − M_bm·M_mb (N_SHAFT², N_SHAFT = 1 +
+    n_throws, without J_hub_crank), ``Mbm`` (N_SHAFT × N_MODES), ``K``, ``C`` (N_SHAFT²,
+    boundary part), ``w2``, ``cm`` (N_MODES: modal
     stiffness ω_m² and damping; the modes are mass-normalised, K and C have no
     boundary–mode coupling).
 
@@ -155,7 +157,7 @@ def shaft_block(p, fe, ops=NUMPY_OPS) -> dict:
 def shaft_matrices(p: CrankTrainParams) -> dict:
     """:func:`shaft_block` of the parameters as numpy arrays (``S``, ``Mbm``, ``K``, ``C``
     matrices, ``w2``, ``cm`` vectors)."""
-    b, nb = shaft_block(p, _fe_selected(p)), N_SHAFT
+    b, nb = shaft_block(p, _fe_selected(p)), p.layout.N_SHAFT
     mat = NUMPY_OPS.matrix
     return {"S": mat(b["S"], nb, nb), "Mbm": mat(b["Mbm"], nb, N_MODES), "K": mat(b["K"], nb, nb),
             "C": mat(b["C"], nb, nb), "w2": np.array(b["w2"], dtype=float), "cm": np.array(b["cm"], dtype=float)}
@@ -182,7 +184,7 @@ def _body_bound_constants():
         n = body.n
         A0 = body.mass_matrix(np.zeros(n))
         pad = lambda X: np.block([[np.zeros((1, 1)), np.zeros((1, n))], [np.zeros((n, 1)), X]])
-        jn = [1 + body.index(f"journal_{j + 1}.{d}") for j in range(N_FE_JOURNALS) for d in ("ux", "uy")]
+        jn = [1 + body.index(f"journal_{j + 1}.{d}") for j in range(FE_LAYOUT.n_fe_journals) for d in ("ux", "uy")]
         F = np.linalg.inv(A0)[np.ix_(jn, jn)]
         Li = np.linalg.inv(np.linalg.cholesky(A0))
         mu = (float(sl.eigh(pad(body.K), A0, eigvals_only=True).max()),
@@ -212,16 +214,17 @@ def body_unit_twist() -> np.ndarray:
         from .. import spinning_body
         body = fe_body()
         loads = {}
+        n = len(body.pin_x0)
         for pin, (x, y) in body.pin_x0.items():
             rad = math.hypot(x, y)
-            loads[f"{pin}.ux"], loads[f"{pin}.uy"] = y / (N_THROWS * rad ** 2), -x / (N_THROWS * rad ** 2)
+            loads[f"{pin}.ux"], loads[f"{pin}.uy"] = y / (n * rad ** 2), -x / (n * rad ** 2)
         held = [c for c in body.coords if c.startswith("journal_")]
         _FE["twist"] = spinning_body.static_deflection(body, loads, held)
     return _FE["twist"]
 
 
 def _body_lumped(p) -> dict:
-    return {"on": [0.0], "beta": [0.0], "flex": [0.0] * N_LAT ** 2, "mu": [0.0] * 3}
+    return {"on": [0.0], "beta": [0.0], "flex": [0.0] * p.layout.N_LAT ** 2, "mu": [0.0] * 3}
 
 
 def _body_fe(p, beta, film, ops) -> dict:
@@ -252,49 +255,50 @@ def body_bound_terms(par: dict, u, ops=NUMPY_OPS, film_damping: bool = True):
     body with random films: 1.2–2.1 × the exact spectral radius. ``par``: the parameter
     vector by name (:func:`~.layout._unpack`). ``film_damping`` False: the bound of the
     explicit part of the implicit–explicit substep (:mod:`.imex`), the films' C left out."""
-    from .layout import _U_FRAME
+    lay = par.layout
     nb = len(BEARING_PORTS)
     dk, dc = [], []
     on = par["film"]                  # rigid journals: held, neither films nor rub act
-    for j in range(N_FE_JOURNALS):
-        b0 = 2 + N_THROWS + nb * min(j, N_JOURNALS - 1)
+    for j in range(lay.n_fe_journals):
+        b0 = 2 + lay.n_throws + nb * min(j, lay.n_journals - 1)
         k = on * (_spectral_norm2(*[u[b0 + 2 + m] for m in range(4)], ops) + par["K_rub"])
         c_film = _spectral_norm2(*[u[b0 + 6 + m] for m in range(4)], ops) if film_damping else 0.0
         c = on * (c_film + par["C_rub"])
         dk += [ops.sqrt(k)] * 2
         dc += [ops.sqrt(c)] * 2
     F = par["body_flex"]
-    n = N_LAT
+    n = lay.N_LAT
     S_K = [dk[i] * F[i * n + m] * dk[m] for i in range(n) for m in range(n)]
     S_C = [dc[i] * F[i * n + m] * dc[m] for i in range(n) for m in range(n)]
     mu = par["body_mu"]
-    omega = ops.fabs(u[_U_FRAME + 1])
+    omega = ops.fabs(u[lay.U_FRAME + 1])
     return S_K, S_C, mu[0] + omega ** 2 * mu[1], par["body_beta"][0] * mu[0] + omega * mu[2]
 
 
 def body_lambda(par: dict, u, film_damping: bool = True) -> float:
     """The bound of :func:`body_bound_terms` evaluated (numpy) [1/s]."""
     S_K, S_C, k0, c0 = body_bound_terms(par, u, film_damping=film_damping)
-    k = k0 + float(np.linalg.eigvalsh(np.reshape(S_K, (N_LAT, N_LAT))).max())
-    c = c0 + float(np.linalg.eigvalsh(np.reshape(S_C, (N_LAT, N_LAT))).max())
+    n = par.layout.N_LAT
+    k = k0 + float(np.linalg.eigvalsh(np.reshape(S_K, (n, n))).max())
+    c = c0 + float(np.linalg.eigvalsh(np.reshape(S_C, (n, n))).max())
     return 0.5 * c + math.sqrt(0.25 * c * c + k)
 
 
 # ---- the linear torsional chain --------------------------------------------------------------
 def torsional_chain_matrices(p, shaft: dict, n_modes: int, rotor_held: bool = True, ops=NUMPY_OPS):
     """Linear M, K of the torsional chain (throws at mean effective inertia: the mean of
-    m_rec·x'² over a revolution) over hub_m, hub_c, throw 1…4 and n_modes (0 or N_MODES)
+    m_rec·x'² over a revolution) over hub_m, hub_c, throw 1…n_throws and n_modes (0 or N_MODES)
     modes of the shaft block ``shaft`` (:func:`shaft_block`'s ``S``, ``Mbm``, ``K``,
     ``w2``; lumped with N_MODES: the mode block M = I, K = 0). ``rotor_held``: hub_m is
     held to the prescribed motor rotor by k_motor_shaft (else it ends free there).
     ``p``: CrankTrainParams' attributes (floats, or CasADi symbols with :data:`CASADI_OPS`)."""
     assert n_modes in (0, N_MODES)
-    ns = N_SHAFT
+    ns = p.layout.N_SHAFT
     S, Mbm, Ks = ops.matrix(shaft["S"], ns, ns), ops.matrix(shaft["Mbm"], ns, N_MODES), ops.matrix(shaft["K"], ns, ns)
     th = np.linspace(0.0, 2 * np.pi, 721)[:-1]
     mean_xp2 = ops.mean(lambda t, m: sc.dx_dtheta(t, p.r, p.l, ops=m) ** 2, th)
     Mb = S + ops.mtimes(Mbm, Mbm.T)
-    Mb = Mb + ops.diag([p.J_hub_crank] + [p.m_rot[i] * p.r ** 2 + p.m_rec[i] * mean_xp2 for i in range(N_THROWS)])
+    Mb = Mb + ops.diag([p.J_hub_crank] + [p.m_rot[i] * p.r ** 2 + p.m_rec[i] * mean_xp2 for i in range(p.layout.n_throws)])
     n = 1 + ns + n_modes
     M, K = ops.zeros(n, n), ops.zeros(n, n)
     M[0, 0] = p.J_hub_motor
@@ -316,7 +320,7 @@ def torsional_chain_matrices(p, shaft: dict, n_modes: int, rotor_held: bool = Tr
 def torsional_matrices(p: CrankTrainParams, motor_inertia: float | None = None):
     """Linear M, K of the torsional chain (numpy, :func:`torsional_chain_matrices`).
 
-    DOFs: hub_m, hub_c, throw 1…4 and, with ``shaft_model = "fe"``, the reduced shaft's
+    DOFs: hub_m, hub_c, throw 1…n_throws and, with ``shaft_model = "fe"``, the reduced shaft's
     modes 1…N_MODES. ``motor_inertia`` None: motor rotor fixed (prescribed speed);
     otherwise the rotor is a free first DOF of that inertia. The mean of m_rec·x'² over
     a revolution is used.
@@ -371,7 +375,7 @@ def param_entries(p, fe, film, codes, ops=NUMPY_OPS) -> list:
                  for c in p.clearance]}
     arr.update(_blocks(p, fe, film, ops))
     out = [scal[n] for n in _PSCALARS]
-    for name, n in _PARRAYS:
+    for name, n in p.layout.PARRAYS:
         assert len(arr[name]) == n, name
         out += list(arr[name])
     return out

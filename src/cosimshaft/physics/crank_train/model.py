@@ -24,9 +24,7 @@ import casadi as ca
 from .. import crankshaft_fe
 from .. import pin_contact as pc
 from .. import slider_crank as sc
-from .layout import (_U_SLOPE, _U_XREF, BEARING_PORTS, FILLET_OUTPUTS, IDX_TAU, JOURNAL_OUTPUTS, N_CHAIN,
-                     N_JOURNALS, N_MODES, N_SHAFT, N_THROWS, NX, THROW_OUTPUTS, idx_angle, idx_clear, idx_journal,
-                     idx_mode, idx_speed)
+from .layout import BEARING_PORTS, JOURNAL_OUTPUTS, N_MODES, THROW_OUTPUTS
 
 #: m, radius of the main journals at the bearings (the rub's slip speed ω·R): D/2 of the
 #: default crankshaft's main journals, D = 89 mm (paper Table 2, the main bearings' D;
@@ -81,13 +79,13 @@ def _matrix(par, name, n_cols):
 def _gas_forces(X, U, par, phi):
     """Gas force on each piston with its Jacobian (like the film): F ≈ F_k + (dF/dx)·(x − x_k)
     within the step, x_k the piston position the gas FMU saw; slope 0 ⇒ the held F_k."""
-    r, l = par["r"], par["l"]
+    r, l, lay = par["r"], par["l"], par.layout
     F_gas = []
-    for i in range(N_THROWS):
+    for i in range(lay.n_throws):
         th_i = phi[2 + i] + par["crank_phase"][i] - par["cyl_angle"][i]
-        x_now = ca.if_else(par["clearance"][i] > 0.0, X[idx_clear(i)[1]] - (l - r),
+        x_now = ca.if_else(par["clearance"][i] > 0.0, X[lay.idx_clear(i)[1]] - (l - r),
                            sc.displacement(th_i, r, l, ca))
-        F_gas.append(U[2 + i] + U[_U_SLOPE + i] * (x_now - U[_U_XREF + i]))
+        F_gas.append(U[2 + i] + U[lay.U_SLOPE + i] * (x_now - U[lay.U_XREF + i]))
     return F_gas
 
 
@@ -102,22 +100,23 @@ def _torsional_chain(X, U, par):
     """Angles, speeds, gas forces, the section torques T_me (motor shaft), T_cp (coupling),
     the shaft block's matrices (S, Mbm), elastic + damping torques T_sh, modal forces f_m
     and the chain's elastic and kinetic energy (throws' joints not yet included)."""
-    phi = [X[idx_angle(k)] for k in range(N_CHAIN)]
-    om = [X[idx_speed(k)] for k in range(N_CHAIN)]
-    tau = X[IDX_TAU]
+    lay = par.layout
+    phi = [X[lay.idx_angle(k)] for k in range(lay.N_CHAIN)]
+    om = [X[lay.idx_speed(k)] for k in range(lay.N_CHAIN)]
+    tau = X[lay.IDX_TAU]
     phi_m = U[0] + U[1] * tau                    # motor angle extrapolated within the step
     om_m = U[1]
     F_gas = _gas_forces(X, U, par, phi)
     T_me, T_cp = _drive_torques(par, phi_m, om_m, phi, om)
     # shaft block hub_c → throws: angles relative to hub_c (a rigid rotation is free)
-    ns = N_SHAFT
+    ns = lay.N_SHAFT
     S_, Mbm = _matrix(par, "shaft_S", ns), _matrix(par, "shaft_Mbm", N_MODES)
     K_, C_ = _matrix(par, "shaft_K", ns), _matrix(par, "shaft_C", ns)
     d = [phi[1 + k] - phi[1] for k in range(ns)]
     dv = [om[1 + k] - om[1] for k in range(ns)]
     T_sh = [sum(K_[i][k] * d[k] + C_[i][k] * dv[k] for k in range(1, ns)) for i in range(ns)]
-    eta = [X[idx_mode(m)[0]] for m in range(N_MODES)]
-    etad = [X[idx_mode(m)[1]] for m in range(N_MODES)]
+    eta = [X[lay.idx_mode(m)[0]] for m in range(N_MODES)]
+    etad = [X[lay.idx_mode(m)[1]] for m in range(N_MODES)]
     f_m = [-par["shaft_w2"][m] * eta[m] - par["shaft_cm"][m] * etad[m] for m in range(N_MODES)]
     V_el = (0.5 * par["k_motor_shaft"] * (phi_m - phi[0]) ** 2 + 0.5 * par["k_coupling"] * (phi[0] - phi[1]) ** 2
             + 0.5 * sum(d[i] * K_[i][k] * d[k] for i in range(1, ns) for k in range(1, ns))
@@ -135,21 +134,22 @@ def _shaft_block(par, chain, thr, M_rub, dX):
     """Solve the shaft block, η̈ = f_m − M_mb q̈_b, (S + diag(J_hub_crank, m_eff)) q̈_b =
     Q_shaft − M_bm f_m, into dX (hub_c, modes); ``M_rub``: the rub friction moment on each
     throw row. Returns (q̈_b, crank-end torque)."""
-    ns, Mbm, f_m = N_SHAFT, chain.Mbm, chain.f_m
+    lay = par.layout
+    ns, Mbm, f_m = lay.N_SHAFT, chain.Mbm, chain.f_m
     m_eff = [tr["m_eff"] for tr in thr]
     Q_shaft = [chain.T_cp - chain.T_sh[0]] + [thr[i]["f_eff"] + M_rub[i] - chain.T_sh[1 + i]
-                                              for i in range(N_THROWS)]
+                                              for i in range(lay.n_throws)]
     Q_shaft = [Q_shaft[k] - sum(Mbm[k][m] * f_m[m] for m in range(N_MODES)) for k in range(ns)]
     A = [[chain.S[i][k] + (([par["J_hub_crank"]] + m_eff)[i] if i == k else 0.0) for k in range(ns)]
          for i in range(ns)]
     acc = _ldl_solve(A, Q_shaft)
-    dX[idx_speed(1)] = acc[0]
+    dX[lay.idx_speed(1)] = acc[0]
     # crank-end torque: what hub_c passes into the shaft at the coupling seat (lumped:
     # the hub_c → throw 1 section torque; fe: includes the seat's share of the shaft's
     # consistent mass, not only the elastic + damping torque T_sh[0])
     T_ce = chain.T_cp - par["J_hub_crank"] * acc[0]
     for m in range(N_MODES):
-        ie, ied = idx_mode(m)
+        ie, ied = lay.idx_mode(m)
         dX[ie] = chain.etad[m]
         dX[ied] = f_m[m] - sum(Mbm[k][m] * acc[k] for k in range(ns))
     return acc, T_ce
@@ -218,7 +218,7 @@ def _clearance_lagrange(par, i, qs, qds, qdds, c, masses, v_imp, Q_head, F_gas_i
 def _clearance_joint(X, par, i, th, w, m_rot, m_rec, Q_abs, F_gas_i, dlt):
     """Throw i's clearance joint on the actual coordinates, (ψ, s) eliminated: the terms
     θ̈ needs (a, b, D⁻¹b, D⁻¹r1) and what pass 2 reads."""
-    ipsi, is_, idpsi, ids, iimp = idx_clear(i)
+    ipsi, is_, idpsi, ids, iimp = par.layout.idx_clear(i)
     v_imp = X[iimp]
     c = ca.fmax(par["clearance"][i], 1e-9)
     m_se = par["m_small_end"][i]
@@ -275,7 +275,7 @@ def _throw_reactions(X, par, i, tr, alpha, F_gas_i, dX):
     r, l = par["r"], par["l"]
     th, clear = tr["th"], tr["clear"]
     dlt, m_rec = par["cyl_angle"][i], par["m_rec"][i]
-    ipsi, is_, idpsi, ids, _ = idx_clear(i)
+    ipsi, is_, idpsi, ids, _ = par.layout.idx_clear(i)
     # ideal joint: the piston follows the crank
     s_id = r * ca.cos(th) + ca.sqrt(l ** 2 - (r * ca.sin(th)) ** 2)
     pin_id = ca.vertcat(r * ca.cos(th), r * ca.sin(th))
@@ -327,7 +327,7 @@ def _throw_outputs(X, par, i, tr, alpha, yy, F_rod, outs, energy):
     r, l = par["r"], par["l"]
     th, w, xp, clear, c = tr["th"], tr["w"], tr["xp"], tr["clear"], tr["c"]
     FN, Ff, pen = tr["FN"], tr["Ff"], tr["pen"]
-    _, is_, _, ids, _ = idx_clear(i)
+    _, is_, _, ids, _ = par.layout.idx_clear(i)
     s, ds = X[is_], X[ids]
     x_id = sc.displacement(th, r, l, ca)
     v_id = xp * w
@@ -343,8 +343,8 @@ def _journal_forces(X, U, par, om, j, jb):
     """Film and rub forces on journal j (state X, bearing frame) from bearing jb's ports in
     U, about the reference state the stepper stored in U (:func:`_film_and_rub`).
     Returns (F_film_x, F_film_y, F_rub, delta, M_rub)."""
-    ix, iy, ivx, ivy = idx_journal(j)
-    r0 = 2 + N_THROWS + len(BEARING_PORTS) * N_JOURNALS + 4 * jb
+    ix, iy, ivx, ivy = par.layout.idx_journal(j)
+    r0 = par.layout.N_FILM_U + 4 * jb
     ref = [U[r0 + k] for k in range(4)]
     return _film_and_rub(U, par, jb, (X[ix], X[iy]), (X[ivx], X[ivy]), ref, om[2 + jb])
 
@@ -360,7 +360,7 @@ def _film_and_rub(U, par, jb, q, v, ref, spin):
     the centre: on the centre as a force and on the spin as the moment R·(n × F_t) =
     −μ·F_n·R·tanh(v_slide/v_ref). Returns (F_film_x, F_film_y, F_rub, delta, M_rub)."""
     nb = len(BEARING_PORTS)
-    b0 = 2 + N_THROWS + nb * jb
+    b0 = 2 + par.layout.n_throws + nb * jb
     Fx, Fy, Kxx, Kxy, Kyx, Kyy, Cxx, Cxy, Cyx, Cyy = [U[b0 + m] for m in range(nb)]
     dxj, dyj = q[0] - ref[0], q[1] - ref[1]
     dvx, dvy = v[0] - ref[2], v[1] - ref[3]
@@ -382,62 +382,63 @@ def _film_and_rub(U, par, jb, q, v, ref, spin):
 
 
 def _journal_loads(X, U, par, om) -> list:
-    """Film and rub loads of the four lumped journals: ``(jb, loads)`` per journal, ``jb``
-    the bearing (and throw) whose film and spin it shares."""
-    return [(j, _journal_forces(X, U, par, om, j, j)) for j in range(N_JOURNALS)]
+    """Film and rub loads of the lumped journals: ``(jb, loads)`` per journal, ``jb`` the
+    bearing (and throw) whose film and spin it shares."""
+    return [(j, _journal_forces(X, U, par, om, j, j)) for j in range(par.layout.n_journals)]
 
 
-def _rub_moments(loads) -> list:
+def _rub_moments(loads, n_throws) -> list:
     """The rub friction moment on each throw's spin row of the shaft block: a journal's
     moment acts on the throw whose speed is its spin (the torsional chain has no
     journal DOFs of its own)."""
-    M = [0.0] * N_THROWS
+    M = [0.0] * n_throws
     for jb, (_, _, _, _, M_rub) in loads:
         M[jb] = M[jb] + M_rub
     return M
 
 
-def _journal_outputs(outs, X, om, j, delta, M_rub):
+def _journal_outputs(outs, X, om, j, delta, M_rub, lay):
     """Append journal j's outputs (JOURNAL_OUTPUTS order: centre, velocity, spin, rub
-    depth, rub friction moment)."""
-    ix, iy, ivx, ivy = idx_journal(j)
+    depth, rub friction moment); ``lay`` the :class:`~.layout.Layout`."""
+    ix, iy, ivx, ivy = lay.idx_journal(j)
     for name, v in zip(JOURNAL_OUTPUTS, (X[ix], X[iy], X[ivx], X[ivy], om[2 + j], ca.fmax(0.0, delta), M_rub)):
         outs[name].append(v)
 
 
 def _lumped_journals(X, par, om, big_end, loads, dX, outs_j):
     """Lumped journals: m_j·q̈ = R_j + F_film + F_rub − m_j·g·ŷ (journal 5, ζ inert)."""
-    free = par["film"]
-    for j in range(N_JOURNALS):
-        ix, iy, ivx, ivy = idx_journal(j)
+    free, lay = par["film"], par.layout
+    for j in range(lay.n_journals):
+        ix, iy, ivx, ivy = lay.idx_journal(j)
         Fbx, Fby, F_rub, delta, M_rub = loads[j][1]
         m = par["m_journal"][j]
         dX[ix], dX[iy] = free * X[ivx], free * X[ivy]
         dX[ivx] = free * ((big_end[j][0] + Fbx + F_rub[0]) / m)
         dX[ivy] = free * ((big_end[j][1] + Fby + F_rub[1]) / m - par["g"])
-        _journal_outputs(outs_j, X, om, j, delta, M_rub)
+        _journal_outputs(outs_j, X, om, j, delta, M_rub, lay)
 
 
 # ---- the lumped model --------------------------------------------------------------------------
 def _lumped_equations(X, U, par):
     """The lumped chain and journals: (ẋ entries, outputs, impact-velocity entries)."""
+    lay = par.layout
     chain = _torsional_chain(X, U, par)
-    dX = [ca.SX(0.0)] * NX
-    dX[idx_speed(0)] = (chain.T_me - chain.T_cp) / par["J_hub_motor"]
-    for k in range(N_CHAIN):
-        dX[idx_angle(k)] = chain.om[k]
+    dX = [ca.SX(0.0)] * lay.NX
+    dX[lay.idx_speed(0)] = (chain.T_me - chain.T_cp) / par["J_hub_motor"]
+    for k in range(lay.N_CHAIN):
+        dX[lay.idx_angle(k)] = chain.om[k]
     # pass 1: each throw's effective inertia and generalised force on its shaft row
-    thr = [_throw_joint(X, par, i, chain.phi, chain.om, chain.F_gas[i]) for i in range(N_THROWS)]
+    thr = [_throw_joint(X, par, i, chain.phi, chain.om, chain.F_gas[i]) for i in range(lay.n_throws)]
     loads = _journal_loads(X, U, par, chain.om)      # film and rub: states only
-    acc, T_ce = _shaft_block(par, chain, thr, _rub_moments(loads), dX)
+    acc, T_ce = _shaft_block(par, chain, thr, _rub_moments(loads, lay.n_throws), dX)
     # pass 2: per throw, the joint's accelerations and reactions
     outs = {n: [] for n in THROW_OUTPUTS}
     big_end = []                      # force of the conrod on the crank pin, bearing frame
     imp_update = []
     energy = SimpleNamespace(T_kin=chain.T_kin, V_el=chain.V_el, max_pen=ca.SX(0.0))
-    for i in range(N_THROWS):
+    for i in range(lay.n_throws):
         alpha = acc[1 + i]
-        dX[idx_speed(2 + i)] = alpha
+        dX[lay.idx_speed(2 + i)] = alpha
         R_big, yy, F_rod = _throw_reactions(X, par, i, thr[i], alpha, chain.F_gas[i], dX)
         big_end.append(R_big)
         imp_update.append(_throw_outputs(X, par, i, thr[i], alpha, yy, F_rod, outs, energy))
@@ -448,6 +449,6 @@ def _lumped_equations(X, U, par):
         y += outs[nme]
     for nme in JOURNAL_OUTPUTS:
         y += outs_j[nme]
-    y += [ca.SX(0.0)] * sum(n for _, n in FILLET_OUTPUTS)     # fillet stresses: the FE body's
+    y += [ca.SX(0.0)] * sum(n for _, n in lay.FILLET_OUTPUTS)     # fillet stresses: the FE body's
     y += [energy.T_kin + energy.V_el, energy.max_pen]
     return dX, y, imp_update

@@ -36,11 +36,12 @@ import numpy as np
 
 from .. import fillet_stress
 from .. import spinning_body as sb
-from .layout import (_U_FRAME, _U_SLOPE, _U_XREF, IDX_TAU, JOURNAL_OUTPUTS, N_FE_JOURNALS, N_JOURNALS, N_LAT,
-                     N_THROWS, NX, THROW_OUTPUTS, idx_angle, idx_body, idx_clear, idx_journal, idx_speed)
+from .layout import FE_LAYOUT, JOURNAL_OUTPUTS, THROW_OUTPUTS
 from .matrices import body_fillet_recovery, fe_body
 from .model import _clearance_lagrange, _drive_torques, _film_and_rub, _ldl_apply, _ldl_factor, _record_throw, _rot
 
+#: the body is the default geometry's (4 pins, 5 journals): its sizes and slots are FE_LAYOUT's
+_L = FE_LAYOUT
 _JH = np.array([[0.0, -1.0], [1.0, 0.0]])     # Ĵ: the quarter turn about z
 
 
@@ -57,10 +58,10 @@ def coordinate_slots() -> list:
         if name.startswith("journal_"):
             j = int(name.split("_")[1].split(".")[0]) - 1
             xy = ("ux", "uy").index(name.split(".")[1])
-            slots = idx_journal(j)
+            slots = _L.idx_journal(j)
             out.append((slots[xy], slots[2 + xy]))
         else:
-            out.append(idx_body(extra))
+            out.append(_L.idx_body(extra))
             extra += 1
     return out
 
@@ -155,7 +156,7 @@ def _ideal_pin_joint(par, i, pin, F_gas_i):
 def _clearance_pin_joint(X, par, i, pin, F_gas_i):
     """Throw i's clearance joint on (P_x, P_y, ψ, s) with ψ, s eliminated: the mass M_P and
     force f_P on P and the terms ψ̈, s̈ need (ÿ = D_r − D_b·P̈)."""
-    ipsi, is_, idpsi, ids, iimp = idx_clear(i)
+    ipsi, is_, idpsi, ids, iimp = _L.idx_clear(i)
     c = ca.fmax(par["clearance"][i], 1e-9)
     m_se, m_rec, m_rot = par["m_small_end"][i], par["m_rec"][i], par["m_rot"][i]
     qs, qds, qdds = ca.SX.sym("q", 4), ca.SX.sym("qd", 4), ca.SX.sym("qdd", 4)
@@ -176,7 +177,7 @@ def _clearance_pin_joint(X, par, i, pin, F_gas_i):
 
 def _gas_force(U, par, i, x_now):
     """Gas force with its Jacobian about the gas FMU's piston position (as the lumped)."""
-    return U[2 + i] + U[_U_SLOPE + i] * (x_now - U[_U_XREF + i])
+    return U[2 + i] + U[_L.U_SLOPE + i] * (x_now - U[_L.U_XREF + i])
 
 
 def _throw(X, U, par, body, i, th, om, q, qd, slots_of):
@@ -184,7 +185,7 @@ def _throw(X, U, par, body, i, th, om, q, qd, slots_of):
     r, l = par["r"], par["l"]
     pin = _pin_kinematics(body, i, th, om, q, qd, slots_of, par)
     clear = par["clearance"][i] > 0.0
-    _, is_, _, _, _ = idx_clear(i)
+    _, is_, _, _, _ = _L.idx_clear(i)
     x_ideal = pin.P[0] + ca.sqrt(l ** 2 - pin.P[1] ** 2) - (l - r)
     F_gas_i = _gas_force(U, par, i, ca.if_else(clear, X[is_] - (l - r), x_ideal))
     ide = _ideal_pin_joint(par, i, pin, F_gas_i)
@@ -224,17 +225,17 @@ def _spin(body, node, om, qd):
 def _journal(U, par, body, j, th, om, q, qd, slots_of):
     """FE journal j (bearing port min(j, 4)): its centre in the bearing frame and the film
     and rub loads there (about the reference the bearing saw)."""
-    jb = min(j, N_JOURNALS - 1)
+    jb = min(j, _L.n_journals - 1)
     kx, ky = slots_of[f"journal_{j + 1}.ux"], slots_of[f"journal_{j + 1}.uy"]
     u_j, ud_j = ca.vertcat(q[kx], q[ky]), ca.vertcat(qd[kx], qd[ky])
     R = _rot(th)
     Xj = ca.mtimes(R, u_j)
     Vj = ca.mtimes(R, ud_j + om * _quarter(u_j))
-    r0 = 2 + N_THROWS + 10 * N_JOURNALS + 4 * jb
-    R0 = _rot(U[_U_FRAME])
+    r0 = 2 + _L.n_throws + 10 * _L.n_journals + 4 * jb
+    R0 = _rot(U[_L.U_FRAME])
     u0, ud0 = ca.vertcat(U[r0], U[r0 + 1]), ca.vertcat(U[r0 + 2], U[r0 + 3])
     X0 = ca.mtimes(R0, u0)
-    V0 = ca.mtimes(R0, ud0 + U[_U_FRAME + 1] * _quarter(u0))
+    V0 = ca.mtimes(R0, ud0 + U[_L.U_FRAME + 1] * _quarter(u0))
     spin = _spin(body, f"journal_{j + 1}", om, qd)
     Fbx, Fby, F_rub, delta, M_rub = _film_and_rub(U, par, jb, (Xj[0], Xj[1]), (Vj[0], Vj[1]),
                                                   [X0[0], X0[1], V0[0], V0[1]], spin)
@@ -252,7 +253,7 @@ def _throw_pass2(X, par, i, tw, zdd, th, q, dX, outs, energy):
     k0, k1 = pin.k
     Pdd = ca.mtimes(pin.E, ca.vertcat(zdd[0], zdd[1 + k0], zdd[1 + k1])) + pin.c
     yy = cl.Dr - ca.mtimes(cl.Db, Pdd)
-    ipsi, is_, idpsi, ids, _ = idx_clear(i)
+    ipsi, is_, idpsi, ids, _ = _L.idx_clear(i)
     dX[ipsi] = ca.if_else(clear, X[idpsi], 0.0)
     dX[is_] = ca.if_else(clear, X[ids], 0.0)
     dX[idpsi] = ca.if_else(clear, yy[0], 0.0)
@@ -289,8 +290,8 @@ def _fillet_outputs(q) -> list:
             worst[group] = (ca.if_else(a_wins, s0, sig), ca.if_else(a_wins, t0, tau))
         else:
             worst[group] = (sig, tau)
-    journals = [f"journal_{j + 1}" for j in range(N_FE_JOURNALS)]
-    pins = [f"pin_{k + 1}" for k in range(N_THROWS)]
+    journals = [f"journal_{j + 1}" for j in range(_L.n_fe_journals)]
+    pins = [f"pin_{k + 1}" for k in range(_L.n_throws)]
     return ([worst[g][0] for g in journals] + [worst[g][1] for g in journals]
             + [worst[g][0] for g in pins] + [worst[g][1] for g in pins])
 
@@ -301,28 +302,31 @@ def body_equations(X, U, par, rigid: bool = False, damping_block: bool = False):
     and with ``damping_block`` the films' damping block (M_J, C_J) of
     :func:`_film_damping_block` as a fourth. ``rigid``: the journals held centred
     (journal_support = rigid: no films, no rub; their coordinates are not integrated)."""
+    if par.layout != _L:
+        raise ValueError(f"the FE body is the default geometry's ({_L}), not {par.layout}")
     body = fe_body()
     slots = coordinate_slots()
     st = SimpleNamespace(q=[X[s] for s, _ in slots], qd=[X[r] for _, r in slots],
-                         th=X[idx_angle(1)], om=X[idx_speed(1)], slots=slots,
+                         th=X[_L.idx_angle(1)], om=X[_L.idx_speed(1)], slots=slots,
                          slots_of={c: k for k, c in enumerate(body.coords)})
-    st.phi_m = U[0] + U[1] * X[IDX_TAU]           # motor angle extrapolated within the step
-    st.T_me, st.T_cp = _drive_torques(par, st.phi_m, U[1], [X[idx_angle(0)], st.th], [X[idx_speed(0)], st.om])
+    st.phi_m = U[0] + U[1] * X[_L.IDX_TAU]           # motor angle extrapolated within the step
+    st.T_me, st.T_cp = _drive_torques(par, st.phi_m, U[1], [X[_L.idx_angle(0)], st.th],
+                                      [X[_L.idx_speed(0)], st.om])
     A, Q = _body_terms(body, par, st.th, st.om, st.q, st.qd)
     energy_body = _body_energy(body, par, st.th, st.om, st.q, st.qd, A)
     throws, journals = _loads(X, U, par, body, st, A, Q, rigid)
     zdd, solve = _accelerations(body, A, Q, rigid)
-    dX = [ca.SX(0.0)] * NX
-    dX[idx_angle(0)], dX[idx_angle(1)] = X[idx_speed(0)], st.om
-    dX[idx_speed(0)] = (st.T_me - st.T_cp) / par["J_hub_motor"]
-    dX[idx_speed(1)] = zdd[0]
+    dX = [ca.SX(0.0)] * _L.NX
+    dX[_L.idx_angle(0)], dX[_L.idx_angle(1)] = X[_L.idx_speed(0)], st.om
+    dX[_L.idx_speed(0)] = (st.T_me - st.T_cp) / par["J_hub_motor"]
+    dX[_L.idx_speed(1)] = zdd[0]
     for k, (s, r) in enumerate(slots):
         if not (rigid and body.coords[k].startswith("journal_")):
             dX[s], dX[r] = st.qd[k], zdd[1 + k]
     outs = {nm: [] for nm in THROW_OUTPUTS}
-    energy = SimpleNamespace(T_kin=0.5 * par["J_hub_motor"] * X[idx_speed(0)] ** 2, max_pen=ca.SX(0.0),
-                             V_el=0.5 * par["k_motor_shaft"] * (st.phi_m - X[idx_angle(0)]) ** 2
-                             + 0.5 * par["k_coupling"] * (X[idx_angle(0)] - st.th) ** 2)
+    energy = SimpleNamespace(T_kin=0.5 * par["J_hub_motor"] * X[_L.idx_speed(0)] ** 2, max_pen=ca.SX(0.0),
+                             V_el=0.5 * par["k_motor_shaft"] * (st.phi_m - X[_L.idx_angle(0)]) ** 2
+                             + 0.5 * par["k_coupling"] * (X[_L.idx_angle(0)] - st.th) ** 2)
     imp_update = [_throw_pass2(X, par, i, tw, zdd, st.th, st.q, dX, outs, energy) for i, tw in enumerate(throws)]
     y = [st.T_me, st.T_cp - par["J_hub_crank"] * zdd[0]]          # crank-end torque: past the hub
     for nm in THROW_OUTPUTS:
@@ -340,11 +344,11 @@ def _loads(X, U, par, body, st, A, Q, rigid):
     the mass matrix A and the forces Q; returns (throws, journals)."""
     th, om, q, qd = st.th, st.om, st.q, st.qd
     Q[0] = Q[0] + st.T_cp
-    throws = [_throw(X, U, par, body, i, th, om, q, qd, st.slots_of) for i in range(N_THROWS)]
+    throws = [_throw(X, U, par, body, i, th, om, q, qd, st.slots_of) for i in range(_L.n_throws)]
     for i, tw in enumerate(throws):
         _add_joint(A, Q, tw)
         _add_spin_load(Q, body, f"pin_{i + 1}", -par["c_abs"][i] * _spin(body, f"pin_{i + 1}", om, qd))
-    journals = [] if rigid else [_journal(U, par, body, j, th, om, q, qd, st.slots_of) for j in range(N_FE_JOURNALS)]
+    journals = [] if rigid else [_journal(U, par, body, j, th, om, q, qd, st.slots_of) for j in range(_L.n_fe_journals)]
     for j, jr in enumerate(journals):
         Q[0] = Q[0] + jr.moment
         for a in range(2):
@@ -372,7 +376,7 @@ def journal_coordinates() -> list:
     """The body coordinates (``coords`` indices) of the five journals' x, y, in journal order
     — the columns of the films' damping block (:func:`_film_damping_block`)."""
     coords = fe_body().coords
-    return [coords.index(f"journal_{j + 1}.{d}") for j in range(N_FE_JOURNALS) for d in ("ux", "uy")]
+    return [coords.index(f"journal_{j + 1}.{d}") for j in range(_L.n_fe_journals) for d in ("ux", "uy")]
 
 
 def journal_rate_slots() -> list:
@@ -388,20 +392,20 @@ def _film_damping_block(U, st, journals, solve):
     its ∂F/∂V, V = R(θ)(u̇ + θ̇Ĵu)); M_J (NX × N_LAT): the state rates of A⁻¹ on a unit
     force at each journal coordinate. The films' moment on θ (|X|·C ≈ 1e-4 m × C) and the
     transport term stay in the explicit part: they are not stiff."""
-    n = N_LAT
+    n = _L.N_LAT
     C = ca.SX.zeros(n, n)
     R = _rot(st.th)
     for j in range(len(journals)):
-        b0 = 2 + N_THROWS + 10 * min(j, N_JOURNALS - 1)
+        b0 = 2 + _L.n_throws + 10 * min(j, _L.n_journals - 1)
         Cj = ca.vertcat(ca.horzcat(U[b0 + 6], U[b0 + 7]), ca.horzcat(U[b0 + 8], U[b0 + 9]))
         C[2 * j:2 * j + 2, 2 * j:2 * j + 2] = ca.mtimes([R.T, Cj, R])
-    M = ca.SX.zeros(NX, n)
+    M = ca.SX.zeros(_L.NX, n)
     body = fe_body()
     for m, k in enumerate(journal_coordinates()):
         unit = [0.0] * (body.n + 1)
         unit[1 + k] = 1.0
         z = solve(unit)
-        M[idx_speed(1), m] = z[0]
+        M[_L.idx_speed(1), m] = z[0]
         for kk, (_, r) in enumerate(st.slots):
             M[r, m] = z[1 + kk]
     return M, C
@@ -411,7 +415,7 @@ def _journal_output_entries(body, st, journals) -> list:
     """The journal outputs (JOURNAL_OUTPUTS order) of bearing ports 1–4: centre and velocity
     in the bearing frame, spin, rub depth and friction moment (rigid: centred, no rub)."""
     outs_j = {nm: [] for nm in JOURNAL_OUTPUTS}
-    for j in range(N_JOURNALS):
+    for j in range(_L.n_journals):
         spin = _spin(body, f"journal_{j + 1}", st.om, st.qd)
         jr = journals[j] if journals else SimpleNamespace(X=[0.0, 0.0], V=[0.0, 0.0], spin=spin, delta=-1.0, M_rub=0.0)
         for name, v in zip(JOURNAL_OUTPUTS, (jr.X[0], jr.X[1], jr.V[0], jr.V[1], jr.spin, ca.fmax(0.0, jr.delta),

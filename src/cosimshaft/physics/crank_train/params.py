@@ -9,12 +9,17 @@ from types import SimpleNamespace
 import numpy as np
 
 from .. import crankshaft_fe, pin_contact as pc
-from .layout import N_THROWS
+from .layout import DEFAULT_LAYOUT, Layout
 
 JOURNAL_SUPPORTS = ("film", "rigid")
 SHAFT_MODELS = ("lumped", "fe")
 #: the FE body's substep on films (:mod:`.imex`): the cheaper by the substep rule, or one of them
 FE_STEPPERS = ("auto", "rk4", "imex")
+
+
+#: why shaft_model = fe is refused for a layout other than the default geometry's
+FE_ONLY_DEFAULT = ("shaft_model = fe: the FE crankshaft exists for the default geometry only (4 throws, "
+                   "5 FE journals); this machine has the lumped shaft")
 
 
 def _four(v):
@@ -75,10 +80,40 @@ class CrankTrainParams:
     C_rub: float = 2.0e4             # N·s/m, rub contact damping
     mu_rub: float = 0.15             # rub friction coefficient
 
+    @classmethod
+    def for_throws(cls, n: int, **overrides) -> CrankTrainParams:
+        """An n-throw machine: the default machine's per-throw values repeated, the crank
+        phases evenly spread (360/n apart), every cylinder axis at 0, n − 1 shaft sections
+        of the default's stiffness and damping; ``overrides`` on top (n = 4 is not the
+        default machine: its phases are the balanced opposed 0, 180, 90, 270 deg)."""
+        d = cls()
+        per_throw = {f: tuple([getattr(d, f)[0]] * n) for f in _PER_THROW + _PER_JOURNAL}
+        per_throw.update(k_crank=tuple([d.k_crank[0]] * (n - 1)), c_crank=tuple([d.c_crank[0]] * (n - 1)),
+                         crank_phase_deg=tuple(360.0 * i / n for i in range(n)),
+                         cylinder_angle_deg=tuple([0.0] * n))
+        return cls(**{**per_throw, **overrides})
+
+    @property
+    def layout(self) -> Layout:
+        """The sizes, from the lengths of the tuples (:meth:`Layout.for_throws`: 4 throws
+        give :data:`~.layout.DEFAULT_LAYOUT`). ValueError for tuples of mixed lengths."""
+        n = len(self.m_rec)
+        bad = [f for f in _PER_THROW if len(getattr(self, f)) != n]
+        bad += [f for f in ("k_crank", "c_crank") if len(getattr(self, f)) != n - 1]
+        if bad:
+            raise ValueError(f"{', '.join(bad)}: not sized for {n} throws (len(m_rec); k_crank, c_crank: n - 1)")
+        if len(self.m_journal) != n or len(self.c_bearing) != n:
+            return Layout(n, len(self.m_journal), n + 1)       # its ValueError names the journals
+        return DEFAULT_LAYOUT if n == DEFAULT_LAYOUT.n_throws else Layout.for_throws(n)
+
     def check(self) -> list[tuple[str, str]]:
         """``[(parameter, problem), ...]``, empty when the parameters are valid."""
+        try:
+            n_throws = self.layout.n_throws
+        except ValueError as e:
+            return [("m_rec", str(e))]
         bad = []
-        for i in range(N_THROWS):
+        for i in range(n_throws):
             if self.contact_model[i] not in pc.MODELS:
                 bad.append((f"contact_model_{i + 1}", f"allowed: {', '.join(pc.MODELS)}"))
         if self.journal_support not in JOURNAL_SUPPORTS:
@@ -92,6 +127,12 @@ class CrankTrainParams:
 
     def as_dict(self) -> dict:
         return {f.name: getattr(self, f.name) for f in fields(self)}
+
+
+#: the tuples of one entry per throw, and per journal
+_PER_THROW = ("m_rec", "m_rot", "J_throw", "crank_phase_deg", "cylinder_angle_deg", "c_abs", "clearance",
+              "contact_model", "restitution", "m_small_end")
+_PER_JOURNAL = ("m_journal", "c_bearing")
 
 
 def parameter_rules(p, fe, ops=None) -> list[tuple]:
@@ -116,16 +157,18 @@ def parameter_rules(p, fe, ops=None) -> list[tuple]:
                   ("clearance", 0.0)):
         rules += [(ops.logic_not(v >= lo), f"{n}_{i + 1}", "must be > 0" if lo > 0 else "must be >= 0")
                   for i, v in enumerate(getattr(p, n))]
-    for i in range(N_THROWS):
+    for i in range(len(p.m_rec)):
         e_r, m_se = p.restitution[i], p.m_small_end[i]
         rules.append((ops.logic_not(ops.logic_and(0.0 < e_r, e_r <= 1.0)), f"restitution_{i + 1}",
                       "must be in (0, 1]"))
         rules.append((ops.logic_and(p.clearance[i] > 0, ops.logic_not(ops.logic_and(0.0 < m_se, m_se < p.m_rec[i]))),
                       f"m_small_end_{i + 1}", "must be in (0, m_rec) for a clearance joint"))
+    if not p.layout.has_fe:           # no FE body for this layout: fe refused
+        return rules + [(fe, "shaft_model", FE_ONLY_DEFAULT)]
     r_fe, phases = fe_shaft_geometry()
     rules.append((ops.logic_and(fe, ops.fabs(p.r - r_fe) > 1e-9), "r",
                   f"shaft_model = fe: must be the reduced shaft's crank radius {r_fe:g} m"))
-    for i in range(N_THROWS):
+    for i in range(len(phases)):
         off = ops.fmod(p.crank_phase_deg[i] - phases[i] + 180.0, 360.0)    # Python's %: sign of 360
         off = ops.if_else(off < 0, off + 360.0, off) - 180.0
         rules.append((ops.logic_and(fe, ops.fabs(off) > 1e-6), f"crank_phase_deg_{i + 1}",

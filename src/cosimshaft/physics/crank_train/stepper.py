@@ -11,8 +11,7 @@ import numpy as np
 
 from .. import pin_contact as pc
 from .. import slider_crank as sc
-from .layout import (_FILM_KC, _OUT_X, _REF_U, _REF_X, _U_SLOPE, _U_XREF, BEARING_PORTS, IDX_TAU, N_CHAIN, N_JOURNALS,
-                     N_THROWS, NP, NU, NX, OUTPUT_NAMES, _unpack, idx_angle, idx_clear, idx_speed)
+from .layout import BEARING_PORTS, DEFAULT_LAYOUT, FE_LAYOUT, Layout
 from .matrices import body_lambda, body_unit_twist, param_vector, shaft_matrices, torsional_matrices
 from .equations import _damping_model, _model
 from . import imex
@@ -39,25 +38,27 @@ class SubstepLimit(ValueError):
     """A communication step would need more than MAX_SUBSTEPS RK4 substeps."""
 
 
+#: the CasADi functions per (layout, variant), and the FE body's implicit–explicit substep
 _CACHE = {}
 _IMPACT = {}
 
 
-def impact_function(lateral: bool = False, _built=None):
-    """CasADi function (x, ẋ, p) → (pen, ḣ, ḧ) of the four pin contacts: penetration [m]
-    (negative: gap), its rate [m/s] from the positions and velocities of x, and the rate's
-    derivative along ẋ [m/s²] — what the Lankarani–Nikravesh impact-velocity update needs."""
-    lateral = int(lateral)
-    if lateral not in _IMPACT:
+def impact_function(lateral: bool = False, _built=None, layout: Layout = DEFAULT_LAYOUT):
+    """CasADi function (x, ẋ, p) → (pen, ḣ, ḧ) of the pin contacts (one per throw of
+    ``layout``): penetration [m] (negative: gap), its rate [m/s] from the positions and
+    velocities of x, and the rate's derivative along ẋ [m/s²] — what the
+    Lankarani–Nikravesh impact-velocity update needs."""
+    key = (layout, int(lateral))
+    if key not in _IMPACT:
         if _built is None:
-            functions(lateral)
+            functions(lateral, layout)
         else:
             imp, X, P = _built
-            XD = ca.SX.sym("xd", NX)
+            XD = ca.SX.sym("xd", layout.NX)
             pen = ca.vertcat(*[p for _, p, _ in imp])
             hd = ca.vertcat(*[hd for _, _, hd in imp])
-            _IMPACT[lateral] = ca.Function("pin_impact", [X, XD, P], [pen, hd, ca.jtimes(hd, X, XD)])
-    return _IMPACT[lateral]
+            _IMPACT[key] = ca.Function("pin_impact", [X, XD, P], [pen, hd, ca.jtimes(hd, X, XD)])
+    return _IMPACT[key]
 
 
 def impact_speed(pen0, hd0, hdd0, pen1, h, ops=ca):
@@ -70,7 +71,7 @@ def impact_speed(pen0, hd0, hdd0, pen1, h, ops=ca):
     return hd0 + hdd0 * tau
 
 
-def rk4_impact_step(rhs, X, h, impact, P):
+def rk4_impact_step(rhs, X, h, impact, P, layout: Layout = DEFAULT_LAYOUT):
     """One classical RK4 step of ẋ = rhs(x), then the pin contacts' impact-velocity
     update: the step of the crank train's substep and of the monolithic reference.
 
@@ -93,6 +94,8 @@ def rk4_impact_step(rhs, X, h, impact, P):
         :func:`impact_function` of the crank-train variant, ``(x, ẋ, p) -> (pen, ḣ, ḧ)``.
     P : casadi.SX or casadi.MX
         The crank train's parameter vector (:func:`param_vector`), for ``impact``.
+    layout : Layout
+        The crank train's sizes (its NX states, a pin contact per throw).
 
     Returns
     -------
@@ -103,40 +106,45 @@ def rk4_impact_step(rhs, X, h, impact, P):
     k2 = rhs(X + 0.5 * h * k1)
     k3 = rhs(X + 0.5 * h * k2)
     k4 = rhs(X + h * k3)
-    return impact_update(X, X + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4), k1, h, impact, P)
+    return impact_update(X, X + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4), k1, h, impact, P, layout)
 
 
-def impact_update(X, Xn, k1, h, impact, P):
+def impact_update(X, Xn, k1, h, impact, P, layout: Layout = DEFAULT_LAYOUT):
     """Xn, the state after a step of length h from X (derivative k1 at X), with the pin
     contacts' impact-velocity states set where a contact begins within the step
-    (:func:`rk4_impact_step`); entries of X beyond the crank train's NX are kept."""
+    (:func:`rk4_impact_step`); entries of X beyond the crank train's NX (of ``layout``)
+    are kept."""
+    nx = layout.NX
     # the crank train's part of a vector (the whole vector when there is nothing else)
-    crank = (lambda v: v) if X.shape[0] == NX else (lambda v: v[:NX])
+    crank = (lambda v: v) if X.shape[0] == nx else (lambda v: v[:nx])
     pen0, hd0, hdd0 = impact(crank(X), crank(k1), P)
     pen1, _, _ = impact(crank(Xn), crank(k1), P)
     v_imp = impact_speed(pen0, hd0, hdd0, pen1, h)
     parts = [Xn[k] for k in range(X.shape[0])]
-    for m in range(N_THROWS):
-        iimp = idx_clear(m)[4]
+    for m in range(layout.n_throws):
+        iimp = layout.idx_clear(m)[4]
         parts[iimp] = ca.if_else(ca.logic_and(pen0[m] <= 0, pen1[m] > 0), v_imp[m], Xn[iimp])
     return ca.vertcat(*parts)
 
 
-def functions(lateral: int = 0):
-    """(rhs, outputs, rk4_substep) CasADi functions, built once per process and variant
-    (``lateral``: :func:`variant`; see :func:`.model._model`); the substep is
-    :func:`rk4_impact_step` of the rhs."""
+def functions(lateral: int = 0, layout: Layout = DEFAULT_LAYOUT):
+    """(rhs, outputs, rk4_substep) CasADi functions, built once per process, layout and
+    variant (``lateral``: :func:`variant`; see :func:`.equations._model`; the fe variants
+    for :data:`~.layout.FE_LAYOUT` only); the substep is :func:`rk4_impact_step` of the rhs."""
     lateral = int(lateral)
-    if lateral not in _CACHE:
-        f, g, imp, (X, U, P) = _model(lateral)
+    key = (layout, lateral)
+    if lateral and not layout.has_fe:
+        raise ValueError(f"variant {lateral} (the FE body): only for the default geometry {FE_LAYOUT}, not {layout}")
+    if key not in _CACHE:
+        f, g, imp, (X, U, P) = _model(lateral, layout)
         h = ca.SX.sym("h")
-        Xn = rk4_impact_step(lambda x: f(x, U, P), X, h, impact_function(lateral, (imp, X, P)), P)
+        Xn = rk4_impact_step(lambda x: f(x, U, P), X, h, impact_function(lateral, (imp, X, P), layout), P, layout)
         pre = ("ct", "ctb", "ctr")[lateral]
         f = ca.Function(f"{pre}_rhs", [X, U, P], [f(X, U, P)], ["x", "u", "p"], ["xdot"])
         g = ca.Function(f"{pre}_out", [X, U, P], [g(X, U, P)], ["x", "u", "p"], ["y"])
         rk4 = ca.Function(f"{pre}_rk4", [X, U, P, h], [Xn], ["x", "u", "p", "h"], ["x_next"])
-        _CACHE[lateral] = (f, g, rk4)
-    return _CACHE[lateral]
+        _CACHE[key] = (f, g, rk4)
+    return _CACHE[key]
 
 
 def imex_function():
@@ -146,10 +154,11 @@ def imex_function():
         rhs = functions(1)[0]
         # SX, the derivatives inlined (as the RK4 substep): 127 k instructions against 70 k of
         # RK4; an MX composition of the same calls measured 2.7× RK4's time per substep
-        X, U, P, h = ca.SX.sym("x", NX), ca.SX.sym("u", NU), ca.SX.sym("p", NP), ca.SX.sym("h")
+        lay = FE_LAYOUT
+        X, U, P, h = ca.SX.sym("x", lay.NX), ca.SX.sym("u", lay.NU), ca.SX.sym("p", lay.NP), ca.SX.sym("h")
         Xn, f1 = imex.imex_substep(rhs, _damping_model(), imex.stage_matrix_function(), journal_rate_slots(),
                                    X, U, P, h)
-        Xn = impact_update(X, Xn, f1, h, impact_function(1), P)
+        Xn = impact_update(X, Xn, f1, h, impact_function(1, layout=lay), P, lay)
         _CACHE["imex"] = ca.Function("ctb_imex", [X, U, P, h], [Xn], ["x", "u", "p", "h"], ["x_next"])
     return _CACHE["imex"]
 
@@ -171,7 +180,7 @@ def contact_lambda(p, codes, E_eff, ops=MATH_OPS):
     ``p``: CrankTrainParams' attributes (floats or CasADi symbols), ``codes`` each throw's
     :data:`pin_contact.MODEL_CODE`, ``E_eff`` the pair's effective modulus [Pa]."""
     lam = 0.0
-    for i in range(N_THROWS):
+    for i in range(len(p.clearance)):
         clear = p.clearance[i] > 0
         c = ops.if_else(clear, p.clearance[i], 1.0)       # ideal joints: any value, unused
         h = 0.2 * c
@@ -207,30 +216,34 @@ def initial_state(p, Ks, ops=MATH_OPS, fe_on=0.0):
 
     ``p``: CrankTrainParams' attributes (floats, or CasADi symbols with ``ops = casadi``
     plus ``solve``/``vector``), ``Ks``: the shaft block's stiffness without the hub row
-    and column (4 × 4, :func:`shaft_matrices`); ``fe_on``: 1 for the fe variant (its
-    body pre-twisted statically by T_initial, :func:`~.matrices.body_unit_twist`), else 0."""
-    x = [0.0] * NX
-    for (slot, _), q1 in zip(coordinate_slots(), body_unit_twist()):
-        x[slot] = fe_on * p.T_initial * float(q1)
+    and column (n_throws², :func:`shaft_matrices`); ``fe_on``: 1 for the fe variant (its
+    body pre-twisted statically by T_initial, :func:`~.matrices.body_unit_twist`), else 0.
+    The sizes are ``p.layout``'s (no FE body's slots for a layout without one)."""
+    lay = p.layout
+    nt = lay.n_throws
+    x = [0.0] * lay.NX
+    if lay.has_fe:
+        for (slot, _), q1 in zip(coordinate_slots(), body_unit_twist()):
+            x[slot] = fe_on * p.T_initial * float(q1)
     T = p.T_initial
     ang = -T / p.k_motor_shaft
-    x[idx_angle(0)] = ang
+    x[lay.idx_angle(0)] = ang
     ang = ang - T / p.k_coupling
-    x[idx_angle(1)] = ang
-    # shaft: each throw takes T / N_THROWS, hub_c carries T (the modes are not
+    x[lay.idx_angle(1)] = ang
+    # shaft: each throw takes T / n_throws, hub_c carries T (the modes are not
     # loaded statically: no boundary–mode stiffness coupling)
-    d = ops.solve(Ks, ops.vector([-T / N_THROWS] * N_THROWS))
-    for i in range(N_THROWS):
-        x[idx_angle(2 + i)] = ang + d[i]
-    for k in range(N_CHAIN):
-        x[idx_speed(k)] = p.omega0
-    for i in range(N_THROWS):
+    d = ops.solve(Ks, ops.vector([-T / nt] * nt))
+    for i in range(nt):
+        x[lay.idx_angle(2 + i)] = ang + d[i]
+    for k in range(lay.N_CHAIN):
+        x[lay.idx_speed(k)] = p.omega0
+    for i in range(nt):
         # math.radians(a) is a * (pi / 180)
-        th = x[idx_angle(2 + i)] + (p.crank_phase_deg[i] - p.cylinder_angle_deg[i]) * (math.pi / 180.0)
+        th = x[lay.idx_angle(2 + i)] + (p.crank_phase_deg[i] - p.cylinder_angle_deg[i]) * (math.pi / 180.0)
         s = p.r * ops.cos(th) + ops.sqrt(p.l ** 2 - (p.r * ops.sin(th)) ** 2)
         psi = -ops.asin(p.r * ops.sin(th) / p.l)
         xp = sc.dx_dtheta(th, p.r, p.l, ops=ops)
-        ipsi, is_, idpsi, ids, _ = idx_clear(i)
+        ipsi, is_, idpsi, ids, _ = lay.idx_clear(i)
         x[ipsi], x[is_] = psi, s
         # ψ̇ from differentiating sin ψ = −(r/l) sin θ
         x[idpsi] = -p.r * ops.cos(th) * p.omega0 / (p.l * ops.cos(psi))
@@ -252,17 +265,20 @@ class CrankTrain:
 
     def __init__(self, p: CrankTrainParams, library=None):
         self.p = p
+        self.layout = p.layout
+        if library is not None and self.layout != DEFAULT_LAYOUT:
+            raise ValueError(f"the compiled stepper is the default layout's ({DEFAULT_LAYOUT}), not {self.layout}")
         self.pvec = param_vector(p)
         self.lib = library
         M, K = torsional_matrices(p)
         self.omega_torsion_max = float(np.sqrt(np.max(np.linalg.eigvals(np.linalg.solve(M, K)).real)))
         self.omega_contact_max = self._contact_eigen_estimate()
         self._inv_mj = 1.0 / np.asarray(p.m_journal, dtype=float)
-        self._par = _unpack(self.pvec)
+        self._par = self.layout.unpack(self.pvec)
         self._sub_key, self._sub_n = None, (0, False)
         self._lam_rub = float(rub_lambda(p.m_journal, p.K_rub, p.C_rub))
         self.x = self.initial_state()
-        self.u = np.zeros(NU)
+        self.u = np.zeros(self.layout.NU)
         self.n_sub, self.imex = 0, False
 
     def _contact_eigen_estimate(self) -> float:
@@ -280,15 +296,15 @@ class CrankTrain:
     # in the instance (a host's interpreter shutdown then has nothing of CasADi's to free)
     @property
     def f(self):
-        return functions(uses_lateral_block(self.p))[0]
+        return functions(uses_lateral_block(self.p), self.layout)[0]
 
     @property
     def g(self):
-        return functions(uses_lateral_block(self.p))[1]
+        return functions(uses_lateral_block(self.p), self.layout)[1]
 
     @property
     def rk4(self):
-        return functions(uses_lateral_block(self.p))[2]
+        return functions(uses_lateral_block(self.p), self.layout)[2]
 
     def substeps(self, dt: float, u: np.ndarray) -> int:
         return self.plan(dt, u)[0]
@@ -299,7 +315,7 @@ class CrankTrain:
         if self.p.shaft_model == "fe":       # the body's bound follows the films and the speed
             return self._plan(dt, u)
         # the film K, C inputs rarely change (linear mode: never): reuse the last count
-        key = (dt, u[_FILM_KC].tobytes()) if self.p.journal_support == "film" else dt
+        key = (dt, u[self.layout.FILM_KC].tobytes()) if self.p.journal_support == "film" else dt
         if key != self._sub_key:
             self._sub_key, self._sub_n = key, self._plan(dt, u)
         return self._sub_n
@@ -326,8 +342,8 @@ class CrankTrain:
                  (self.omega_contact_max, "the pin contacts (clearance_i, E_pin, E_bush, restitution_i, C_max)")]
         if p.shaft_model != "fe":
             if p.journal_support == "film":
-                nb = len(BEARING_PORTS)
-                b = np.abs(u[2 + N_THROWS:2 + N_THROWS + nb * N_JOURNALS].reshape(N_JOURNALS, nb))
+                lay = self.layout
+                b = np.abs(u[lay.FILM].reshape(lay.n_journals, len(BEARING_PORTS)))
                 Kn, Cn = b[:, 2:6].max(axis=1), b[:, 6:10].max(axis=1)
                 terms += [(float(np.max(2.0 * np.sqrt(Kn * self._inv_mj) + 2.0 * Cn * self._inv_mj)),
                            "the film inputs K, C (the bearing's coefficients over m_journal)"),
@@ -374,10 +390,11 @@ class CrankTrain:
         """Fill the references of u from the current state: journal states (q_k, q̇_k)
         for the film Jacobian, piston positions x_k for the gas-force slope (from
         ``y_now``, the outputs at the current state, when the caller has them)."""
-        u[_REF_U] = self.x[_REF_X]
-        if np.any(u[_U_SLOPE:_U_XREF]):
+        lay = self.layout
+        u[lay.REF_U] = self.x[lay.REF_X]
+        if np.any(u[lay.U_SLOPE:lay.U_XREF]):
             y = self.outputs(u) if y_now is None else y_now
-            u[_U_XREF:_U_XREF + N_THROWS] = y[_OUT_X]
+            u[lay.U_XREF:lay.U_XREF + lay.n_throws] = y[lay.OUT_X]
 
     def step(self, dt: float, u: np.ndarray, y_now: np.ndarray | None = None) -> int:
         """Advance the state by dt with inputs u (held over the step); returns substeps.
@@ -386,7 +403,7 @@ class CrankTrain:
         self.set_reference(u, y_now)
         n, use_imex = self.plan(dt, u)
         x = self.x.copy()
-        x[IDX_TAU] = 0.0
+        x[self.layout.IDX_TAU] = 0.0
         if self.lib is not None:
             x = self.lib.step(x, u, self.pvec, dt / n, n, use_imex)
         else:
@@ -410,4 +427,4 @@ class CrankTrain:
         return np.asarray(self.f(self.x, u, self.pvec)).ravel()
 
     def output(self, name: str) -> float:
-        return float(self.outputs()[OUTPUT_NAMES.index(name)])
+        return float(self.outputs()[self.layout.OUTPUT_NAMES.index(name)])
