@@ -13,7 +13,11 @@
  * leaves the state as it was:
  * status -k (fmi2Discard) for a state that became non-finite or a pin beyond
  * blowup_factor times its clearance, +k (fmi2Error) for a step that needs too many
- * substeps. */
+ * substeps.
+ *
+ * CT_NO_FE (a layout other than the default geometry's): the FE body's functions (ctb_*,
+ * ctr_*, CrankTrain_body) are not generated; the lumped variant is the only one (the
+ * parameter rules refuse shaft_model = fe). */
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -22,6 +26,20 @@
 #include "fmu_params.h"
 
 #define N_ARG 16
+
+#ifdef CT_NO_FE
+#define GROW_FE() ((void)0)
+#else
+#define GROW_FE()                                   \
+    do {                                            \
+        grow(ctb_rk4_work, &na, &nr, &ni, &nw);     \
+        grow(ctr_rk4_work, &na, &nr, &ni, &nw);     \
+        grow(ctb_imex_work, &na, &nr, &ni, &nw);    \
+        grow(ctb_out_work, &na, &nr, &ni, &nw);     \
+        grow(ctr_out_work, &na, &nr, &ni, &nw);     \
+        grow(CrankTrain_body_work, &na, &nr, &ni, &nw); \
+    } while (0)
+#endif
 #define NL CT_N_LAT
 #define NT CT_N_TORSION
 
@@ -151,13 +169,8 @@ typedef struct {
 static casadi_int casadi_w_size(void) {
     casadi_int na = 0, nr = 0, ni = 0, nw = 0;
     grow(ct_rk4_work, &na, &nr, &ni, &nw);
-    grow(ctb_rk4_work, &na, &nr, &ni, &nw);
-    grow(ctr_rk4_work, &na, &nr, &ni, &nw);
-    grow(ctb_imex_work, &na, &nr, &ni, &nw);
     grow(ct_out_work, &na, &nr, &ni, &nw);
-    grow(ctb_out_work, &na, &nr, &ni, &nw);
-    grow(ctr_out_work, &na, &nr, &ni, &nw);
-    grow(CrankTrain_body_work, &na, &nr, &ni, &nw);
+    GROW_FE();
     return nw;
 }
 
@@ -166,13 +179,8 @@ static casadi_int casadi_w_size(void) {
 int CrankTrain_step_work(casadi_int *sz_arg, casadi_int *sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
     casadi_int na = 6, nr = 4, ni = 0, nw = 0;
     grow(ct_rk4_work, &na, &nr, &ni, &nw);
-    grow(ctb_rk4_work, &na, &nr, &ni, &nw);
-    grow(ctr_rk4_work, &na, &nr, &ni, &nw);
-    grow(ctb_imex_work, &na, &nr, &ni, &nw);
     grow(ct_out_work, &na, &nr, &ni, &nw);
-    grow(ctb_out_work, &na, &nr, &ni, &nw);
-    grow(ctr_out_work, &na, &nr, &ni, &nw);
-    grow(CrankTrain_body_work, &na, &nr, &ni, &nw);
+    GROW_FE();
     if (na > N_ARG || nr > N_ARG) return 1; /* cannot happen for these functions; see call() */
     if (sz_arg) *sz_arg = na;
     if (sz_res) *sz_res = nr;
@@ -200,6 +208,11 @@ static double symmetric_top(double *S, Work *wk) {
  * c/2 + sqrt(c^2/4 + k), k = k0 + top(S_K), c = c0 + top(S_C); *no_film_damping: the
  * same with S_C of the rub alone (the implicit-explicit substep's explicit part). */
 static double fe_body_lambda(const double *pv, const double *u, Work *wk, double *no_film_damping) {
+#ifdef CT_NO_FE
+    (void)pv; (void)u; (void)wk;
+    *no_film_damping = 0.0;
+    return 0.0;
+#else
     const casadi_real *arg[N_ARG] = {pv, u};
     double k0, c0, k, c, c_rub;
     casadi_real *res[N_ARG] = {wk->S0, wk->S1, &k0, &c0, wk->S2};
@@ -209,6 +222,7 @@ static double fe_body_lambda(const double *pv, const double *u, Work *wk, double
     c_rub = c0 + symmetric_top(wk->S2, wk);
     *no_film_damping = 0.5 * c_rub + sqrt(0.25 * c_rub * c_rub + k);
     return 0.5 * c + sqrt(0.25 * c * c + k);
+#endif
 }
 
 /* the film's lambda over the lumped journals: 2 sqrt(|K|max / m) + 2 |C|max / m */
@@ -292,8 +306,13 @@ int CrankTrain_step(const casadi_real **arg, casadi_real **res, casadi_int *iw, 
     double fe_lambda[2] = {0.0, 0.0};
     Work wk;
     int variant = (int)pv[CT_P_LATERAL];  /* 0 lumped, 1 the FE body on films, 2 on rigid journals */
+#ifdef CT_NO_FE
+    casadi_fn rk4 = ct_rk4, out = ct_out;  /* variant is 0: the parameter rules refuse fe */
+    (void)variant;
+#else
     casadi_fn rk4 = variant == 1 ? ctb_rk4 : variant == 2 ? ctr_rk4 : ct_rk4;
     casadi_fn out = variant == 1 ? ctb_out : variant == 2 ? ctr_out : ct_out;
+#endif
     (void)mem;
     wk.iw = iw;
     wk.w = w;
@@ -325,7 +344,9 @@ int CrankTrain_step(const casadi_real **arg, casadi_real **res, casadi_int *iw, 
     if (fe) fe_lambda[0] = fe_body_lambda(pv, wk.u, &wk, fe_lambda + 1);
     st = substep_count(P, D, wk.u, dt, fe, film, fe_lambda, &n, &imex);
     if (st) { *status = st; return 0; }
+#ifndef CT_NO_FE
     if (imex && variant == 1) rk4 = ctb_imex;
+#endif
     memcpy(wk.x, S, sizeof(double) * CT_NX);
     wk.x[CT_IDX_TAU] = 0.0;
     {

@@ -15,9 +15,14 @@ kept). When initialisation ends ``crank_stepper.c`` also prepares the model data
 stepper's parameter vector (:func:`param_vector` of the FMU parameters) and the torsional
 chain's top frequency (a Jacobi eigen-solve of :func:`torsion_matrices`).
 
-State S: [x (NX), u of the last step (NU), piston positions at x (4), substeps of the last
-step, 1 if they were the implicit–explicit ones]. The outputs are those of the state and
+State S: [x (NX), u of the last step (NU), piston positions at x (n_throws), substeps of the
+last step, 1 if they were the implicit–explicit ones]. The outputs are those of the state and
 the inputs of the last step (no direct feedthrough, as the co-simulation expects).
+
+Sizes: a :class:`~cosimshaft.physics.crank_train.Layout` (``make_model(layout, identifier)``;
+the module-level tables below are the default layout's). Only the default geometry has the
+FE body: another layout's FMU carries the lumped variant alone and refuses
+``shaft_model = fe`` in its parameter rules.
 """
 from __future__ import annotations
 
@@ -31,6 +36,7 @@ from cosimshaft.physics import crank_train as ct
 from cosimshaft.physics import pin_contact as pc
 
 IDENTIFIER = "CrankTrain"
+DEFAULT_LAYOUT = ct.DEFAULT_LAYOUT
 C_SOURCE = Path(__file__).with_name("crank_stepper.c")
 MAX_SUBSTEPS = ct.MAX_SUBSTEPS
 
@@ -67,22 +73,28 @@ SCALARS = [
     ("C_rub", "N.s/m", None, "Main-journal rub contact damping", 0.0),
     ("mu_rub", None, None, "Main-journal rub friction coefficient", 0.0),
 ]
-# (name, unit, display, description, min, count)
+# (name, unit, display, description, min, one per: throw | section (between throws) | journal)
 ARRAYS = [
-    ("m_rec", "kg", None, "Reciprocating mass of throw {i} (piston, rod, crosshead, 1/3 conrod)", 0.0, 4),
-    ("m_rot", "kg", None, "Rotating conrod mass at crank pin {i}", 0.0, 4),
-    ("J_throw", "kg.m2", None, "Inertia of crank throw {i} about the shaft axis", 0.0, 4),
-    ("crank_phase_deg", "deg", None, "Crank phase of throw {i}", None, 4),
-    ("cylinder_angle_deg", "deg", None, "Cylinder axis angle of throw {i} in the bearing frame", None, 4),
-    ("k_crank", "N.m/rad", "kN.m/rad", "Crankshaft stiffness between throws {i} and {i}+1", 0.0, 3),
-    ("c_crank", "N.m.s/rad", None, "Crankshaft damping between throws {i} and {i}+1", 0.0, 3),
-    ("c_abs", "N.m.s/rad", None, "Absolute (bearing drag) damping of throw {i}", 0.0, 4),
-    ("m_journal", "kg", None, "Crankshaft mass carried by main journal {i} (lumped shaft; fe: the FE mass)", 0.0, 4),
-    ("c_bearing", "m", "mm", "Radial clearance of main bearing {i} (rub contact beyond it)", 0.0, 4),
-    ("clearance", "m", "mm", "Radial crosshead-pin clearance of throw {i} (0: ideal joint)", 0.0, 4),
-    ("restitution", None, None, "Coefficient of restitution of pin contact {i}, in (0, 1]", 0.0, 4),
-    ("m_small_end", "kg", None, "Conrod small-end share of m_rec_{i} (moves with the bushing)", 0.0, 4),
+    ("m_rec", "kg", None, "Reciprocating mass of throw {i} (piston, rod, crosshead, 1/3 conrod)", 0.0, "throw"),
+    ("m_rot", "kg", None, "Rotating conrod mass at crank pin {i}", 0.0, "throw"),
+    ("J_throw", "kg.m2", None, "Inertia of crank throw {i} about the shaft axis", 0.0, "throw"),
+    ("crank_phase_deg", "deg", None, "Crank phase of throw {i}", None, "throw"),
+    ("cylinder_angle_deg", "deg", None, "Cylinder axis angle of throw {i} in the bearing frame", None, "throw"),
+    ("k_crank", "N.m/rad", "kN.m/rad", "Crankshaft stiffness between throws {i} and {i}+1", 0.0, "section"),
+    ("c_crank", "N.m.s/rad", None, "Crankshaft damping between throws {i} and {i}+1", 0.0, "section"),
+    ("c_abs", "N.m.s/rad", None, "Absolute (bearing drag) damping of throw {i}", 0.0, "throw"),
+    ("m_journal", "kg", None, "Crankshaft mass carried by main journal {i} (lumped shaft; fe: the FE mass)", 0.0,
+     "journal"),
+    ("c_bearing", "m", "mm", "Radial clearance of main bearing {i} (rub contact beyond it)", 0.0, "journal"),
+    ("clearance", "m", "mm", "Radial crosshead-pin clearance of throw {i} (0: ideal joint)", 0.0, "throw"),
+    ("restitution", None, None, "Coefficient of restitution of pin contact {i}, in (0, 1]", 0.0, "throw"),
+    ("m_small_end", "kg", None, "Conrod small-end share of m_rec_{i} (moves with the bushing)", 0.0, "throw"),
 ]
+
+
+def _count(layout, per: str) -> int:
+    """Entries of an ARRAYS parameter under ``layout``."""
+    return {"throw": layout.n_throws, "section": layout.n_throws - 1, "journal": layout.n_journals}[per]
 # physical upper bounds by unit (beyond them the train is no compressor and its numbers
 # overflow: k_coupling = 1e300 asked 1e146 substeps), and of the dimensionless ones
 MAX_BY_UNIT = {"m": 10.0, "kg": 1e6, "kg.m2": 1e6, "N.m/rad": 1e12, "N.m.s/rad": 1e9, "m/s2": 1e3,
@@ -121,44 +133,71 @@ OUT_META = {
     "tau_pf": ("Pa", "MPa", "Torsional stress at crank-pin fillet {i} (that face), from the FE body; 0 for the "
                "lumped shaft"),
 }
-#: the FMU inputs: the stepper's u without the references it fills itself
-INPUT_NAMES = [n for n in ct.u_index() if "_ref_" not in n]
-OUTPUTS = ct.OUTPUT_NAMES[:-2]          # energy and max_pen_ratio stay internal
-N_TORSION = 1 + ct.N_SHAFT + ct.N_MODES   # DOFs of torsion_matrices (lumped: modes inert)
-# state layout
-S_X, S_U = 0, ct.NX
-S_XREF = S_U + ct.NU
-S_NSUB = S_XREF + ct.N_THROWS
-S_IMEX = S_NSUB + 1          # 1 when the last step's substeps were the implicit–explicit ones
-N_STATE = S_IMEX + 1
-# model data D: the stepper's parameter vector, then λ of torsion, contacts, rub
-D_LAM = ct.NP
-DATA_SIZE = ct.NP + 3
+def sizes(layout=DEFAULT_LAYOUT) -> SimpleNamespace:
+    """The FMU's tables of a layout: inputs, outputs, the state S and the model data D."""
+    z = SimpleNamespace()
+    #: the FMU inputs: the stepper's u without the references it fills itself
+    z.INPUT_NAMES = [n for n in layout.u_index() if "_ref_" not in n]
+    z.OUTPUTS = layout.OUTPUT_NAMES[:-2]          # energy and max_pen_ratio stay internal
+    z.N_TORSION = 1 + layout.N_SHAFT + ct.N_MODES   # DOFs of torsion_matrices (lumped: modes inert)
+    # state layout
+    z.S_X, z.S_U = 0, layout.NX
+    z.S_XREF = z.S_U + layout.NU
+    z.S_NSUB = z.S_XREF + layout.n_throws
+    z.S_IMEX = z.S_NSUB + 1          # 1 when the last step's substeps were the implicit–explicit ones
+    z.N_STATE = z.S_IMEX + 1
+    # model data D: the stepper's parameter vector, then λ of torsion, contacts, rub
+    z.D_LAM = layout.NP
+    z.DATA_SIZE = layout.NP + 3
+    return z
+
+
+# the default layout's tables (the default FMU, its tests)
+_DEFAULT = sizes()
+INPUT_NAMES, OUTPUTS, N_TORSION = _DEFAULT.INPUT_NAMES, _DEFAULT.OUTPUTS, _DEFAULT.N_TORSION
+S_X, S_U, S_XREF, S_NSUB, S_IMEX, N_STATE = (_DEFAULT.S_X, _DEFAULT.S_U, _DEFAULT.S_XREF, _DEFAULT.S_NSUB,
+                                             _DEFAULT.S_IMEX, _DEFAULT.N_STATE)
+D_LAM, DATA_SIZE = _DEFAULT.D_LAM, _DEFAULT.DATA_SIZE
 
 
 def _upper(name: str, unit: str | None) -> float | None:
     return MAX_BY_NAME.get(name, MAX_BY_UNIT.get(unit))
 
 
-def variables() -> list[Variable]:
-    d = ct.CrankTrainParams()
+def default_params(layout=DEFAULT_LAYOUT) -> ct.CrankTrainParams:
+    """The parameters' start values: the default machine, or for another layout
+    :meth:`CrankTrainParams.for_throws` (the default's per-throw values, phases 360/n apart)."""
+    if layout == DEFAULT_LAYOUT:
+        return ct.CrankTrainParams()
+    d = ct.CrankTrainParams.for_throws(layout.n_throws)
+    assert d.layout == layout, (d.layout, layout)
+    return d
+
+
+def _shaft_model_description(layout) -> str:
+    lumped = "lumped (J_throw, k_crank_input, k_crank, c_crank chain, journals of m_journal)"
+    if not layout.has_fe:
+        return (f"Crankshaft hub -> throws: {lumped}; fe is refused at initialisation: the FE crankshaft "
+                "exists for the default geometry only (4 throws, 5 FE journals)")
+    return (f"Crankshaft hub -> throws: {lumped} | fe (the FE crankshaft of the default geometry as one "
+            "Craig-Bampton body spinning with the crank angle: journal and pin centres plus "
+            f"{ct.N_BODY_MODES} fixed-interface modes, the joints at the deformed pins, the films at the "
+            "journals, the 5th FE journal on bearing 4's film; damping beta*K with beta = c/k of the "
+            "lumped sections; J_throw, k_crank_input, k_crank, m_journal unused)")
+
+
+def variables(layout=DEFAULT_LAYOUT) -> list[Variable]:
+    d = default_params(layout)
     P = "parameter"
     v = [Variable(n, P, float(getattr(d, n)), desc, unit, disp, lo, _upper(n, unit))
          for n, unit, disp, desc, lo in SCALARS]
-    for n, unit, disp, desc, lo, count in ARRAYS:
+    for n, unit, disp, desc, lo, per in ARRAYS:
         v += [Variable(f"{n}_{i + 1}", P, float(getattr(d, n)[i]), desc.format(i=i + 1), unit, disp, lo,
-                       _upper(n, unit)) for i in range(count)]
+                       _upper(n, unit)) for i in range(_count(layout, per))]
     v.append(Variable("journal_support", P, d.journal_support,
                       "Main journals: film (lateral DOFs on the bearing inputs) | rigid (held centred)",
                       choices=ct.JOURNAL_SUPPORTS))
-    v.append(Variable("shaft_model", P, d.shaft_model,
-                      "Crankshaft hub -> throws: lumped (J_throw, k_crank_input, k_crank, c_crank chain, journals "
-                      "of m_journal) | fe (the FE crankshaft of the default geometry as one Craig-Bampton body "
-                      "spinning with the crank angle: journal and pin centres plus "
-                      f"{ct.N_BODY_MODES} fixed-interface modes, the joints at the deformed pins, the films at the "
-                      "journals, the 5th FE journal on bearing 4's film; damping beta*K with beta = c/k of the "
-                      "lumped sections; J_throw, k_crank_input, k_crank, m_journal unused)",
-                      choices=ct.SHAFT_MODELS))
+    v.append(Variable("shaft_model", P, d.shaft_model, _shaft_model_description(layout), choices=ct.SHAFT_MODELS))
     v.append(Variable("fe_stepper", P, d.fe_stepper,
                       "Substep of the fe body on films: auto (the cheaper by the substep rule, each step) | rk4 "
                       "(classical RK4, every term explicit) | imex (ARK4(3)6L[2]SA, the films' damping implicit: "
@@ -166,10 +205,11 @@ def variables() -> list[Variable]:
                       choices=ct.FE_STEPPERS))
     v += [Variable(f"contact_model_{i + 1}", P, d.contact_model[i],
                    f"Pin contact law of throw {i + 1}: {' | '.join(pc.MODELS)} (Lankarani-Nikravesh, improved "
-                   "elastic foundation, paper's hybrid)", choices=pc.MODELS) for i in range(ct.N_THROWS)]
-    for name in INPUT_NAMES:
+                   "elastic foundation, paper's hybrid)", choices=pc.MODELS) for i in range(layout.n_throws)]
+    z = sizes(layout)
+    for name in z.INPUT_NAMES:
         v.append(_input(name, d))
-    for name in OUTPUTS:
+    for name in z.OUTPUTS:
         v.append(_output(name))
     return v
 
@@ -201,16 +241,17 @@ def _output(name: str) -> Variable:
 
 
 # ---- the parameters as symbols ------------------------------------------------------------
-def params(P, names) -> SimpleNamespace:
+def params(P, names, layout=DEFAULT_LAYOUT) -> SimpleNamespace:
     """CrankTrainParams' attributes as the FMU parameter vector's symbols (arrays as
     tuples; the Strings as their indices: ``journal_support``, ``shaft_model``,
-    ``fe_stepper``, ``contact_code``)."""
+    ``fe_stepper``, ``contact_code``), with their ``layout``."""
     at = {n: P[k] for k, n in enumerate(names)}
     p = SimpleNamespace(**{n: at[n] for n, *_ in SCALARS})
-    for n, *_rest, count in ARRAYS:
-        setattr(p, n, tuple(at[f"{n}_{i + 1}"] for i in range(count)))
+    for n, *_rest, per in ARRAYS:
+        setattr(p, n, tuple(at[f"{n}_{i + 1}"] for i in range(_count(layout, per))))
     p.journal_support, p.shaft_model, p.fe_stepper = at["journal_support"], at["shaft_model"], at["fe_stepper"]
-    p.contact_code = tuple(at[f"contact_model_{i + 1}"] for i in range(ct.N_THROWS))
+    p.contact_code = tuple(at[f"contact_model_{i + 1}"] for i in range(layout.n_throws))
+    p.layout = layout
     return p
 
 
@@ -229,7 +270,7 @@ def torsion_matrices(p, pv) -> tuple[ca.MX, ca.MX]:
     """M, K of :func:`cosimshaft.physics.crank_train.torsional_chain_matrices` (motor rotor
     held) of the shaft block in pv, over N_TORSION DOFs (lumped: the mode block M = I,
     K = 0, eigenvalues 0)."""
-    q = ct._unpack(pv)
+    q = p.layout.unpack(pv)
     shaft = {k: q[f"shaft_{k}"] for k in ("S", "Mbm", "K", "w2")}
     return ct.torsional_chain_matrices(p, shaft, ct.N_MODES, ops=ct.CASADI_OPS)
 
@@ -237,60 +278,75 @@ def torsion_matrices(p, pv) -> tuple[ca.MX, ca.MX]:
 def body_bound_terms(pv, u) -> list[ca.MX]:
     """:func:`cosimshaft.physics.crank_train.body_bound_terms` (S_K, S_C as N_LAT² matrices,
     k0, c0) of the parameter vector pv on the films of u, then S_C without the films'
-    damping (the implicit–explicit substep's bound)."""
-    S_K, S_C, k0, c0 = ct.body_bound_terms(ct._unpack(pv), u, ops=ct.CASADI_OPS)
-    S_C0 = ct.body_bound_terms(ct._unpack(pv), u, ops=ct.CASADI_OPS, film_damping=False)[1]
-    n = ct.N_LAT
+    damping (the implicit–explicit substep's bound); the FE body's layout."""
+    lay = ct.FE_LAYOUT
+    S_K, S_C, k0, c0 = ct.body_bound_terms(lay.unpack(pv), u, ops=ct.CASADI_OPS)
+    S_C0 = ct.body_bound_terms(lay.unpack(pv), u, ops=ct.CASADI_OPS, film_damping=False)[1]
+    n = lay.N_LAT
     mat = lambda S: ca.reshape(ca.vertcat(*S), n, n)
     return [mat(S_K), mat(S_C), k0, c0, mat(S_C0)]
 
 
 # ---- model functions ------------------------------------------------------------------------
-def _stepper_inputs(U, x):
+def _variants(layout) -> tuple[int, ...]:
+    """The stepper variants the FMU carries: the FE body's only for its geometry."""
+    return (0, 1, 2) if layout.has_fe else (0,)
+
+
+def _stepper_inputs(U, x, layout):
     """u from the FMU inputs U, the journal references from x (the piston references
     are set apart)."""
-    n_film = 2 + ct.N_THROWS + len(ct.BEARING_PORTS) * ct.N_JOURNALS
-    return ca.vertcat(U[:n_film], x[ct._REF_X.tolist()], U[n_film:], ca.MX.zeros(ct.N_THROWS))
+    n_film = layout.N_FILM_U
+    return ca.vertcat(U[:n_film], x[layout.REF_X.tolist()], U[n_film:], ca.MX.zeros(layout.n_throws))
 
 
-def _outputs(x, u, pv, fe):
+def _outputs(x, u, pv, fe, layout):
     """The outputs of the variant pv selects (fe: on films or rigid journals)."""
-    g = [ct.functions(v)[1](x, u, pv) for v in (0, 1, 2)]
-    variant = pv[ct.P_LATERAL]
+    g = [ct.functions(v, layout)[1](x, u, pv) for v in _variants(layout)]
+    if not layout.has_fe:
+        return g[0]
+    variant = pv[layout.P_LATERAL]
     return ca.if_else(fe, ca.if_else(variant == 1.0, g[1], g[2], True), g[0], True)
 
 
-def make_model() -> NativeModel:
+def _description(layout) -> str:
+    shaft = "lumped or Craig-Bampton-reduced FE" if layout.has_fe else "lumped"
+    return (f"Crank train: {layout.n_throws} exact slider-crank throws on a torsional chain (motor shaft, elastic "
+            f"coupling, crankshaft {shaft}) with main-journal lateral DOFs")
+
+
+def make_model(layout=DEFAULT_LAYOUT, identifier: str = IDENTIFIER) -> NativeModel:
+    """The CrankTrain FMU of a machine's sizes ``layout``; ``identifier`` names the FMU
+    (its model identifier and file): two machines' FMUs load in one process."""
+    z = sizes(layout)
     m = NativeModel(
-        identifier=IDENTIFIER,
-        description=("Crank train: 4 exact slider-crank throws on a torsional chain (motor shaft, elastic "
-                     "coupling, crankshaft lumped or Craig-Bampton-reduced FE) with main-journal lateral DOFs"),
-        variables=variables(), init=None, output=None, default_experiment=(0.0, 0.5, 1e-4),
-        c_sources={C_SOURCE.name: C_SOURCE.read_text()}, data_size=DATA_SIZE, data_loader="CrankTrain_prepare",
+        identifier=identifier, description=_description(layout),
+        variables=variables(layout), init=None, output=None, default_experiment=(0.0, 0.5, 1e-4),
+        c_sources={C_SOURCE.name: C_SOURCE.read_text()}, data_size=z.DATA_SIZE, data_loader="CrankTrain_prepare",
         init_inputs=True, c_update="CrankTrain_step")
     names = m.param_names()
-    assert m.input_names() == INPUT_NAMES and m.output_names() == list(OUTPUTS)
-    P, U, D = ca.MX.sym("P", len(names)), ca.MX.sym("U", len(INPUT_NAMES)), ca.MX.sym("D", DATA_SIZE)
-    p = params(P, names)
+    assert m.input_names() == z.INPUT_NAMES and m.output_names() == list(z.OUTPUTS)
+    P, U, D = ca.MX.sym("P", len(names)), ca.MX.sym("U", len(z.INPUT_NAMES)), ca.MX.sym("D", z.DATA_SIZE)
+    p = params(P, names, layout)
     fe = _fe(p)
     rules = ct.parameter_rules(p, fe, ops=ct.CASADI_OPS)
     status = first_violated(rules)
-    pv = D[:ct.NP]
+    pv = D[:layout.NP]
     # init: x0, the inputs at the start with their references, the pistons' positions
-    Ks = ca.reshape(pv[ct.param_index("shaft_K"):ct.param_index("shaft_K") + ct.N_SHAFT ** 2],
-                    ct.N_SHAFT, ct.N_SHAFT).T[1:, 1:]
+    ns, k0 = layout.N_SHAFT, layout.param_index("shaft_K")
+    Ks = ca.reshape(pv[k0:k0 + ns ** 2], ns, ns).T[1:, 1:]
     x0 = ct.initial_state(p, Ks, ops=ct.CASADI_OPS, fe_on=ca.if_else(fe, 1.0, 0.0))
-    u0 = _stepper_inputs(U, x0)
-    xref = _outputs(x0, u0, pv, fe)[ct._OUT_X.tolist()]
-    u0[ct._U_XREF:] = xref
-    S0 = ca.vertcat(x0, u0, xref, ca.MX.zeros(N_STATE - ct.NX - ct.NU - ct.N_THROWS))
+    u0 = _stepper_inputs(U, x0, layout)
+    xref = _outputs(x0, u0, pv, fe, layout)[layout.OUT_X.tolist()]
+    u0[layout.U_XREF:] = xref
+    S0 = ca.vertcat(x0, u0, xref, ca.MX.zeros(z.N_STATE - layout.NX - layout.NU - layout.n_throws))
     m.init = ca.Function("init", [P, U, D], [S0, status])
-    S, t = ca.MX.sym("S", N_STATE), ca.MX.sym("t")
-    Y = _outputs(S[S_X:S_X + ct.NX], S[S_U:S_U + ct.NU], pv, fe)[:len(OUTPUTS)]
+    S, t = ca.MX.sym("S", z.N_STATE), ca.MX.sym("t")
+    Y = _outputs(S[z.S_X:z.S_X + layout.NX], S[z.S_U:z.S_U + layout.NU], pv, fe, layout)[:len(z.OUTPUTS)]
     m.output = ca.Function("output", [P, S, U, t, D], [Y, 0.0 * t])
     m.messages = tuple(f"parameter {name}: {problem}" for _, name, problem in rules) + STEP_MESSAGES
-    m.c_defines = _c_defines(names, len(rules))
-    m.extra_functions = _extra_functions(names)
+    m.c_defines = _c_defines(names, len(rules), layout)
+    m.extra_functions = _extra_functions(names, layout)
     return m
 
 
@@ -312,19 +368,21 @@ STEP_MESSAGES = (
 )
 
 
-def _c_defines(names, n_rules) -> dict[str, int | float]:
-    return {"CT_NX": ct.NX, "CT_NU": ct.NU, "CT_NP": ct.NP, "CT_NY": len(ct.OUTPUT_NAMES),
-            "CT_N_INPUTS": len(INPUT_NAMES), "CT_N_FILM_U": 2 + ct.N_THROWS + len(ct.BEARING_PORTS) * ct.N_JOURNALS,
-            "CT_N_PORTS": len(ct.BEARING_PORTS), "CT_N_JOURNALS": ct.N_JOURNALS, "CT_N_THROWS": ct.N_THROWS,
-            "CT_JB": ct.idx_journal(0)[0], "CT_IDX_TAU": ct.IDX_TAU, "CT_U_XREF": ct._U_XREF,
-            "CT_U_SLOPE": ct._U_SLOPE, "CT_U_FRAME": ct._U_FRAME, "CT_X_FRAME": ct.idx_angle(1),
-            "CT_X_FRAME_SPEED": ct.idx_speed(1), "CT_N_LAT": ct.N_LAT, "CT_FE_H_LAMBDA": ct.FE_H_LAMBDA,
-            "CT_OUT_X": int(ct._OUT_X[0]), "CT_P_LATERAL": ct.P_LATERAL,
-            "CT_P_M_JOURNAL": ct.param_index("m_journal"), "CT_P_K_RUB": ct.param_index("K_rub"),
-            "CT_P_C_RUB": ct.param_index("C_rub"),
-            "CT_N_TORSION": N_TORSION, "CT_MAX_SUBSTEPS": MAX_SUBSTEPS,
-            "CT_S_U": S_U, "CT_S_XREF": S_XREF, "CT_S_NSUB": S_NSUB, "CT_S_IMEX": S_IMEX, "CT_N_STATE": N_STATE,
-            "CT_D_LAM": D_LAM,
+def _c_defines(names, n_rules, layout=DEFAULT_LAYOUT) -> dict[str, int | float]:
+    z, lay = sizes(layout), layout
+    defines = {
+            "CT_NX": lay.NX, "CT_NU": lay.NU, "CT_NP": lay.NP, "CT_NY": len(lay.OUTPUT_NAMES),
+            "CT_N_INPUTS": len(z.INPUT_NAMES), "CT_N_FILM_U": lay.N_FILM_U,
+            "CT_N_PORTS": len(ct.BEARING_PORTS), "CT_N_JOURNALS": lay.n_journals, "CT_N_THROWS": lay.n_throws,
+            "CT_JB": lay.idx_journal(0)[0], "CT_IDX_TAU": lay.IDX_TAU, "CT_U_XREF": lay.U_XREF,
+            "CT_U_SLOPE": lay.U_SLOPE, "CT_U_FRAME": lay.U_FRAME, "CT_X_FRAME": lay.idx_angle(1),
+            "CT_X_FRAME_SPEED": lay.idx_speed(1), "CT_N_LAT": lay.N_LAT, "CT_FE_H_LAMBDA": ct.FE_H_LAMBDA,
+            "CT_OUT_X": int(lay.OUT_X[0]), "CT_P_LATERAL": lay.P_LATERAL,
+            "CT_P_M_JOURNAL": lay.param_index("m_journal"), "CT_P_K_RUB": lay.param_index("K_rub"),
+            "CT_P_C_RUB": lay.param_index("C_rub"),
+            "CT_N_TORSION": z.N_TORSION, "CT_MAX_SUBSTEPS": MAX_SUBSTEPS,
+            "CT_S_U": z.S_U, "CT_S_XREF": z.S_XREF, "CT_S_NSUB": z.S_NSUB, "CT_S_IMEX": z.S_IMEX,
+            "CT_N_STATE": z.N_STATE, "CT_D_LAM": z.D_LAM,
             "CT_FE": ct.SHAFT_MODELS.index("fe"), "CT_FILM": ct.JOURNAL_SUPPORTS.index("film"),
             "CT_MSG_ACCURACY": n_rules + 1, "CT_MSG_TORSION": n_rules + 2, "CT_MSG_CONTACTS": n_rules + 3,
             "CT_MSG_FE_LATERAL": n_rules + 4, "CT_MSG_FILM": n_rules + 5, "CT_MSG_RUB": n_rules + 6,
@@ -332,29 +390,35 @@ def _c_defines(names, n_rules) -> dict[str, int | float]:
             "CT_STEPPER_RK4": ct.FE_STEPPERS.index("rk4"), "CT_STEPPER_IMEX": ct.FE_STEPPERS.index("imex"),
             "CT_IMEX_H_LAMBDA": ct.imex.IMEX_H_LAMBDA, "CT_IMEX_COST": ct.imex.IMEX_COST,
             "CT_N_RULES": n_rules}
+    if not lay.has_fe:             # crank_stepper.c: the FE body's functions left out (the default's defines unchanged)
+        defines["CT_NO_FE"] = 1
+    return defines
 
 
-def _extra_functions(names):
+def _extra_functions(names, layout=DEFAULT_LAYOUT):
     """The generated functions crank_stepper.c calls: the RK4 substep and outputs of the
     three variants, the FE body's implicit–explicit substep, the preparation of D, the FE
-    body's substep bound."""
+    body's substep bound (a layout without the FE body: the lumped variant and D's
+    preparation alone)."""
     P = ca.MX.sym("P", len(names))
-    p = params(P, names)
+    p = params(P, names, layout)
     fe = _fe(p)
     pv = param_vector(p)
     M, K = torsion_matrices(p, pv)
     codes = p.contact_code
-    lam_contact = ct.contact_lambda(p, codes, pv[ct.param_index("E_eff")], ops=ct.CASADI_OPS)
+    lam_contact = ct.contact_lambda(p, codes, pv[layout.param_index("E_eff")], ops=ct.CASADI_OPS)
     lam_rub = ct.rub_lambda(p.m_journal, p.K_rub, p.C_rub, ops=ct.CASADI_OPS)
     rules = ct.parameter_rules(p, fe, ops=ct.CASADI_OPS)
     prepare = ca.Function("CrankTrain_pvec", [P], [pv, ca.densify(M), ca.densify(K), lam_contact, lam_rub,
                                                    first_violated(rules)])
-    pvs, us = ca.MX.sym("pv", ct.NP), ca.MX.sym("u", ct.NU)
+    steppers = [fn for v in _variants(layout) for fn in (ct.functions(v, layout)[2], ct.functions(v, layout)[1])]
+    if not layout.has_fe:
+        return [*steppers, prepare]
+    pvs, us = ca.MX.sym("pv", layout.NP), ca.MX.sym("u", layout.NU)
     body = ca.Function("CrankTrain_body", [pvs, us], [ca.densify(s) for s in body_bound_terms(pvs, us)])
-    steppers = [fn for v in (0, 1, 2) for fn in (ct.functions(v)[2], ct.functions(v)[1])]
     return [*steppers, ct.imex_function(), prepare, body]
 
 
-def build_fmu(out_dir: Path) -> Path:
-    """Build ``<out_dir>/CrankTrain.fmu`` and return its path."""
-    return build_native_fmu(make_model(), Path(out_dir))
+def build_fmu(out_dir: Path, layout=DEFAULT_LAYOUT, identifier: str = IDENTIFIER) -> Path:
+    """Build ``<out_dir>/<identifier>.fmu`` of the sizes ``layout`` and return its path."""
+    return build_native_fmu(make_model(layout, identifier), Path(out_dir))

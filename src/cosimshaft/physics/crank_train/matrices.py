@@ -150,7 +150,9 @@ def shaft_block(p, fe, ops=NUMPY_OPS) -> dict:
 
     lumped: S = diag(0, J_throw), K, C the chain's sections (k_crank_input, k_crank, …),
     modes inert; fe: the reduced FE shaft, C = β·K (:func:`_fe_damping_ratio`).
-    ``p``: CrankTrainParams' attributes (floats, or CasADi symbols with :data:`CASADI_OPS`)."""
+    ``p``: CrankTrainParams' attributes (floats, or CasADi symbols with :data:`CASADI_OPS`).
+    A layout without the FE body forms the lumped block (its parameter rules refuse fe)."""
+    fe = fe if p.layout.has_fe else False
     return _select(fe, lambda: _shaft_fe(p, _fe_damping_ratio(p)), lambda: _shaft_lumped(p), ops)
 
 
@@ -351,6 +353,7 @@ def _blocks(p, fe, film, ops) -> dict:
     def fe_part():
         beta = _fe_damping_ratio(p)
         return _named(_shaft_fe(p, beta), _body_fe(p, beta, film, ops))
+    fe = fe if p.layout.has_fe else False      # no FE body: lumped (the parameter rules refuse fe)
     return _select(fe, fe_part, lambda: _named(_shaft_lumped(p), _body_lumped(p)), ops)
 
 
