@@ -300,7 +300,8 @@ def torsional_chain_matrices(p, shaft: dict, n_modes: int, rotor_held: bool = Tr
     th = np.linspace(0.0, 2 * np.pi, 721)[:-1]
     mean_xp2 = ops.mean(lambda t, m: sc.dx_dtheta(t, p.r, p.l, ops=m) ** 2, th)
     Mb = S + ops.mtimes(Mbm, Mbm.T)
-    Mb = Mb + ops.diag([p.J_hub_crank] + [p.m_rot[i] * p.r ** 2 + p.m_rec[i] * mean_xp2 for i in range(p.layout.n_throws)])
+    Mb = Mb + ops.diag([p.J_hub_crank] + [p.m_rot[i] * p.r ** 2 + p.m_rec[i] * mean_xp2
+                                          for i in range(p.layout.n_throws)])
     n = 1 + ns + n_modes
     M, K = ops.zeros(n, n), ops.zeros(n, n)
     M[0, 0] = p.J_hub_motor
