@@ -137,8 +137,9 @@ _PER_JOURNAL = ("m_journal", "c_bearing")
 
 def parameter_rules(p, fe, ops=None) -> list[tuple]:
     """``(violated, parameter, problem)`` of every rule on the numeric parameters ``p``
-    (CrankTrainParams' attributes: floats, or CasADi symbols with ``ops = casadi``);
-    ``fe``: shaft_model is fe. The native FMU reports the first violated rule."""
+    (CrankTrainParams' attributes: floats, or CasADi symbols with ``ops = casadi``; its
+    ``layout`` the sizes); ``fe``: shaft_model is fe, refused for a layout without the FE
+    body. The native FMU reports the first violated rule."""
     ops = ops or MATH_OPS
     rules = [(ops.logic_not(getattr(p, n) > 0), n, "must be > 0")
              for n in ("r", "l", "J_hub_motor", "J_hub_crank", "k_motor_shaft", "k_coupling", "k_crank_input",
