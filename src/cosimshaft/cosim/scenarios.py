@@ -8,7 +8,11 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import tomllib
+try:
+    import tomllib
+except ModuleNotFoundError:  # Python 3.10
+    import tomli as tomllib
+
 
 from cosimshaft.machine import MachineError, load_machine, resolve_path
 
