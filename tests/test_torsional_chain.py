@@ -78,7 +78,7 @@ def test_stepper_equations_carry_the_chain_modes():
 
 def test_default_modes_clear_api618_margins():
     """The reconstructed machine keeps every torsional mode ≥ 5 % away from orders 1–10
-    and ≥ 10 % from running speed (the API 618 rule of DESIGN §4)."""
+    and ≥ 10 % from running speed (the API 618 rule)."""
     M, K = ct.torsional_matrices(ct.CrankTrainParams())
     f0 = 1486 / 60
     for f in chain_eig_hz(M, K):

@@ -8,7 +8,7 @@ mode and order. The paper counts the in-band crossings of the torsional modes
 order n ≥ 2 between 5 % and 10 % from N0 is in band and still passes API 618 — the text
 report says which is which.
 
-API 618 (torsional natural frequencies, DESIGN §4): a torsional mode passes when it is
+API 618 (torsional natural frequencies): a torsional mode passes when it is
 more than 10 % away from running speed, |f − f0|/f0 > 0.10, and more than 5 % away from
 every multiple n = 2…orders, |f − n f0|/(n f0) > 0.05. Torsional modes are those whose
 label contains "torsion" (torsion, bending-torsion).

@@ -39,7 +39,7 @@ DQ_H_OMEGA = 0.05
 COEFFICIENTS = ("R_s", "R_r", "L_ls", "L_lr", "L_m", "v_peak", "omega_s", "pole_pairs", "J",
                 "t_on", "fault", "t_fault", "t_clear", "dip_depth", "t_dip", "dip_duration")
 
-#: the reconstructed motor (DESIGN §5: 350 kW, 4 poles, 50 Hz, 1486 rpm at rated load) as a
+#: the reconstructed motor (data/machines/paper-4throw.toml: 350 kW, 4 poles, 50 Hz, 1486 rpm at rated load) as a
 #: single-cage 6 kV machine: per-unit R_s 0.01, X_ls = X_lr 0.12, X_m 3.0 on 423 kVA, R_r
 #: set so the closed form gives 350 kW at 1486 rpm. Measured (closed form): T(1486 rpm)
 #: = 2249 N·m, pull-out 2.26 T_rated at s = 4.1 %, starting torque 0.19 T_rated (a single

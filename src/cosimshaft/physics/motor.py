@@ -60,7 +60,7 @@ PY_OPS = SimpleNamespace(if_else=lambda c, a, b: a if c else b, fmin=min, fmax=m
 class MotorParams:
     mode: str = "prescribed"
     P_rated: float = 250e3          # W, rated shaft power
-    rpm_rated: float = 1486.0       # rpm at rated load (DESIGN §5)
+    rpm_rated: float = 1486.0       # rpm at rated load (the paper's machine)
     poles: int = 4                  # 4-pole 50 Hz: n_sync = 1500 rpm → s_n = 0.933 %
     f_grid: float = 50.0            # Hz
     J_rotor: float = 6.0            # kg·m², rotor + fans + balance ring

@@ -50,7 +50,7 @@ terms from the Jacobians) and solved per throw. The conrod's small end carries g
 m_j·q̈ = R_j + F_film + F_rub − m_j·g·ŷ, each throw's whole load (the big-end force R_j)
 on its own journal.
 
-The film force uses the bearing's Jacobian (DESIGN §4): F_film ≈ F_k − K·(q − q_k) −
+The film force uses the bearing's Jacobian (README, the coupling of the films): F_film ≈ F_k − K·(q − q_k) −
 C·(q̇ − q̇_k), q_k the state the bearing saw at the start of the step; the stiff rub contact
 F_rub = −(K_rub·δ + C_rub·δ̇)·n − μ_rub·|F_n|·t acts when the eccentricity exceeds the
 bearing clearance by δ > 0, and its friction moment −μ_rub·|F_n|·R on the spin of the

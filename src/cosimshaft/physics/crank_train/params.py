@@ -28,7 +28,7 @@ def _four(v):
 
 @dataclass
 class CrankTrainParams:
-    """Reconstructed default machine (DESIGN §5); every value's source in the README."""
+    """The paper's compressor (reconstructed); every value's source in data/machines/paper-4throw.toml."""
 
     r: float = 0.04445               # m, crank radius: stroke 88.9 mm (3.5 in)
     l: float = 0.210                 # m, conrod length: r/l = 0.212 → v ±7.07 m/s, a_max +1304 m/s²
